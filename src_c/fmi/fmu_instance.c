@@ -1,0 +1,480 @@
+/* The instance model shared by the FMI 2.0 and 3.0 adapters (see fmu_instance.h). */
+#include "fmu_instance.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmu_model.h"
+
+#define SNAPSHOT_MAGIC 0x46524d55u /* "FRMU" */
+
+static const char *const CATEGORY_NAMES[N_LOG_CATEGORIES] = {"logEvents", "logStatusWarning", "logStatusError",
+                                                             "logCalls"};
+static const char *const STATE_NAMES[] = {"Instantiated", "InitializationMode", "StepMode",
+                                          "Terminated",   "Error",              "Fatal"};
+
+static uint64_t token_hash(const char *s) {
+    uint64_t h = 1469598103934665603ull; /* FNV-1a */
+    while (*s) {
+        h ^= (unsigned char)*s++;
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
+static void set_starts(Instance *in) {
+    for (int i = 0; i < N_VARS; ++i) in->v[i] = VAR_TABLE[i].start;
+    memset(&in->s, 0, sizeof in->s);
+    in->time = in->t_base = in->t_start = 0.0;
+    in->n_steps = 0;
+    in->h_last = 0.0;
+    in->has_stop = 0;
+    in->t_stop = 0.0;
+    in->dirty = 1;
+}
+
+Instance *fmu_instantiate(const char *name, const char *token, FmuLogFn log, void *log_env, FmuAllocFn alloc,
+                          FmuFreeFn dealloc, void *mem_env, int logging_on) {
+    if (name == NULL || name[0] == '\0') {
+        if (log) log(log_env, "?", FMU_ERROR, "logStatusError", "instantiate: instanceName must be a non-empty string");
+        return NULL;
+    }
+    if (token == NULL || strcmp(token, INSTANTIATION_TOKEN) != 0) {
+        if (log) {
+            char msg[256];
+            snprintf(msg, sizeof msg, "instantiate: token %s does not match this FMU (%s expects %s)",
+                     token ? token : "(null)", MODEL_IDENTIFIER, INSTANTIATION_TOKEN);
+            log(log_env, name, FMU_ERROR, "logStatusError", msg);
+        }
+        return NULL;
+    }
+    Instance *in = (Instance *)calloc(1, sizeof(Instance));
+    if (in == NULL) return NULL;
+    size_t len = strlen(name);
+    in->name = (char *)malloc(len + 1);
+    if (in->name == NULL) {
+        free(in);
+        return NULL;
+    }
+    memcpy(in->name, name, len + 1);
+    in->log = log;
+    in->log_env = log_env;
+    in->alloc = alloc;
+    in->dealloc = dealloc;
+    in->mem_env = mem_env;
+    in->logging_on = logging_on ? 1 : 0;
+    for (int c = 0; c < N_LOG_CATEGORIES; ++c) in->category_on[c] = 1;
+    in->state = LS_INSTANTIATED;
+    set_starts(in);
+    return in;
+}
+
+void fmu_free(Instance *in) {
+    if (in == NULL) return;
+    free(in->name);
+    free(in);
+}
+
+void fmu_log(const Instance *in, FmuStatus status, LogCategory cat, const char *fmt, ...) {
+    if (in == NULL || in->log == NULL) return;
+    /* errors and warnings always reach the importer; other categories only with debug logging on */
+    int always = (status >= FMU_WARNING);
+    if (!always && !(in->logging_on && in->category_on[cat])) return;
+    char msg[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    in->log(in->log_env, in->name, status, CATEGORY_NAMES[cat], msg);
+}
+
+FmuStatus fmu_set_debug_logging(Instance *in, int on, size_t n, const char *const categories[]) {
+    if (n > 0 && categories == NULL) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "setDebugLogging: categories is NULL but nCategories = %zu", n);
+        return FMU_ERROR;
+    }
+    in->logging_on = on ? 1 : 0;
+    if (n == 0) {
+        for (int c = 0; c < N_LOG_CATEGORIES; ++c) in->category_on[c] = on ? 1 : 0;
+        return FMU_OK;
+    }
+    for (size_t i = 0; i < n; ++i) {
+        int found = 0;
+        for (int c = 0; c < N_LOG_CATEGORIES; ++c) {
+            if (categories[i] && strcmp(categories[i], CATEGORY_NAMES[c]) == 0) {
+                in->category_on[c] = on ? 1 : 0;
+                found = 1;
+            }
+        }
+        if (!found) {
+            fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                    "setDebugLogging: unknown log category '%s' (allowed: logEvents, logStatusWarning, "
+                    "logStatusError, logCalls)",
+                    categories[i] ? categories[i] : "(null)");
+            return FMU_ERROR;
+        }
+    }
+    return FMU_OK;
+}
+
+int fmu_allowed(Instance *in, const char *fn, unsigned mask) {
+    if (mask & ST(in->state)) return 1;
+    fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: not allowed in state %s", fn, STATE_NAMES[in->state]);
+    return 0;
+}
+
+FmuStatus fmu_setup(Instance *in, double t_start, int has_stop, double t_stop) {
+    if (!fmu_allowed(in, "setupExperiment", ST(LS_INSTANTIATED))) return FMU_ERROR;
+    if (!isfinite(t_start) || (has_stop && (!isfinite(t_stop) || t_stop < t_start))) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                "setupExperiment: startTime = %g, stopTime = %g: startTime must be finite and stopTime finite "
+                "and >= startTime",
+                t_start, t_stop);
+        return FMU_ERROR;
+    }
+    in->t_start = in->time = in->t_base = t_start;
+    in->has_stop = has_stop;
+    in->t_stop = t_stop;
+    return FMU_OK;
+}
+
+FmuStatus fmu_enter_init(Instance *in) {
+    if (!fmu_allowed(in, "enterInitializationMode", ST(LS_INSTANTIATED))) return FMU_ERROR;
+    in->state = LS_INITIALIZATION_MODE;
+    return FMU_OK;
+}
+
+FmuStatus fmu_exit_init(Instance *in) {
+    if (!fmu_allowed(in, "exitInitializationMode", ST(LS_INITIALIZATION_MODE))) return FMU_ERROR;
+    FmuStatus st = model_exit_init(in);
+    if (st >= FMU_ERROR) {
+        in->state = LS_ERROR;
+        return st;
+    }
+    for (int i = 0; i < N_VARS; ++i) {
+        if (VAR_TABLE[i].causality == CA_OUTPUT && !isfinite(in->v[i])) {
+            fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "exitInitializationMode: output %s is not finite (%g)",
+                    VAR_TABLE[i].name, in->v[i]);
+            in->state = LS_ERROR;
+            return FMU_ERROR;
+        }
+    }
+    in->dirty = 0;
+    in->state = LS_STEP_MODE;
+    return st;
+}
+
+FmuStatus fmu_do_step(Instance *in, double t, double h) {
+    if (!fmu_allowed(in, "doStep", ST(LS_STEP_MODE))) return FMU_ERROR;
+    if (!isfinite(t) || !isfinite(h) || !(h > 0.0)) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                "doStep: currentCommunicationPoint = %g, communicationStepSize = %g: both must be finite and the "
+                "step size > 0",
+                t, h);
+        return FMU_ERROR;
+    }
+    double tol = 1e-9 * (fabs(in->time) > 1.0 ? fabs(in->time) : 1.0);
+    if (fabs(t - in->time) > tol) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                "doStep: currentCommunicationPoint = %.17g does not match the FMU's time %.17g (steps must be "
+                "contiguous)",
+                t, in->time);
+        return FMU_ERROR;
+    }
+    if (in->dirty) {
+        FmuStatus st = model_eval_outputs(in);
+        if (st >= FMU_ERROR) {
+            in->state = LS_ERROR;
+            return st;
+        }
+    }
+    FmuStatus st = model_do_step(in, in->time, h);
+    if (st >= FMU_ERROR) {
+        in->state = LS_ERROR;
+        return st;
+    }
+    for (int i = 0; i < N_VARS; ++i) {
+        if (VAR_TABLE[i].causality == CA_OUTPUT && !isfinite(in->v[i])) {
+            fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "doStep at t = %g: output %s became non-finite (%g)", t,
+                    VAR_TABLE[i].name, in->v[i]);
+            in->state = LS_ERROR;
+            return FMU_ERROR;
+        }
+    }
+    /* keep time exact: start + n h while the step size is constant */
+    if (h == in->h_last) {
+        in->n_steps += 1;
+    } else {
+        in->t_base = in->time;
+        in->n_steps = 1;
+        in->h_last = h;
+    }
+    in->time = in->t_base + (double)in->n_steps * in->h_last;
+    in->dirty = 0;
+    return st;
+}
+
+FmuStatus fmu_terminate(Instance *in) {
+    if (!fmu_allowed(in, "terminate", ST(LS_INITIALIZATION_MODE) | ST(LS_STEP_MODE) | ST(LS_ERROR)))
+        return FMU_ERROR;
+    in->state = LS_TERMINATED;
+    return FMU_OK;
+}
+
+FmuStatus fmu_reset(Instance *in) {
+    if (!fmu_allowed(in, "reset", ST_ANY)) return FMU_ERROR;
+    set_starts(in);
+    in->state = LS_INSTANTIATED;
+    return FMU_OK;
+}
+
+static const char *type_name(VarType t) {
+    return t == VT_REAL ? "Real/Float64" : t == VT_INTEGER ? "Integer/Int32" : "Boolean";
+}
+
+static int lookup(Instance *in, const char *fn, unsigned vr, VarType type) {
+    if (vr < 1 || vr > MAX_VR) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: unknown value reference %u (valid: 1..%d)", fn, vr, MAX_VR);
+        return -1;
+    }
+    int ix = (int)vr - 1;
+    if (VAR_TABLE[ix].type != type) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: variable %s (vr %u) is of type %s, not %s", fn,
+                VAR_TABLE[ix].name, vr, type_name(VAR_TABLE[ix].type), type_name(type));
+        return -1;
+    }
+    return ix;
+}
+
+FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, double out[]) {
+    if (!fmu_allowed(in, fn, ST(LS_INITIALIZATION_MODE) | ST(LS_STEP_MODE) | ST(LS_TERMINATED) | ST(LS_ERROR)))
+        return FMU_ERROR;
+    if (n > 0 && (vr == NULL || out == NULL)) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: valueReferences or values is NULL with n = %zu", fn, n);
+        return FMU_ERROR;
+    }
+    if (in->dirty && in->state == LS_STEP_MODE) {
+        FmuStatus st = model_eval_outputs(in);
+        if (st >= FMU_ERROR) return st;
+        in->dirty = 0;
+    }
+    for (size_t i = 0; i < n; ++i) {
+        if (vr[i] == 0 && type == VT_REAL) { /* the independent variable */
+            out[i] = in->time;
+            continue;
+        }
+        int ix = lookup(in, fn, vr[i], type);
+        if (ix < 0) return FMU_ERROR;
+        out[i] = in->v[ix];
+    }
+    return FMU_OK;
+}
+
+static int settable(Instance *in, const char *fn, int ix) {
+    const VarInfo *vi = &VAR_TABLE[ix];
+    int ok;
+    const char *why;
+    switch (vi->causality) {
+        case CA_PARAMETER:
+            if (vi->variability == VA_TUNABLE) {
+                ok = in->state <= LS_STEP_MODE;
+                why = "a tunable parameter may be set before termination only";
+            } else {
+                ok = in->state == LS_INSTANTIATED || in->state == LS_INITIALIZATION_MODE;
+                why = "a fixed parameter may be set only before exitInitializationMode";
+            }
+            break;
+        case CA_INPUT:
+            ok = in->state <= LS_STEP_MODE;
+            why = "an input may be set before termination only";
+            break;
+        default:
+            ok = 0;
+            why = "only parameters and inputs can be set";
+            break;
+    }
+    if (in->state >= LS_ERROR) ok = 0;
+    if (!ok) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: cannot set %s (vr %u) in state %s: %s", fn, vi->name, vi->vr,
+                STATE_NAMES[in->state], why);
+    }
+    return ok;
+}
+
+static int in_range(Instance *in, const char *fn, int ix, double x) {
+    const VarInfo *vi = &VAR_TABLE[ix];
+    int ok = isfinite(x);
+    if (ok && vi->type == VT_INTEGER) ok = (x == floor(x));
+    if (ok) ok = vi->min_exclusive ? x > vi->min : x >= vi->min;
+    if (ok) ok = vi->max_exclusive ? x < vi->max : x <= vi->max;
+    if (!ok) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: %s = %g is out of range: allowed %s%g, %g%s [%s]", fn, vi->name,
+                x, vi->min_exclusive ? "(" : "[", vi->min, vi->max, vi->max_exclusive ? ")" : "]", vi->unit);
+    }
+    return ok;
+}
+
+FmuStatus fmu_set(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, const double val[]) {
+    if (!fmu_allowed(in, fn, ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_STEP_MODE))) return FMU_ERROR;
+    if (n > 0 && (vr == NULL || val == NULL)) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: valueReferences or values is NULL with n = %zu", fn, n);
+        return FMU_ERROR;
+    }
+    /* validate everything first so that a rejected call changes nothing */
+    for (size_t i = 0; i < n; ++i) {
+        int ix = lookup(in, fn, vr[i], type);
+        if (ix < 0 || !settable(in, fn, ix) || !in_range(in, fn, ix, val[i])) return FMU_ERROR;
+    }
+    for (size_t i = 0; i < n; ++i) {
+        in->v[vr[i] - 1] = val[i];
+    }
+    if (n > 0) in->dirty = 1;
+    return FMU_OK;
+}
+
+FmuStatus fmu_set_input_rate(Instance *in, unsigned vr, int order, double value) {
+    const char *fn = "setRealInputDerivatives";
+    int ix = lookup(in, fn, vr, VT_REAL);
+    if (ix < 0) return FMU_ERROR;
+    int rate_ix = -1;
+    for (int i = 0; i < N_VARS; ++i)
+        if (VAR_TABLE[i].rate_of == ix) rate_ix = i;
+    if (rate_ix < 0 || order != 1) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                "%s: input %s accepts no derivative of order %d (only order 1 on inputs with a rate input)", fn,
+                VAR_TABLE[ix].name, order);
+        return FMU_ERROR;
+    }
+    unsigned rvr = VAR_TABLE[rate_ix].vr;
+    return fmu_set(in, fn, VT_REAL, &rvr, 1, &value);
+}
+
+/* --- FMU state --- */
+
+static void snapshot_take(const Instance *in, FmuSnapshot *s) {
+    memset(s, 0, sizeof *s);
+    s->magic = SNAPSHOT_MAGIC;
+    s->size = (uint32_t)sizeof *s;
+    s->token_hash = token_hash(INSTANTIATION_TOKEN);
+    s->state = in->state;
+    s->time = in->time;
+    s->t_base = in->t_base;
+    s->h_last = in->h_last;
+    s->n_steps = in->n_steps;
+    s->dirty = in->dirty;
+    memcpy(s->v, in->v, sizeof s->v);
+    s->s = in->s;
+}
+
+static int snapshot_valid(Instance *in, const FmuSnapshot *s, const char *fn) {
+    if (s->magic != SNAPSHOT_MAGIC || s->size != sizeof *s || s->token_hash != token_hash(INSTANTIATION_TOKEN)) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: the FMU state was not made by this FMU (%s)", fn,
+                MODEL_IDENTIFIER);
+        return 0;
+    }
+    if (s->state > LS_TERMINATED) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: the FMU state holds an invalid life-cycle state", fn);
+        return 0;
+    }
+    return 1;
+}
+
+FmuStatus fmu_get_state(Instance *in, void **state) {
+    if (!fmu_allowed(in, "getFMUState", ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_STEP_MODE) |
+                                            ST(LS_TERMINATED)))
+        return FMU_ERROR;
+    if (state == NULL) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "getFMUState: FMUState pointer is NULL");
+        return FMU_ERROR;
+    }
+    FmuSnapshot *s = (FmuSnapshot *)*state;
+    if (s == NULL) {
+        s = (FmuSnapshot *)(in->alloc ? in->alloc(in->mem_env, sizeof *s) : calloc(1, sizeof *s));
+        if (s == NULL) {
+            fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "getFMUState: out of memory");
+            return FMU_ERROR;
+        }
+    } else if (!snapshot_valid(in, s, "getFMUState")) {
+        return FMU_ERROR;
+    }
+    snapshot_take(in, s);
+    *state = s;
+    return FMU_OK;
+}
+
+FmuStatus fmu_set_state(Instance *in, const void *state) {
+    if (!fmu_allowed(in, "setFMUState", ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_STEP_MODE) |
+                                            ST(LS_TERMINATED) | ST(LS_ERROR)))
+        return FMU_ERROR;
+    if (state == NULL) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "setFMUState: FMUState is NULL");
+        return FMU_ERROR;
+    }
+    const FmuSnapshot *s = (const FmuSnapshot *)state;
+    if (!snapshot_valid(in, s, "setFMUState")) return FMU_ERROR;
+    in->state = s->state;
+    in->time = s->time;
+    in->t_base = s->t_base;
+    in->h_last = s->h_last;
+    in->n_steps = s->n_steps;
+    in->dirty = s->dirty;
+    memcpy(in->v, s->v, sizeof in->v);
+    in->s = s->s;
+    model_rebind(in);
+    return FMU_OK;
+}
+
+FmuStatus fmu_free_state(Instance *in, void **state) {
+    if (state == NULL || *state == NULL) return FMU_OK;
+    if (in->dealloc)
+        in->dealloc(in->mem_env, *state);
+    else
+        free(*state);
+    *state = NULL;
+    return FMU_OK;
+}
+
+size_t fmu_serialized_size(void) { return sizeof(FmuSnapshot); }
+
+FmuStatus fmu_serialize(Instance *in, const void *state, unsigned char *buf, size_t size) {
+    if (state == NULL || buf == NULL || size < sizeof(FmuSnapshot)) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                "serializeFMUState: NULL state or buffer, or buffer of %zu bytes is smaller than %zu", size,
+                sizeof(FmuSnapshot));
+        return FMU_ERROR;
+    }
+    if (!snapshot_valid(in, (const FmuSnapshot *)state, "serializeFMUState")) return FMU_ERROR;
+    memcpy(buf, state, sizeof(FmuSnapshot));
+    return FMU_OK;
+}
+
+FmuStatus fmu_deserialize(Instance *in, const unsigned char *buf, size_t size, void **state) {
+    if (buf == NULL || state == NULL || size != sizeof(FmuSnapshot)) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                "deserializeFMUState: NULL buffer or state pointer, or size %zu differs from %zu", size,
+                sizeof(FmuSnapshot));
+        return FMU_ERROR;
+    }
+    FmuSnapshot tmp;
+    memcpy(&tmp, buf, sizeof tmp);
+    if (!snapshot_valid(in, &tmp, "deserializeFMUState")) return FMU_ERROR;
+    FmuSnapshot *s = (FmuSnapshot *)*state;
+    if (s == NULL) {
+        s = (FmuSnapshot *)(in->alloc ? in->alloc(in->mem_env, sizeof *s) : calloc(1, sizeof *s));
+        if (s == NULL) {
+            fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "deserializeFMUState: out of memory");
+            return FMU_ERROR;
+        }
+    }
+    memcpy(s, &tmp, sizeof tmp);
+    *state = s;
+    return FMU_OK;
+}
+
+FmuStatus fmu_unsupported(Instance *in, const char *fn) {
+    fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s is not supported: %s is a co-simulation FMU without %s", fn,
+            MODEL_IDENTIFIER, "this capability");
+    return FMU_ERROR;
+}

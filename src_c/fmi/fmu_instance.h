@@ -1,0 +1,100 @@
+/* The one instance model under both FMI adapters: life cycle, logging, variable store, FMU state.
+ *
+ * Every FMU is compiled from the same files: the generated model_vars.h (variable table), the model's
+ * model_state.h (its internal state struct) and model.c (the glue to a C core, see fmu_model.h), this
+ * instance model, and ONE adapter (fmi2_adapter.c or fmi3_adapter.c). No model code knows the FMI version.
+ */
+#ifndef FMU_INSTANCE_H
+#define FMU_INSTANCE_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "fmu_types.h"
+#include "model_vars.h"
+#include "model_state.h"
+
+/* Life-cycle states common to FMI 2.0 and 3.0 co-simulation. */
+typedef enum {
+    LS_INSTANTIATED = 0,
+    LS_INITIALIZATION_MODE,
+    LS_STEP_MODE,
+    LS_TERMINATED,
+    LS_ERROR,
+    LS_FATAL
+} LifeState;
+
+typedef enum { LOG_EVENTS = 0, LOG_STATUS_WARNING, LOG_STATUS_ERROR, LOG_CALLS, N_LOG_CATEGORIES } LogCategory;
+
+/* Logger installed by the adapter: message is already formatted. */
+typedef void (*FmuLogFn)(void *env, const char *instance_name, FmuStatus status, const char *category,
+                         const char *message);
+typedef void *(*FmuAllocFn)(void *env, size_t n);
+typedef void (*FmuFreeFn)(void *env, void *p);
+
+typedef struct Instance {
+    char *name;                       /* instance name (owned) */
+    FmuLogFn log;                     /* may be NULL */
+    void *log_env;
+    FmuAllocFn alloc;                 /* memory for FMU states (adapter-provided) */
+    FmuFreeFn dealloc;
+    void *mem_env;
+    int logging_on;
+    int category_on[N_LOG_CATEGORIES];
+    LifeState state;
+    double t_start, t_stop;           /* [s] */
+    int has_stop;
+    double time;                      /* current communication point [s] */
+    double t_base;                    /* time = t_base + n_steps * h_last, kept exact (no drift) */
+    uint64_t n_steps;
+    double h_last;                    /* [s] */
+    int dirty;                        /* inputs changed since outputs were last evaluated */
+    double v[N_VARS];                 /* every variable, indexed by IX_<name> */
+    ModelState s;                     /* the model's internal state */
+} Instance;
+
+/* A saved FMU state (FMI getFMUState / serialize): plain data, relocatable. */
+typedef struct {
+    uint32_t magic;
+    uint32_t size;
+    uint64_t token_hash;
+    LifeState state;
+    double time, t_base, h_last;
+    uint64_t n_steps;
+    int dirty;
+    double v[N_VARS];
+    ModelState s;
+} FmuSnapshot;
+
+/* --- services for the adapters --- */
+Instance *fmu_instantiate(const char *name, const char *token, FmuLogFn log, void *log_env, FmuAllocFn alloc,
+                          FmuFreeFn dealloc, void *mem_env, int logging_on);
+void fmu_free(Instance *in);
+void fmu_log(const Instance *in, FmuStatus status, LogCategory cat, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+FmuStatus fmu_set_debug_logging(Instance *in, int on, size_t n, const char *const categories[]);
+/* Check that `fn` may be called in the current state; the mask has bit (1 << LifeState) set for allowed states. */
+int fmu_allowed(Instance *in, const char *fn, unsigned mask);
+FmuStatus fmu_setup(Instance *in, double t_start, int has_stop, double t_stop);
+FmuStatus fmu_enter_init(Instance *in);
+FmuStatus fmu_exit_init(Instance *in);
+FmuStatus fmu_do_step(Instance *in, double t, double h);
+FmuStatus fmu_terminate(Instance *in);
+FmuStatus fmu_reset(Instance *in);
+FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, double out[]);
+FmuStatus fmu_set(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, const double val[]);
+FmuStatus fmu_set_input_rate(Instance *in, unsigned vr, int order, double value);
+FmuStatus fmu_get_state(Instance *in, void **state);
+FmuStatus fmu_set_state(Instance *in, const void *state);
+FmuStatus fmu_free_state(Instance *in, void **state);
+size_t fmu_serialized_size(void);
+FmuStatus fmu_serialize(Instance *in, const void *state, unsigned char *buf, size_t size);
+FmuStatus fmu_deserialize(Instance *in, const unsigned char *buf, size_t size, void **state);
+FmuStatus fmu_unsupported(Instance *in, const char *fn);
+
+#define ST(x) (1u << (x))
+#define ST_ANY (ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_STEP_MODE) | ST(LS_TERMINATED) | ST(LS_ERROR))
+
+#endif

@@ -1,0 +1,19 @@
+/* What every model's glue (fmus/<Name>/model.c) implements. The glue reads parameters and inputs from
+ * in->v[IX_...], keeps its state in in->s, writes outputs to in->v[IX_...], and reports problems with
+ * fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, ...) naming the variable, its value and the allowed range.
+ * Per-variable range checks (min/max/finite, from model.toml) are done before these are called. */
+#ifndef FMU_MODEL_H
+#define FMU_MODEL_H
+
+#include "fmu_instance.h"
+
+/* End of initialization: cross-parameter checks, initial state, outputs at the start time. */
+FmuStatus model_exit_init(Instance *in);
+/* Advance from communication point t by h > 0 with the inputs now in in->v; update outputs. */
+FmuStatus model_do_step(Instance *in, double t, double h);
+/* Inputs changed at the current communication point: update direct-feedthrough outputs (may do nothing). */
+FmuStatus model_eval_outputs(Instance *in);
+/* After an FMU state was restored into `in`: refresh pointers inside in->s (e.g. callback contexts). */
+void model_rebind(Instance *in);
+
+#endif

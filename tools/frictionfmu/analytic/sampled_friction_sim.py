@@ -1,0 +1,508 @@
+"""Exact event-driven reference simulator of Budai & Kovács (2017) Eq. 1 under the sampled P law.
+
+The plant, in SI units::
+
+    m x''(t) + b x'(t) + fc sgn(x'(t)) = u_j = -kp x(t_j),   t in [t_j, t_j + tau),   t_j = j tau,
+
+is piecewise linear: while sliding in direction ``s = sgn(x')`` the net force ``F = u_j - fc s`` is
+constant and, with ``beta = b/m`` and ``h = beta (t - t0)``, the closed form is::
+
+    v(t) = v0 e^{-h} + (F/m) (1 - e^{-h}) / beta,
+    x(t) = x0 + v0 (1 - e^{-h}) / beta + (F/m) (h - 1 + e^{-h}) / beta^2,
+
+which reaches ``v = 0`` (if the terminal velocity ``F/b`` opposes ``v0``) after
+``h* = log1p(-v0 b / F)``, in closed form, so no root finder is needed and event times are exact to
+round-off. The stick/slip logic is one state machine with the modes of :class:`Mode`:
+
+* sliding (forward/backward): Coulomb force ``-fc s``; on ``v = 0`` re-evaluate;
+* at ``v = 0`` (inside a sample or at a sampling instant): stuck if ``|u_j| <= fc`` (the friction force
+  at rest takes any value in ``[-fc, fc]``), otherwise slide in direction ``sgn(u_j)``;
+* stuck: the state does not change inside the sample; at every sampling instant the new
+  ``u = -kp x`` is compared with ``fc`` (breakaway only if ``|u| > fc``). Stuck at a sampling instant with
+  ``|u| <= fc`` (i.e. ``|x| <= fc/kp``) means stuck forever.
+
+The effective-viscous model of Sec. 3.2 (``b -> b_v + b_C``, ``fc = 0``) is the same loop with
+``fc = 0``; :func:`simulate_effective_viscous` wraps it.
+
+No FMU knowledge, no plotting.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum, StrEnum
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+__all__ = [
+    "Envelope",
+    "EventKind",
+    "Mode",
+    "SampledRun",
+    "StabilityVerdict",
+    "Verdict",
+    "classify_run",
+    "envelope",
+    "simulate_effective_viscous",
+    "simulate_sampled_p_control",
+    "slide_propagate",
+    "time_to_rest",
+]
+
+#: A velocity zero predicted within this fraction of tau after the sample end is put at the sample end.
+_SNAP = 1e-12
+
+
+class Mode(IntEnum):
+    """Friction modes of the state machine (values are ``sgn(v)``)."""
+
+    SLIDING_BACKWARD = -1
+    STUCK = 0
+    SLIDING_FORWARD = 1
+
+
+class EventKind(StrEnum):
+    """Events located by the simulator."""
+
+    REVERSAL = "reversal"  #: v = 0 and the mass moves on in the opposite direction (|u| > fc)
+    STICK = "stick"  #: v = 0 and |u| <= fc: the mass stays at rest
+    BREAKAWAY = "breakaway"  #: at rest at a sampling instant with |u| > fc: starts sliding
+    STOP_AND_GO = "stop_and_go"  #: v = 0 exactly at a sampling instant, continues in the same direction
+
+
+@dataclass(frozen=True)
+class SampledRun:
+    """Result of :func:`simulate_sampled_p_control`.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n+1,)
+        Sampling instants ``t_j = j tau``, s.
+    x : ndarray, shape (n+1,)
+        Position at the sampling instants, rad.
+    v : ndarray, shape (n+1,)
+        Velocity at the sampling instants, rad/s.
+    u : ndarray, shape (n+1,)
+        Control ``-kp x_j`` held on ``[t_j, t_j + tau)``, N m.
+    mode : ndarray of int, shape (n+1,)
+        :class:`Mode` at each sampling instant (after the decision made there).
+    events_in_sample : ndarray of int, shape (n,)
+        Number of events located in ``(t_j, t_{j+1})`` plus at ``t_j`` itself; ``0`` means the sample is
+        a single closed-form slide (or stuck) and Eq. 3 holds over it.
+    event_t, event_x : ndarray, shape (k,)
+        Times (s) and positions (rad) of the events.
+    event_kind : tuple of EventKind, length k
+    stuck_forever_at : int or None
+        Index ``j`` of the first sampling instant where the mass is at rest with ``|kp x_j| <= fc``.
+    m, b, fc, kp, tau : float
+        Parameters of the run (SI).
+    """
+
+    t: FloatArray
+    x: FloatArray
+    v: FloatArray
+    u: FloatArray
+    mode: NDArray[np.int_]
+    events_in_sample: NDArray[np.int_]
+    event_t: FloatArray
+    event_x: FloatArray
+    event_kind: tuple[EventKind, ...]
+    stuck_forever_at: int | None
+    m: float
+    b: float
+    fc: float
+    kp: float
+    tau: float
+
+    @property
+    def sticking_zone(self) -> float:
+        """Half-width ``Delta = fc/kp`` of the sticking zone, rad."""
+        return self.fc / self.kp
+
+
+def _decay_integrals(h: float) -> tuple[float, float]:
+    """Scalar ``(1 - e^{-h}, h - 1 + e^{-h})`` without cancellation (series for ``|h| < 0.5``)."""
+    e1 = -math.expm1(-h)
+    if abs(h) >= 0.5:
+        return e1, h - e1
+    term = h * h / 2.0  # sum_{k>=2} (-h)^k / k!
+    e2 = term
+    k = 2
+    while abs(term) > 1e-17 * abs(e2):
+        k += 1
+        term *= -h / k
+        e2 += term
+    return e1, e2
+
+
+def slide_propagate(x0: float, v0: float, force: float, m: float, b: float, dt: float) -> tuple[float, float]:
+    """Closed-form motion of ``m x'' + b x' = force`` (constant) over ``dt`` seconds.
+
+    ``x = x0 + v0 (1 - e^{-h})/beta + (F/m)(h - 1 + e^{-h})/beta^2``,
+    ``v = v0 e^{-h} + (F/m)(1 - e^{-h})/beta`` with ``beta = b/m``, ``h = beta dt``.
+
+    Parameters
+    ----------
+    x0, v0 : float
+        Initial position (rad) and velocity (rad/s).
+    force : float
+        Constant net force ``u - fc s`` during the slide, N m.
+    m, b : float
+        Mass (kg m^2) and viscous damping (N m s), ``b > 0``.
+    dt : float
+        Duration, s.
+
+    Returns
+    -------
+    x, v : float
+        State after ``dt``.
+    """
+    beta = b / m
+    e1, e2 = _decay_integrals(beta * dt)
+    acc = force / m
+    return x0 + v0 * e1 / beta + acc * e2 / beta**2, v0 * (1.0 - e1) + acc * e1 / beta
+
+
+def time_to_rest(v0: float, force: float, m: float, b: float) -> float:
+    """Time (s) until ``v = 0`` under ``m v' + b v = force``; ``inf`` if the velocity never vanishes.
+
+    ``v(t) = F/b + (v0 - F/b) e^{-beta t}`` vanishes iff ``F`` opposes ``v0``, at
+    ``t* = log1p(-v0 b / F) / beta``.
+    """
+    if v0 == 0.0:
+        return 0.0
+    if force == 0.0 or math.copysign(1.0, force) == math.copysign(1.0, v0):
+        return math.inf
+    return math.log1p(-v0 * b / force) * (m / b)
+
+
+def simulate_sampled_p_control(
+    m: float,
+    b: float,
+    fc: float,
+    kp: float,
+    tau: float,
+    x0: float,
+    v0: float,
+    n_samples: int,
+    x_limit: float = math.inf,
+) -> SampledRun:
+    """Exact simulation of Eq. 1 with the ZOH P law ``u = -kp x(t_j)``.
+
+    Parameters
+    ----------
+    m : float
+        Mass (inertia), kg m^2.
+    b : float
+        Viscous damping, N m s, ``> 0``.
+    fc : float
+        Coulomb friction, N m, ``>= 0`` (0: purely viscous plant).
+    kp : float
+        Proportional gain, N m/rad, ``> 0``.
+    tau : float
+        Sampling time, s.
+    x0, v0 : float
+        Initial state (rad, rad/s).
+    n_samples : int
+        Number of sampling periods to simulate.
+    x_limit : float, optional
+        Stop early (truncating the arrays) once ``|x_j|`` exceeds this value (divergence).
+
+    Returns
+    -------
+    SampledRun
+        States at every sampling instant and all located events.
+    """
+    if not (m > 0 and b > 0 and kp > 0 and tau > 0 and fc >= 0):
+        raise ValueError(f"need m, b, kp, tau > 0 and fc >= 0, got m={m}, b={b}, kp={kp}, tau={tau}, fc={fc}")
+    n = int(n_samples)
+    xs = np.empty(n + 1)
+    vs = np.empty(n + 1)
+    modes = np.zeros(n + 1, dtype=int)
+    n_ev = np.zeros(n, dtype=int)
+    ev_t: list[float] = []
+    ev_x: list[float] = []
+    ev_k: list[EventKind] = []
+    x, v = float(x0), float(v0)
+    prev_dir = int(np.sign(v))  # direction of the last slide (0 if never slid)
+    stuck_forever: int | None = None
+    last = n
+
+    for j in range(n + 1):
+        tj = j * tau
+        u = -kp * x
+        xs[j], vs[j] = x, v
+        # --- decision at the sampling instant -------------------------------------------------------
+        events_here = 0
+        if v == 0.0:
+            if abs(u) <= fc:
+                modes[j] = Mode.STUCK
+                if prev_dir != 0:  # arrived at rest exactly at t_j
+                    ev_t.append(tj)
+                    ev_x.append(x)
+                    ev_k.append(EventKind.STICK)
+                    events_here += 1
+                stuck_forever = j
+                prev_dir = 0
+                last = j
+                if j < n:
+                    n_ev[j] = events_here
+                break
+            s = 1 if u > 0 else -1
+            if prev_dir == 0:
+                kind = EventKind.BREAKAWAY
+            elif s != prev_dir:
+                kind = EventKind.REVERSAL
+            else:
+                kind = EventKind.STOP_AND_GO
+            ev_t.append(tj)
+            ev_x.append(x)
+            ev_k.append(kind)
+            events_here += 1
+        else:
+            s = 1 if v > 0 else -1
+        modes[j] = s
+        if j == n:
+            break
+        if abs(x) > x_limit:
+            last = j
+            break
+        # --- propagate over [t_j, t_j + tau) ---------------------------------------------------------
+        remaining = tau
+        t = tj
+        while True:
+            force = u - fc * s
+            t_rest = time_to_rest(v, force, m, b) if v != 0.0 else math.inf
+            if t_rest <= remaining * (1.0 + _SNAP):
+                if t_rest >= remaining * (1.0 - _SNAP):  # at the sample end: decided at t_{j+1}
+                    x, _ = slide_propagate(x, v, force, m, b, remaining)
+                    v = 0.0
+                    prev_dir = s
+                    break
+                x, _ = slide_propagate(x, v, force, m, b, t_rest)
+                v = 0.0
+                t += t_rest
+                remaining -= t_rest
+                events_here += 1
+                ev_t.append(t)
+                ev_x.append(x)
+                if abs(u) <= fc:  # sticks for the rest of the sample; x is held
+                    ev_k.append(EventKind.STICK)
+                    prev_dir = 0
+                    break
+                ev_k.append(EventKind.REVERSAL)  # |u| > fc: F = u - fc sgn(u) drives it the other way
+                s = 1 if u > 0 else -1
+                continue
+            x, v = slide_propagate(x, v, force, m, b, remaining)
+            prev_dir = s
+            break
+        n_ev[j] = events_here
+
+    if stuck_forever is not None:
+        xs[last:] = xs[last]
+        vs[last:] = 0.0
+        modes[last:] = Mode.STUCK
+        last = n
+    t_all = np.arange(last + 1) * tau
+    return SampledRun(
+        t=t_all,
+        x=xs[: last + 1].copy(),
+        v=vs[: last + 1].copy(),
+        u=-kp * xs[: last + 1],
+        mode=modes[: last + 1].copy(),
+        events_in_sample=n_ev[:last].copy(),
+        event_t=np.asarray(ev_t),
+        event_x=np.asarray(ev_x),
+        event_kind=tuple(ev_k),
+        stuck_forever_at=stuck_forever,
+        m=m,
+        b=b,
+        fc=fc,
+        kp=kp,
+        tau=tau,
+    )
+
+
+def simulate_effective_viscous(
+    m: float,
+    b_v: float,
+    b_c: float,
+    kp: float,
+    tau: float,
+    x0: float,
+    v0: float,
+    n_samples: int,
+    x_limit: float = math.inf,
+) -> SampledRun:
+    """The same sampled loop with the describing-function model: damping ``b_v + b_C``, no Coulomb term.
+
+    Parameters are those of :func:`simulate_sampled_p_control` with ``b = b_v + b_c`` (N m s) and
+    ``fc = 0``. Table 1 (right): ``b_v = 0.1 mNm s``, ``b_c = 0.41187 mNm s``, ``x0 = 0``,
+    ``v0 = 32.4593 rad/s``.
+    """
+    return simulate_sampled_p_control(m, b_v + b_c, 0.0, kp, tau, x0, v0, n_samples, x_limit)
+
+
+# --------------------------------------------------------------------------------------------------
+# Envelope analysis and classification
+# --------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """Successive extrema of ``x(t)`` (located exactly at the events ``v = 0``).
+
+    Attributes
+    ----------
+    t : ndarray, shape (k,)
+        Times of the extrema, s (includes the start if it is at rest).
+    peaks : ndarray, shape (k,)
+        Signed positions at the extrema, rad.
+    amplitudes : ndarray, shape (k,)
+        ``|peaks|``, rad.
+    differences : ndarray, shape (k-1,)
+        ``amplitudes[i] - amplitudes[i+1]`` (positive when decaying); nearly constant for a Coulomb-damped
+        oscillator whose sampling effect is neutral (linear envelope), growing in ``i`` when Coulomb
+        friction defeats a sampling-induced negative damping (concave envelope).
+    ratios : ndarray, shape (k-1,)
+        ``amplitudes[i+1] / amplitudes[i]``; nearly constant for a linear (viscous) oscillator.
+    ends_stuck : bool
+        The last extremum is a stick event (its half-cycle was cut short by friction).
+    """
+
+    t: FloatArray
+    peaks: FloatArray
+    amplitudes: FloatArray
+    differences: FloatArray
+    ratios: FloatArray
+    ends_stuck: bool = False
+
+    def shape(self, rel_tol: float = 0.05) -> str:
+        """Qualitative envelope shape: ``exponential``, ``linear``, ``concave``, ``convex`` or ``n/a``.
+
+        Only full swings are used (a final stick event ends a partial half-cycle and is dropped).
+        ``'exponential'`` if the ratios vary by less than ``rel_tol`` (relative spread), else
+        ``'linear'`` if the differences do, else ``'concave'`` if the differences grow along the sequence
+        (decay accelerates) and ``'convex'`` if they shrink.
+        """
+        r, d = self.ratios, self.differences
+        if self.ends_stuck:
+            r, d = r[:-1], d[:-1]
+        if r.size < 3:
+            return "n/a"
+        if np.ptp(r) <= rel_tol * abs(np.mean(r)):
+            return "exponential"
+        if np.ptp(d) <= rel_tol * abs(np.mean(d)):
+            return "linear"
+        slope = np.polyfit(np.arange(d.size), d, 1)[0]
+        return "concave" if slope * np.sign(np.mean(d)) > 0 else "convex"
+
+
+def envelope(run: SampledRun) -> Envelope:
+    """Peak sequence of a run: the positions at the velocity zeros (reversal and stick events).
+
+    A start at rest counts as the first extremum; stop-and-go events are not extrema and are skipped.
+
+    Parameters
+    ----------
+    run : SampledRun
+
+    Returns
+    -------
+    Envelope
+    """
+    sel = [
+        i
+        for i, k in enumerate(run.event_kind)
+        if k in (EventKind.REVERSAL, EventKind.STICK) or (k is EventKind.BREAKAWAY and i == 0)
+    ]
+    t = run.event_t[sel] if sel else np.empty(0)
+    peaks = run.event_x[sel] if sel else np.empty(0)
+    amp = np.abs(peaks)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratios = amp[1:] / amp[:-1]
+    ends_stuck = bool(sel) and run.event_kind[sel[-1]] is EventKind.STICK
+    return Envelope(
+        t=t, peaks=peaks, amplitudes=amp, differences=amp[:-1] - amp[1:], ratios=ratios, ends_stuck=ends_stuck
+    )
+
+
+class Verdict(StrEnum):
+    """Outcome of :func:`classify_run`."""
+
+    STABLE = "stable"
+    UNSTABLE = "unstable"
+    UNDECIDED = "undecided"
+
+
+@dataclass(frozen=True)
+class StabilityVerdict:
+    """Classification of a run with the reason for it.
+
+    Attributes
+    ----------
+    verdict : Verdict
+    reason : str
+    envelope : Envelope
+    """
+
+    verdict: Verdict
+    reason: str
+    envelope: Envelope = field(repr=False)
+
+
+def classify_run(run: SampledRun, growth_factor: float = 2.0, decay_factor: float = 0.5) -> StabilityVerdict:
+    """Classify a run as stable or unstable over its horizon.
+
+    Rules, in order:
+
+    1. stuck forever (at rest at a sampling instant with ``|x| <= fc/kp``): **stable**;
+    2. fewer than 3 extrema: **undecided**;
+    3. amplitude of the last extremum above ``growth_factor`` times the first, or the run stopped at
+       ``x_limit``: **unstable**; below ``decay_factor`` times the first: **stable**;
+    4. otherwise the trend of the last few half-cycle ratios decides: all above 1 -> unstable, all
+       below 1 -> stable, else undecided.
+
+    Parameters
+    ----------
+    run : SampledRun
+    growth_factor, decay_factor : float, optional
+        Thresholds of rule 3 on ``amplitudes[-1] / amplitudes[0]``.
+
+    Returns
+    -------
+    StabilityVerdict
+    """
+    env = envelope(run)
+    if run.stuck_forever_at is not None:
+        t_stick = run.stuck_forever_at * run.tau
+        return StabilityVerdict(
+            Verdict.STABLE,
+            f"stuck forever at x = {run.x[-1]:.6g} rad (|x| <= fc/kp = {run.sticking_zone:.6g} rad) "
+            f"from t = {t_stick:.6g} s after {env.amplitudes.size} extrema",
+            env,
+        )
+    if env.amplitudes.size < 3:
+        return StabilityVerdict(Verdict.UNDECIDED, "fewer than 3 extrema over the horizon", env)
+    growth = env.amplitudes[-1] / env.amplitudes[0]
+    horizon = run.t[-1]
+    if growth > growth_factor or (run.x.size and not np.all(np.isfinite(run.x))):
+        return StabilityVerdict(Verdict.UNSTABLE, f"amplitude grew by {growth:.4g} over {horizon:.4g} s", env)
+    if growth < decay_factor:
+        return StabilityVerdict(
+            Verdict.STABLE, f"amplitude decayed by {growth:.4g} over {horizon:.4g} s", env
+        )
+    tail = env.ratios[-6:]
+    if np.all(tail > 1.0):
+        return StabilityVerdict(
+            Verdict.UNSTABLE, f"amplitude growing (last ratios {tail.min():.6f}..{tail.max():.6f})", env
+        )
+    if np.all(tail < 1.0):
+        return StabilityVerdict(
+            Verdict.STABLE, f"amplitude decaying (last ratios {tail.min():.6f}..{tail.max():.6f})", env
+        )
+    return StabilityVerdict(Verdict.UNDECIDED, f"amplitude ratio {growth:.4g}, no clear trend", env)

@@ -81,6 +81,7 @@ __all__ = [
     "friction_vector",
     "frictionless_gain_limit",
     "frictionless_stability_boundary",
+    "is_stable_describing_function",
     "is_stable_frictionless",
     "is_stable_with_friction",
     "neimark_sacker_flip_crossover",
@@ -490,7 +491,7 @@ def neimark_sacker_gain(theta: ArrayLike) -> FloatArray:
 
         e^{-theta} + p (1 - (1 + theta) e^{-theta}) < 1  <=>  p < (e^theta - 1) / (e^theta - 1 - theta).
 
-    For small ``theta`` this is ``2/theta + 2/3 + O(theta)``, i.e. ``kp tau ~ 2 b``.
+    For small ``theta`` this is ``2/theta + 1/3 + O(theta)``, i.e. ``kp tau ~ 2 b``.
 
     Parameters
     ----------
@@ -870,7 +871,7 @@ def coulomb_effective_damping(fc: ArrayLike, V: ArrayLike) -> FloatArray:
 def frictionless_gain_limit(tau: ArrayLike, m: float, b: float) -> FloatArray:
     """Largest stable ``kp`` (N m/rad) without friction at sampling time ``tau`` (s), Sec. 3.1.
 
-    ``kp = (b^2/m) min(p_NS, p_flip)(theta = b tau/m)``; ``~ 2 b/tau + 2 b^2/(3 m)`` for small ``tau``.
+    ``kp = (b^2/m) min(p_NS, p_flip)(theta = b tau/m)``; ``~ 2 b/tau + b^2/(3 m)`` for small ``tau``.
     """
     theta = dimensionless_time(tau, b, m)
     return proportional_gain(np.minimum(neimark_sacker_gain(theta), flip_gain(theta)), b, m)
@@ -879,6 +880,29 @@ def frictionless_gain_limit(tau: ArrayLike, m: float, b: float) -> FloatArray:
 def describing_function_gain_limit(tau: ArrayLike, m: float, b_v: float, b_c: float) -> FloatArray:
     """DF stability limit (Sec. 3.2): the frictionless limit with ``b = b_v + b_C``, kp in N m/rad."""
     return frictionless_gain_limit(tau, m, b_v + b_c)
+
+
+def is_stable_describing_function(
+    tau: ArrayLike, kp: ArrayLike, m: float, b_v: float, b_c: float
+) -> NDArray[np.bool_]:
+    """DF stability prediction (Sec. 3.2): the frictionless test of Eq. 4 with ``b = b_v + b_C``.
+
+    Parameters
+    ----------
+    tau : array_like
+        Sampling time, s.
+    kp : array_like
+        Proportional gain, N m/rad.
+    m, b_v, b_c : float
+        Mass (kg m^2), inherent and effective (Eq. 10) viscous damping (N m s). ``b_c`` is held fixed, as
+        in Table 1, although the describing function depends on the velocity amplitude.
+
+    Returns
+    -------
+    ndarray of bool
+    """
+    b = b_v + b_c
+    return is_stable_frictionless(dimensionless_gain(kp, b, m), dimensionless_time(tau, b, m))
 
 
 def friction_gain_limit(tau: ArrayLike, m: float, b: float, fc: float, x0: float) -> FloatArray:

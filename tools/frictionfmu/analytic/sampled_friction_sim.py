@@ -387,7 +387,9 @@ class Envelope:
         Only full swings are used (a final stick event ends a partial half-cycle and is dropped).
         ``'exponential'`` if the ratios vary by less than ``rel_tol`` (relative spread), else
         ``'linear'`` if the differences do, else ``'concave'`` if the differences grow along the sequence
-        (decay accelerates) and ``'convex'`` if they shrink.
+        (the amplitude sequence has negative second differences: a decay that accelerates, the
+        signature of Coulomb friction defeating sampling-induced negative damping) and ``'convex'`` if
+        they shrink (e.g. an accelerating growth).
         """
         r, d = self.ratios, self.differences
         if self.ends_stuck:
@@ -398,8 +400,8 @@ class Envelope:
             return "exponential"
         if np.ptp(d) <= rel_tol * abs(np.mean(d)):
             return "linear"
-        slope = np.polyfit(np.arange(d.size), d, 1)[0]
-        return "concave" if slope * np.sign(np.mean(d)) > 0 else "convex"
+        slope = np.polyfit(np.arange(d.size), d, 1)[0]  # d_n = a_n - a_{n+1}: concave iff d_n grows
+        return "concave" if slope > 0 else "convex"
 
 
 def envelope(run: SampledRun) -> Envelope:

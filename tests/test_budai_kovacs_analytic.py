@@ -307,17 +307,32 @@ def test_fig4_boundaries() -> None:
 
 
 def test_eq24_matches_the_exact_simulation_boundary() -> None:
-    """Eq. 24 neglects the sampling harmonics; the exact simulation agrees with it to ~1e-5 in kp."""
+    """Eq. 24 neglects the sampling harmonics, yet the exact simulation's limit agrees with it to ~1e-5.
+
+    Between reversals the sampled system is exactly the linear map about the shifted centre
+    ``-/+ fc/kp``, so the half-cycle growth is that of Eq. 20 up to the phase of the reversal inside a
+    sample; the measured exact limit lies slightly above Eq. 24 (Eq. 24 is conservative by
+    3e-7, 1.6e-6, 1e-5 at tau = 1, 2, 4 ms).
+    """
+    print("\nEq. 24 vs exact-simulation stability limit (from rest at x0 = 0.4 rad):")
     for tau_ms in (1.0, 2.0, 4.0):
         tau = tau_ms * 1e-3
         kp_cr = float(bk.friction_gain_limit(tau, P.m, P.b, P.fc, P.x0))
-        verdicts = []
-        for factor in (1 - 1e-4, 1 + 1e-4):
-            run = sim.simulate_sampled_p_control(
-                P.m, P.b, P.fc, kp_cr * factor, tau, P.x0, 0.0, int(20 / tau), 4.0
-            )
-            verdicts.append(sim.classify_run(run).verdict)
-        assert verdicts == [sim.Verdict.STABLE, sim.Verdict.UNSTABLE], (tau_ms, verdicts)
+        lo, hi = kp_cr * (1 - 1e-4), kp_cr * (1 + 1e-4)
+        for kp, expected in ((lo, sim.Verdict.STABLE), (hi, sim.Verdict.UNSTABLE)):
+            run = sim.simulate_sampled_p_control(P.m, P.b, P.fc, kp, tau, P.x0, 0.0, int(30 / tau), 4.0)
+            assert sim.classify_run(run).verdict is expected, (tau_ms, kp)
+        for _ in range(14):
+            mid = 0.5 * (lo + hi)
+            run = sim.simulate_sampled_p_control(P.m, P.b, P.fc, mid, tau, P.x0, 0.0, int(30 / tau), 4.0)
+            verdict = sim.classify_run(run).verdict
+            assert verdict is not sim.Verdict.UNDECIDED
+            lo, hi = (mid, hi) if verdict is sim.Verdict.STABLE else (lo, mid)
+        rel = 0.5 * (lo + hi) / kp_cr - 1
+        print(
+            f"  tau = {tau_ms:g} ms: Eq. 24 kp = {kp_cr:.9f}, exact kp = {0.5 * (lo + hi):.9f} ({rel:+.2e})"
+        )
+        assert 0 < rel < 3e-5
 
 
 # --------------------------------------------------------------------------------------------------

@@ -1,0 +1,71 @@
+/* FloatingOscillator glue: binds the variable table to the exact stick/slip core (floating_oscillator.h). */
+#include <stdio.h>
+
+#include "fmu_model.h"
+
+static const char *mode_name(int m) { return m > 0 ? "sliding forward" : m < 0 ? "sliding backward" : "stuck"; }
+
+static void on_event(void *ctx, double t, int old_mode, int new_mode) {
+    fmu_log((Instance *)ctx, FMU_OK, LOG_EVENTS, "t = %.17g s: mass 1 %s -> %s", t, mode_name(old_mode),
+            mode_name(new_mode));
+}
+
+static void publish(Instance *in) {
+    const FloatingOscillatorState *st = &in->s.st;
+    const FloatingOscillatorParams *p = &in->s.p;
+    in->v[IX_x1] = st->x1;
+    in->v[IX_v1] = st->v1;
+    in->v[IX_x2] = st->x2;
+    in->v[IX_v2] = st->v2;
+    in->v[IX_a1] = st->a1;
+    in->v[IX_f] = st->f;
+    in->v[IX_theta] = st->theta;
+    in->v[IX_dtheta] = st->dtheta;
+    in->v[IX_q] = st->q;
+    in->v[IX_dq] = st->dq;
+    in->v[IX_spring_force] = p->k * (st->x2 - st->x1) + p->c * (st->v2 - st->v1);
+    in->v[IX_mode] = (double)st->mode;
+    in->v[IX_events] = (double)st->events;
+    in->v[IX_t_event] = st->events > 0 ? st->t_last_event : -1.0;
+}
+
+FmuStatus model_exit_init(Instance *in) {
+    FloatingOscillatorParams *p = &in->s.p;
+    p->m1 = in->v[IX_m1];
+    p->m2 = in->v[IX_m2];
+    p->k = in->v[IX_k];
+    p->c = in->v[IX_c];
+    p->fc = in->v[IX_fc];
+    p->fs = in->v[IX_fs];
+    char msg[256];
+    if (fosc_check_params(p, msg, sizeof msg) != 0) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "exitInitializationMode: %s", msg);
+        return FMU_ERROR;
+    }
+    fosc_init(&in->s.st, p, in->time, in->v[IX_x1_0], in->v[IX_v1_0], in->v[IX_x2_0], in->v[IX_v2_0], in->v[IX_u]);
+    model_rebind(in);
+    publish(in);
+    return FMU_OK;
+}
+
+FmuStatus model_do_step(Instance *in, double t, double h) {
+    if (fosc_step(&in->s.st, &in->s.p, t, h, in->v[IX_u], in->v[IX_du]) != 0) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                "doStep at t = %g s: the friction core failed (u = %g N, du = %g N/s: non-finite input or more "
+                "events in one step than the core allows)",
+                t, in->v[IX_u], in->v[IX_du]);
+        return FMU_ERROR;
+    }
+    publish(in);
+    return FMU_OK;
+}
+
+FmuStatus model_eval_outputs(Instance *in) {
+    (void)in; /* no direct feedthrough: outputs change only by doStep */
+    return FMU_OK;
+}
+
+void model_rebind(Instance *in) {
+    in->s.st.on_event = on_event;
+    in->s.st.event_ctx = in;
+}

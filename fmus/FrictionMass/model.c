@@ -1,0 +1,61 @@
+/* FrictionMass glue: binds the variable table to the exact stick/slip core (friction_mass.h). */
+#include <stdio.h>
+
+#include "fmu_model.h"
+
+static const char *mode_name(int m) { return m > 0 ? "sliding forward" : m < 0 ? "sliding backward" : "stuck"; }
+
+static void on_event(void *ctx, double t, int old_mode, int new_mode) {
+    fmu_log((Instance *)ctx, FMU_OK, LOG_EVENTS, "t = %.17g s: %s -> %s", t, mode_name(old_mode),
+            mode_name(new_mode));
+}
+
+static void publish(Instance *in) {
+    const FrictionMassState *st = &in->s.st;
+    in->v[IX_x] = st->x;
+    in->v[IX_v] = st->v;
+    in->v[IX_a] = st->a;
+    in->v[IX_f] = st->f;
+    in->v[IX_mode] = (double)st->mode;
+    in->v[IX_events] = (double)st->events;
+    in->v[IX_t_event] = st->events > 0 ? st->t_last_event : -1.0;
+}
+
+FmuStatus model_exit_init(Instance *in) {
+    FrictionMassParams *p = &in->s.p;
+    p->m = in->v[IX_m];
+    p->b = in->v[IX_b];
+    p->fc = in->v[IX_fc];
+    p->fs = in->v[IX_fs] < 0.0 ? in->v[IX_fc] : in->v[IX_fs];
+    char msg[256];
+    if (frmass_check_params(p, msg, sizeof msg) != 0) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "exitInitializationMode: %s", msg);
+        return FMU_ERROR;
+    }
+    frmass_init(&in->s.st, p, in->time, in->v[IX_x0], in->v[IX_v0], in->v[IX_u]);
+    model_rebind(in);
+    publish(in);
+    return FMU_OK;
+}
+
+FmuStatus model_do_step(Instance *in, double t, double h) {
+    if (frmass_step(&in->s.st, &in->s.p, t, h, in->v[IX_u], in->v[IX_du]) != 0) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                "doStep at t = %g s: the friction core failed (u = %g N, du = %g N/s: non-finite input or more "
+                "events in one step than the core allows)",
+                t, in->v[IX_u], in->v[IX_du]);
+        return FMU_ERROR;
+    }
+    publish(in);
+    return FMU_OK;
+}
+
+FmuStatus model_eval_outputs(Instance *in) {
+    (void)in; /* no direct feedthrough: outputs change only by doStep */
+    return FMU_OK;
+}
+
+void model_rebind(Instance *in) {
+    in->s.st.on_event = on_event;
+    in->s.st.event_ctx = in;
+}

@@ -1,0 +1,88 @@
+/* SampledPController glue: samples x at t_j = t0 + j tau and holds u (Budai & Kovacs 2017, Eq. 1). */
+#include <math.h>
+
+#include "fmu_model.h"
+
+static void read_params(Instance *in) {
+    SampledPParams *p = &in->s.p;
+    p->kp = in->v[IX_kp];
+    p->kd = in->v[IX_kd];
+    p->tau = in->v[IX_tau];
+    p->x_ref = in->v[IX_x_ref];
+    p->u_max = in->v[IX_u_max];
+    p->q = in->v[IX_q];
+    p->delay = (int)in->v[IX_delay];
+}
+
+static void publish(Instance *in) {
+    in->v[IX_u] = in->s.u_hold;
+    in->v[IX_x_sampled] = in->s.x_sampled;
+    in->v[IX_samples] = in->s.samples;
+}
+
+/* Take the sample due at the current communication point, if any. */
+static void maybe_sample(Instance *in) {
+    ModelState *s = &in->s;
+    double t = in->time;
+    double eps = 1e-9 * s->p.tau;
+    double t_next = s->t0 + s->j_next * s->p.tau;
+    if (t < t_next - eps) return;
+    if (t > t_next + eps && !s->warned) {
+        fmu_log(in, FMU_WARNING, LOG_STATUS_WARNING,
+                "sampling instant t_j = %.9g s falls between communication points; sampling at t = %.9g s instead "
+                "(choose a communication step that divides tau = %g s for exact sampling; warned once)",
+                t_next, t, s->p.tau);
+        s->warned = 1;
+    }
+    read_params(in); /* tunable gains take effect at the next sample */
+    double u = sampled_p_law(&s->p, in->v[IX_x], in->v[IX_v]);
+    if (s->p.delay == 1) {
+        s->u_hold = s->u_pending;
+        s->u_pending = u;
+    } else {
+        s->u_hold = u;
+    }
+    s->x_sampled = sampled_p_quantise(&s->p, in->v[IX_x]);
+    s->samples += 1.0;
+    s->j_next = floor((t - s->t0) / s->p.tau + 1e-9) + 1.0;
+    fmu_log(in, FMU_OK, LOG_EVENTS, "sample %.0f at t = %.17g s: x = %.17g, u = %.17g", s->samples - 1.0, t,
+            in->v[IX_x], s->u_hold);
+    publish(in);
+}
+
+FmuStatus model_exit_init(Instance *in) {
+    read_params(in);
+    char msg[256];
+    if (sampled_p_check(&in->s.p, msg, sizeof msg) != 0) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "exitInitializationMode: %s", msg);
+        return FMU_ERROR;
+    }
+    in->s.t0 = in->time;
+    in->s.j_next = 0.0;
+    in->s.u_hold = in->s.u_pending = 0.0;
+    in->s.samples = 0.0;
+    in->s.warned = 0;
+    maybe_sample(in);
+    publish(in);
+    return FMU_OK;
+}
+
+FmuStatus model_eval_outputs(Instance *in) {
+    maybe_sample(in);
+    return FMU_OK;
+}
+
+FmuStatus model_do_step(Instance *in, double t, double h) {
+    (void)t;
+    if (h > in->s.p.tau * (1.0 + 1e-9) && !in->s.warned) {
+        fmu_log(in, FMU_WARNING, LOG_STATUS_WARNING,
+                "communication step %g s is longer than the sampling period tau = %g s: samples in between are "
+                "skipped (warned once)",
+                h, in->s.p.tau);
+        in->s.warned = 1;
+    }
+    maybe_sample(in); /* the sample due now, if no get has taken it yet */
+    return FMU_OK;
+}
+
+void model_rebind(Instance *in) { (void)in; }

@@ -1,0 +1,15 @@
+/* SampledPController: the law's parameters and the sampling clock. */
+#ifndef MODEL_STATE_H
+#define MODEL_STATE_H
+#include "sampled_p.h"
+typedef struct {
+    SampledPParams p;
+    double t0;          /* [s] time of sample 0 */
+    double j_next;      /* index of the next sampling instant (an integer, kept as double for state copy) */
+    double u_hold;      /* output being held [N] */
+    double u_pending;   /* value computed at the last sample, applied at the next one when delay = 1 [N] */
+    double x_sampled;   /* [m] */
+    double samples;
+    int warned;
+} ModelState;
+#endif

@@ -1,0 +1,28 @@
+"""Shared fixtures: the built FMUs (``make fmus`` builds them before the tests run)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+BUILD = ROOT / "build"
+MODELS = sorted(p.parent.name for p in (ROOT / "fmus").glob("*/model.toml"))
+VERSIONS = (2, 3)
+
+
+def fmu_file(name: str, version: int) -> Path:
+    p = BUILD / "fmus" / f"fmi{version}" / f"{name}.fmu"
+    if not p.exists():
+        pytest.fail(f"{p} is missing: run 'make fmus' (make test does it first)")
+    return p
+
+
+ALL_FMUS = [(n, v) for n in MODELS for v in VERSIONS]
+
+
+@pytest.fixture(params=ALL_FMUS, ids=[f"{n}-fmi{v}" for n, v in ALL_FMUS])
+def any_fmu(request: pytest.FixtureRequest) -> tuple[str, int, Path]:
+    name, version = request.param
+    return name, version, fmu_file(name, version)

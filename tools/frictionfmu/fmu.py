@@ -1,0 +1,220 @@
+"""One co-simulation FMU, FMI 2.0 or 3.0, behind one small interface (a thin layer over fmpy's slaves).
+
+Any CS FMU works, not only ours. Values travel by name; value references and types come from the
+modelDescription. Messages the FMU logs are kept, so a failed call raises :class:`FmuError` with the
+FMU's own explanation.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+from fmpy.fmi3 import FMU3Slave
+
+REPO = Path(__file__).resolve().parents[2]
+STATUS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
+
+
+class FmuError(RuntimeError):
+    """An FMI call failed; the message holds the call, the time and what the FMU logged."""
+
+
+def fmu_path(ref: str, fmi_version: int, root: Path = REPO) -> Path:
+    """Resolve an FMU reference: a path to a ``.fmu`` file, or the name of one of ours.
+
+    Our FMUs live at ``build/fmus/fmi2/<Name>.fmu`` and ``build/fmus/fmi3/<Name>.fmu``.
+    """
+    p = Path(ref)
+    if p.suffix == ".fmu":
+        return p if p.is_absolute() else (root / p)
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version = {fmi_version!r}: must be 2 or 3")
+    return root / "build" / "fmus" / f"fmi{fmi_version}" / f"{ref}.fmu"
+
+
+@dataclass(frozen=True)
+class VarRef:
+    name: str
+    vr: int
+    type: str  # "Real", "Integer", "Boolean"
+    causality: str
+    variability: str | None
+    unit: str | None
+
+
+_TYPE_MAP = {"Real": "Real", "Float64": "Real", "Integer": "Integer", "Int32": "Integer", "Boolean": "Boolean"}
+
+
+class Slave:
+    """An instantiated co-simulation FMU with name-based get/set.
+
+    Parameters
+    ----------
+    path : path of the ``.fmu`` archive (or of an unpacked FMU directory)
+    instance_name : name given to the instance (appears in its log messages)
+    unzipdir : an already unpacked copy to reuse (workers extract once), or None
+    logging_on : pass loggingOn = true to the FMU (debug categories)
+    """
+
+    def __init__(self, path: str | Path, instance_name: str = "fmu", unzipdir: str | None = None,
+                 logging_on: bool = False) -> None:
+        self.path = Path(path)
+        if not self.path.exists():
+            raise FileNotFoundError(f"FMU {self.path} does not exist (run 'make fmus' to build ours)")
+        self.md = read_model_description(str(self.path))
+        if self.md.coSimulation is None:
+            raise FmuError(f"{self.path}: not a co-simulation FMU")
+        self.fmi_version = int(self.md.fmiVersion[0])
+        self.name = instance_name
+        self.unzipdir = unzipdir or (str(self.path) if self.path.is_dir() else extract(str(self.path)))
+        self.vars: dict[str, VarRef] = {}
+        for v in self.md.modelVariables:
+            t = _TYPE_MAP.get(v.type)
+            if t is not None:
+                self.vars[v.name] = VarRef(v.name, v.valueReference, t, v.causality, v.variability,
+                                           getattr(v, "unit", None))
+        self.log: list[tuple[str, str, str]] = []  # (status, category, message)
+        kwargs: dict[str, Any] = dict(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                                      modelIdentifier=self.md.coSimulation.modelIdentifier,
+                                      instanceName=instance_name)
+        if self.fmi_version == 2:
+            self._fmu: Any = FMU2Slave(**kwargs)
+            self._callbacks = fmi2CallbackFunctions()
+            self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log2)
+            libc = ctypes.CDLL(None)
+            libc.calloc.restype = ctypes.c_void_p
+            libc.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
+            libc.free.argtypes = [ctypes.c_void_p]
+            self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(libc.calloc)
+            self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(libc.free)
+            try:  # fmpy's C proxy formats the FMI 2 printf-style message before it reaches _log2
+                from fmpy.logging import addLoggerProxy
+
+                addLoggerProxy(ctypes.byref(self._callbacks))
+            except Exception:  # pragma: no cover - without the proxy messages arrive unformatted
+                pass
+            self._call(lambda: self._fmu.instantiate(callbacks=self._callbacks, loggingOn=logging_on),
+                       "instantiate")
+        else:
+            self._fmu = FMU3Slave(**kwargs)
+            self._call(lambda: self._fmu.instantiate(loggingOn=logging_on, logMessage=self._log3), "instantiate")
+        self._h_ok = True
+        self.time = 0.0
+
+    # --- logging ---
+    def _log2(self, env: Any, name: bytes, status: int, category: bytes, message: bytes) -> None:
+        self.log.append((STATUS[status] if 0 <= status < 6 else str(status),
+                         (category or b"").decode(errors="replace"), (message or b"").decode(errors="replace")))
+
+    def _log3(self, env: Any, status: int, category: bytes, message: bytes) -> None:
+        self._log2(env, b"", status, category, message)
+
+    def last_errors(self, n: int = 3) -> str:
+        errs = [m for s, _, m in self.log if s in ("ERROR", "FATAL", "WARNING")]
+        return "; ".join(errs[-n:]) if errs else "(the FMU logged no reason)"
+
+    def _call(self, fn: Any, what: str) -> Any:
+        n_before = len(self.log)
+        try:
+            return fn()
+        except Exception as exc:
+            new = [m for s, _, m in self.log[n_before:] if s in ("ERROR", "FATAL")]
+            reason = "; ".join(new) if new else self.last_errors()
+            raise FmuError(f"{self.name} ({self.md.modelName}, FMI {self.fmi_version}): {what} failed: "
+                           f"{reason}") from exc
+
+    # --- variables ---
+    def var(self, name: str) -> VarRef:
+        try:
+            return self.vars[name]
+        except KeyError:
+            raise KeyError(f"{self.name} ({self.md.modelName}) has no variable {name!r}; known: "
+                           f"{', '.join(sorted(self.vars))}") from None
+
+    def set(self, name: str, value: float) -> None:
+        """Set one variable by name (Real, Integer or Boolean)."""
+        v = self.var(name)
+        if v.type == "Real":
+            if not math.isfinite(float(value)):
+                raise ValueError(f"{self.name}.{name} = {value}: not finite")
+            if self.fmi_version == 2:
+                self._call(lambda: self._fmu.setReal([v.vr], [float(value)]), f"set {name} = {value}")
+            else:
+                self._call(lambda: self._fmu.setFloat64([v.vr], [float(value)]), f"set {name} = {value}")
+        elif v.type == "Integer":
+            if float(value) != int(value):
+                raise ValueError(f"{self.name}.{name} = {value}: must be an integer")
+            if self.fmi_version == 2:
+                self._call(lambda: self._fmu.setInteger([v.vr], [int(value)]), f"set {name} = {value}")
+            else:
+                self._call(lambda: self._fmu.setInt32([v.vr], [int(value)]), f"set {name} = {value}")
+        else:
+            self._call(lambda: self._fmu.setBoolean([v.vr], [bool(value)]), f"set {name} = {value}")
+
+    def get(self, name: str) -> float:
+        """Get one variable by name, as float."""
+        v = self.var(name)
+        if v.type == "Real":
+            f = self._fmu.getReal if self.fmi_version == 2 else self._fmu.getFloat64
+        elif v.type == "Integer":
+            f = self._fmu.getInteger if self.fmi_version == 2 else self._fmu.getInt32
+        else:
+            f = self._fmu.getBoolean
+        return float(self._call(lambda: f([v.vr])[0], f"get {name}"))
+
+    def get_many(self, refs: list[VarRef]) -> list[float]:
+        """Get several Real variables in one call."""
+        vrs = [r.vr for r in refs]
+        f = self._fmu.getReal if self.fmi_version == 2 else self._fmu.getFloat64
+        return list(self._call(lambda: f(vrs), "get"))
+
+    # --- life cycle ---
+    def setup(self, start: float, stop: float | None, parameters: dict[str, float]) -> None:
+        """Set parameters (start values) and initialise: enter/exit initialization mode at ``start``."""
+        self.time = start
+        for k, val in parameters.items():
+            self.set(k, val)
+        if self.fmi_version == 2:
+            self._call(lambda: self._fmu.setupExperiment(startTime=start, stopTime=stop), "setupExperiment")
+            self._call(self._fmu.enterInitializationMode, "enterInitializationMode")
+        else:
+            self._call(lambda: self._fmu.enterInitializationMode(startTime=start, stopTime=stop),
+                       "enterInitializationMode")
+
+    def exit_init(self) -> None:
+        self._call(self._fmu.exitInitializationMode, "exitInitializationMode")
+
+    def do_step(self, t: float, h: float) -> None:
+        self._call(lambda: self._fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h),
+                   f"doStep(t = {t:.9g}, h = {h:.3g})")
+        self.time = t + h
+
+    def reset(self) -> None:
+        self._call(self._fmu.reset, "reset")
+
+    def terminate(self) -> None:
+        self._call(self._fmu.terminate, "terminate")
+
+    def free(self) -> None:
+        self._fmu.freeInstance()
+
+    @property
+    def raw(self) -> Any:
+        """The underlying fmpy slave (for FMI calls this wrapper does not cover)."""
+        return self._fmu
+
+    def outputs_with_feedthrough(self) -> dict[str, set[str]]:
+        """For each output, the inputs it depends on directly (no dependency list = all inputs)."""
+        inputs = {v.name for v in self.md.modelVariables if v.causality == "input"}
+        deps: dict[str, set[str]] = {}
+        for out in self.md.outputs:
+            d = out.dependencies
+            deps[out.variable.name] = inputs.copy() if d is None else {x.name for x in d if x.name in inputs}
+        return deps

@@ -1,0 +1,310 @@
+"""Scenario files: the papers' cases as data (TOML), validated into typed objects.
+
+Schema (every key is checked; unknown keys, wrong types and out-of-range values are rejected with a
+:class:`ScenarioError` naming the file, the key and the problem)::
+
+    [scenario]
+    name = "fig3"                  # str, required: results go to results/<name>/
+    description = "..."            # str
+    paper = "kim_singh_2005"       # str
+    start = 0.0                    # float [s], finite
+    stop = 1.0                     # float [s], > start
+    step = 1e-3                    # float [s], communication step, 0 < step <= stop - start
+    fmi_version = 2                # 2 or 3 (the CLI can override)
+
+    [fmus.<instance>]              # one table per FMU instance (instance: identifier)
+    fmu = "FloatingOscillator"     # one of ours (build/fmus/fmi<v>/<Name>.fmu) or a path to any .fmu
+    parameters = { m1 = 80.0 }     # start values set before initialization: name = number or bool
+
+    [[connections]]                # output -> input, "instance.variable"
+    from = "ctrl.u"
+    to = "plant.u"
+
+    [[signals]]                    # a piecewise-constant time table driving an input
+    to = "plant.u"
+    times = [0.0, 0.5]             # [s], increasing; values[i] holds on [times[i], times[i+1])
+    values = [0.0, 100.0]
+
+    [record]
+    variables = ["plant.x1"]       # recorded at every communication point (default: every output)
+
+    [[checks]]                     # see frictionfmu.checks for the kinds
+    name = "x1 reaches d"
+    kind = "at_time"
+    variable = "plant.x1"
+    time = "ctrl.Tf"               # a number or a recorded variable (its final value)
+    expected = 0.1                 # a number or a recorded variable (its final value)
+    tol = 1e-9
+
+    [analysis]                     # optional: a paper-specific study run by `frictionfmu run`
+    kind = "..."                   # name registered in frictionfmu.analyses; other keys are its options
+
+    [sweep]                        # optional: a parameter study run by `frictionfmu sweep`
+    mode = "grid"                  # "grid" or "monte_carlo"
+    ...
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+CHECK_KINDS = ("at_time", "final", "max_abs", "min", "max", "equal")
+
+
+class ScenarioError(ValueError):
+    """A scenario file is invalid; the message names the file, the key and the problem."""
+
+    def __init__(self, file: str | Path, key: str, problem: str) -> None:
+        self.file, self.key, self.problem = str(file), key, problem
+        super().__init__(f"{file}: {key}: {problem}")
+
+
+@dataclass(frozen=True)
+class FmuSpec:
+    instance: str
+    fmu: str
+    parameters: dict[str, float]
+
+
+@dataclass(frozen=True)
+class Connection:
+    src: str  # "instance.variable"
+    dst: str
+
+
+@dataclass(frozen=True)
+class Signal:
+    dst: str
+    times: tuple[float, ...]
+    values: tuple[float, ...]
+
+    def value(self, t: float) -> float:
+        """The held value at time t [s]: values[i] for times[i] <= t < times[i+1]."""
+        i = 0
+        for k, tk in enumerate(self.times):
+            if t + 1e-12 * max(1.0, abs(t)) >= tk:
+                i = k
+        return self.values[i]
+
+
+@dataclass(frozen=True)
+class Check:
+    name: str
+    kind: str
+    variable: str
+    options: dict[str, Any]
+
+
+@dataclass
+class Scenario:
+    """A validated scenario. ``file`` is where it came from (for error messages)."""
+
+    file: Path
+    name: str
+    description: str
+    paper: str
+    start: float
+    stop: float
+    step: float
+    fmi_version: int
+    fmus: dict[str, FmuSpec]
+    connections: list[Connection]
+    signals: list[Signal]
+    record: list[str]
+    checks: list[Check]
+    analysis: dict[str, Any] = field(default_factory=dict)
+    sweep: dict[str, Any] = field(default_factory=dict)
+    raw: dict[str, Any] = field(default_factory=dict)
+
+    def error(self, key: str, problem: str) -> ScenarioError:
+        return ScenarioError(self.file, key, problem)
+
+
+def _type_name(t: type | tuple[type, ...]) -> str:
+    ts = t if isinstance(t, tuple) else (t,)
+    return " or ".join({int: "integer", float: "number", str: "string", bool: "boolean", list: "array",
+                        dict: "table"}[x] for x in ts)
+
+
+class _Reader:
+    """Typed access to one TOML table, recording which keys were used."""
+
+    def __init__(self, file: Path, table: Any, prefix: str) -> None:
+        self.file, self.prefix = file, prefix
+        if not isinstance(table, dict):
+            raise ScenarioError(file, prefix, f"must be a table, got {type(table).__name__}")
+        self.table = table
+
+    def key(self, k: str) -> str:
+        return f"{self.prefix}.{k}" if self.prefix else k
+
+    def get(self, k: str, t: type | tuple[type, ...], default: Any = ..., check: Any = None,
+            allowed: str = "") -> Any:
+        if k not in self.table:
+            if default is ...:
+                raise ScenarioError(self.file, self.key(k), "is required")
+            return default
+        v = self.table[k]
+        ts = t if isinstance(t, tuple) else (t,)
+        ok = isinstance(v, ts) and not (isinstance(v, bool) and bool not in ts)
+        if float in ts and isinstance(v, int) and not isinstance(v, bool):
+            v, ok = float(v), True
+        if not ok:
+            raise ScenarioError(self.file, self.key(k), f"must be a {_type_name(t)}, got {type(v).__name__} {v!r}")
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ScenarioError(self.file, self.key(k), f"must be finite, got {v}")
+        if check is not None and not check(v):
+            raise ScenarioError(self.file, self.key(k), f"value {v!r} is out of range: {allowed}")
+        return v
+
+    def only(self, *keys: str) -> None:
+        unknown = sorted(set(self.table) - set(keys))
+        if unknown:
+            import difflib
+
+            hints = []
+            for u in unknown:
+                close = difflib.get_close_matches(u, keys, n=1)
+                hints.append(f"{u!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+            raise ScenarioError(self.file, self.key(unknown[0]),
+                                f"unknown key {', '.join(hints)}; allowed: {', '.join(keys)}")
+
+
+def _ref(file: Path, key: str, s: str, instances: set[str]) -> str:
+    parts = s.split(".")
+    if len(parts) != 2 or not all(p.isidentifier() for p in parts):
+        raise ScenarioError(file, key, f"{s!r} must be 'instance.variable'")
+    if parts[0] not in instances:
+        raise ScenarioError(file, key, f"{s!r} names an unknown FMU instance {parts[0]!r}; "
+                                       f"instances: {', '.join(sorted(instances))}")
+    return s
+
+
+def parse(data: dict[str, Any], file: Path) -> Scenario:
+    """Validate a TOML document into a :class:`Scenario`."""
+    top = _Reader(file, data, "")
+    top.only("scenario", "fmus", "connections", "signals", "record", "checks", "analysis", "sweep")
+    sc = _Reader(file, top.get("scenario", dict), "scenario")
+    sc.only("name", "description", "paper", "start", "stop", "step", "fmi_version")
+    name = sc.get("name", str, check=lambda s: s.replace("_", "").replace("-", "").isalnum(),
+                  allowed="letters, digits, '_' and '-' only")
+    start = sc.get("start", float, 0.0)
+    stop = sc.get("stop", float, check=lambda x: x > start, allowed=f"must be > start = {start}")
+    step = sc.get("step", float, check=lambda x: 0 < x <= stop - start,
+                  allowed=f"must satisfy 0 < step <= stop - start = {stop - start}")
+    fmi_version = sc.get("fmi_version", int, 2, check=lambda v: v in (2, 3), allowed="must be 2 or 3")
+
+    fmus_t = _Reader(file, top.get("fmus", dict), "fmus")
+    if not fmus_t.table:
+        raise ScenarioError(file, "fmus", "needs at least one FMU instance")
+    fmus: dict[str, FmuSpec] = {}
+    for inst, t in fmus_t.table.items():
+        if not inst.isidentifier():
+            raise ScenarioError(file, f"fmus.{inst}", "instance name must be an identifier")
+        r = _Reader(file, t, f"fmus.{inst}")
+        r.only("fmu", "parameters")
+        fmu = r.get("fmu", str)
+        pr = _Reader(file, r.get("parameters", dict, {}), f"fmus.{inst}.parameters")
+        params: dict[str, float] = {}
+        for k in pr.table:
+            params[k] = float(pr.get(k, (float, bool)))
+        fmus[inst] = FmuSpec(inst, fmu, params)
+    instances = set(fmus)
+
+    connections: list[Connection] = []
+    conns = top.get("connections", list, [])
+    dsts: set[str] = set()
+    for i, c in enumerate(conns):
+        r = _Reader(file, c, f"connections[{i}]")
+        r.only("from", "to")
+        src = _ref(file, r.key("from"), r.get("from", str), instances)
+        dst = _ref(file, r.key("to"), r.get("to", str), instances)
+        if dst in dsts:
+            raise ScenarioError(file, r.key("to"), f"input {dst!r} is connected twice")
+        dsts.add(dst)
+        connections.append(Connection(src, dst))
+
+    signals: list[Signal] = []
+    for i, s in enumerate(top.get("signals", list, [])):
+        r = _Reader(file, s, f"signals[{i}]")
+        r.only("to", "times", "values")
+        dst = _ref(file, r.key("to"), r.get("to", str), instances)
+        times = r.get("times", list)
+        values = r.get("values", list)
+        if not times or len(times) != len(values):
+            raise ScenarioError(file, r.key("values"), "times and values must be non-empty and of equal length")
+        for j, x in enumerate([*times, *values]):
+            if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+                raise ScenarioError(file, r.key("times" if j < len(times) else "values"),
+                                    f"entries must be finite numbers, got {x!r}")
+        if any(b <= a for a, b in zip(times, times[1:], strict=False)):
+            raise ScenarioError(file, r.key("times"), "must be strictly increasing")
+        if dst in dsts:
+            raise ScenarioError(file, r.key("to"), f"input {dst!r} is already driven")
+        dsts.add(dst)
+        signals.append(Signal(dst, tuple(map(float, times)), tuple(map(float, values))))
+
+    rec = _Reader(file, top.get("record", dict, {}), "record")
+    rec.only("variables")
+    record = [
+        _ref(file, f"record.variables[{i}]", v, instances) if isinstance(v, str)
+        else _bad(file, f"record.variables[{i}]", "must be a string 'instance.variable'")
+        for i, v in enumerate(rec.get("variables", list, []))
+    ]
+
+    checks: list[Check] = []
+    for i, c in enumerate(top.get("checks", list, [])):
+        r = _Reader(file, c, f"checks[{i}]")
+        kind = r.get("kind", str, check=lambda k: k in CHECK_KINDS, allowed=f"must be one of {CHECK_KINDS}")
+        allowed_keys = {"at_time": ("time", "expected", "tol"), "final": ("expected", "tol"),
+                        "max_abs": ("t0", "t1", "reference", "bound"), "min": ("t0", "t1", "bound"),
+                        "max": ("t0", "t1", "bound"), "equal": ("other", "tol")}[kind]
+        r.only("name", "kind", "variable", *allowed_keys)
+        variable = _ref(file, r.key("variable"), r.get("variable", str), instances)
+        opts: dict[str, Any] = {}
+        for k in allowed_keys:
+            if k in r.table:
+                v = r.get(k, (float, str))
+                if isinstance(v, str):
+                    _ref(file, r.key(k), v, instances)
+                opts[k] = v
+        for k in ("tol", "bound"):
+            if k in opts and isinstance(opts[k], float) and opts[k] < 0 and k == "tol":
+                raise ScenarioError(file, r.key(k), f"value {opts[k]} is out of range: must be >= 0")
+        checks.append(Check(r.get("name", str, f"{kind} {variable}"), kind, variable, opts))
+
+    analysis = top.get("analysis", dict, {})
+    if analysis:
+        _Reader(file, analysis, "analysis").get("kind", str)
+    sweep = top.get("sweep", dict, {})
+    return Scenario(file=file, name=name, description=sc.get("description", str, ""),
+                    paper=sc.get("paper", str, ""), start=start, stop=stop, step=step, fmi_version=fmi_version,
+                    fmus=fmus, connections=connections, signals=signals, record=record, checks=checks,
+                    analysis=analysis, sweep=sweep, raw=data)
+
+
+def _bad(file: Path, key: str, problem: str) -> str:
+    raise ScenarioError(file, key, problem)
+
+
+def load(path: str | Path) -> Scenario:
+    """Read and validate a scenario file."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise ScenarioError(p, "(file)", f"cannot be read: {exc.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(p, "(syntax)", f"not valid TOML: {exc}") from None
+    return parse(data, p)
+
+
+def discover(root: str | Path) -> list[Path]:
+    """Every scenario file under ``root`` (e.g. ``scenarios/``), sorted."""
+    return sorted(Path(root).rglob("*.toml"))

@@ -1,0 +1,562 @@
+/* Three-pulse pulse-amplitude design, Kim & Singh (2005) Sec. 3-5. See pulse_design.h.
+ *
+ * Notation: M = m1 + m2, r = m2/m1, omega from Eq. 8. Modal coordinates x = V z, z = [theta, q]
+ * (Eq. 8): x1 = theta - r q, x2 = theta + q, i.e. theta = (m1 x1 + m2 x2)/M, q = m1 (x2 - x1)/M.
+ * During forward sliding the net force on mass 1 is the friction-biased input of Eq. 11, a sum of
+ * steps a_j H(t - tau_j) with (a_j, tau_j) = (A0 - fc, 0), (-A1, T1), (A2, T2), (-A3, T3), (fc, Tf),
+ * and Eq. 7 gives theta'' = F/M, q'' + omega^2 q = -F/M.
+ *
+ * Corrections to the converted text of the paper (each re-derived from Eq. 7; see also the report
+ * in tools/frictionfmu/analytic/kim_singh.py):
+ *  - Eq. 6: the stiffness term is K x, not K x'.
+ *  - Eq. 22-24 use the coast-local time t' = t - T3. Eq. 23 prints cos omega(1 - Tc); it is
+ *    cos omega(t' - Tc). Eq. 24 prints q(3 Delta t), dq(3 Delta t); they are q(T3), dq(T3), and Eq. 24
+ *    holds for t' <= Tc (the H(t' - Tc) term is omitted), which is all that Eq. 25 needs.
+ *    Eq. 20, 21, 25 and 26 check out as printed.
+ *  - Eq. 43 is incomplete: det(Eq. 26) = -4 sin(a1/2) sin(a2/2) sin((a1 - a2)/2) with
+ *    a1 = omega (T3 - T1), a2 = omega (T3 - T2), so omega (T2 - T1) = 2 n pi is singular too (it
+ *    coincides with omega (T3 - T2) = 2 n pi for the paper's equal pulse widths).
+ *  - Eq. 37 gives only one of the two families of extremum times: sin(omega t + phi) = -C/D also has
+ *    omega t + phi = pi - asin(-C/D) + 2 n pi; and phi of Eq. 38 needs the quadrant (atan2). We locate
+ *    the extrema with acos over both branches, in every interval (0..T1, T1..T2, T2..T3, T3..Tf).
+ *  - Sec. 5, after Eq. 41: v1 in the coast is fc g(Tf - t)/M, monotonically decreasing if
+ *    m1/m2 >= 1 (Eq. 34), not "if m1/m2 < 1".
+ *  - Sec. 5 claims A2 > 0 guarantees v1 > 0 on (T2, T3); that is not true in general for the flexible
+ *    plant, so we check the true minimum of the closed form on every interval instead.
+ */
+#include "pulse_design.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#define PD_PI 3.14159265358979323846
+#define PD_TWO_PI 6.28318530717958647692
+
+/* ------------------------------------------------------------------------------------------------ */
+/* messages                                                                                          */
+
+static void msg_append(char *buf, size_t cap, const char *fmt, ...)
+{
+    size_t len = strlen(buf);
+    va_list ap;
+    if (len + 1 >= cap) return;
+    va_start(ap, fmt);
+    vsnprintf(buf + len, cap - len, fmt, ap);
+    va_end(ap);
+}
+
+static PulseStatus fail(PulseDesign *out, PulseStatus st, const char *fmt, ...)
+{
+    va_list ap;
+    out->status = st;
+    va_start(ap, fmt);
+    vsnprintf(out->message, sizeof out->message, fmt, ap);
+    va_end(ap);
+    return st;
+}
+
+const char *pulse_status_name(PulseStatus s)
+{
+    switch (s) {
+    case PD_OK: return "PD_OK";
+    case PD_BAD_INPUT: return "PD_BAD_INPUT";
+    case PD_ILL_CONDITIONED: return "PD_ILL_CONDITIONED";
+    case PD_NO_COAST_SOLUTION: return "PD_NO_COAST_SOLUTION";
+    case PD_NO_CONVERGENCE: return "PD_NO_CONVERGENCE";
+    case PD_A0_BELOW_STATIC: return "PD_A0_BELOW_STATIC";
+    case PD_AMPLITUDE_ABOVE_MAX: return "PD_AMPLITUDE_ABOVE_MAX";
+    case PD_VELOCITY_NOT_POSITIVE: return "PD_VELOCITY_NOT_POSITIVE";
+    }
+    return "PD_UNKNOWN";
+}
+
+PulseIterOptions pulse_default_options(void)
+{
+    PulseIterOptions o;
+    o.max_iter = PULSE_DEFAULT_MAX_ITER;
+    o.rel_tol = PULSE_DEFAULT_REL_TOL;
+    o.method = PD_ITER_PAPER;
+    return o;
+}
+
+/* Natural frequency of the flexible mode (Eq. 8). */
+double pulse_omega(const PulsePlant *p)
+{
+    return sqrt(p->k * (p->m1 + p->m2) / (p->m1 * p->m2));
+}
+
+/* 1 - cos x without cancellation for small x. */
+static double one_minus_cos(double x)
+{
+    double s = sin(0.5 * x);
+    return 2.0 * s * s;
+}
+
+/* ------------------------------------------------------------------------------------------------ */
+/* input validation: physical ranges of the plant, the move and the switching times                 */
+
+static int positive_finite(double x) { return isfinite(x) && x > 0.0; }
+
+static PulseStatus validate(const PulsePlant *p, double d, double T1, double T2, double T3,
+                            double cond_max, const PulseIterOptions *o, PulseDesign *out)
+{
+    const char *bad = "bad input: ";
+    if (!positive_finite(p->m1))
+        return fail(out, PD_BAD_INPUT, "%sm1 = %g kg, allowed 0 < m1 < inf", bad, p->m1);
+    if (!positive_finite(p->m2))
+        return fail(out, PD_BAD_INPUT, "%sm2 = %g kg, allowed 0 < m2 < inf", bad, p->m2);
+    if (!positive_finite(p->k))
+        return fail(out, PD_BAD_INPUT, "%sk = %g N/m, allowed 0 < k < inf", bad, p->k);
+    if (!positive_finite(p->fc))
+        return fail(out, PD_BAD_INPUT, "%sfc = %g N, allowed 0 < fc < inf", bad, p->fc);
+    if (!(isfinite(p->fs) && p->fs >= p->fc))
+        return fail(out, PD_BAD_INPUT, "%sfs = %g N, allowed fc = %g N <= fs < inf", bad, p->fs, p->fc);
+    if (!positive_finite(p->u_max))
+        return fail(out, PD_BAD_INPUT, "%su_max = %g N, allowed 0 < u_max < inf", bad, p->u_max);
+    if (!positive_finite(d))
+        return fail(out, PD_BAD_INPUT, "%sd = %g m, allowed 0 < d < inf", bad, d);
+    if (!(isfinite(T1) && isfinite(T2) && isfinite(T3) && 0.0 < T1 && T1 < T2 && T2 < T3))
+        return fail(out, PD_BAD_INPUT, "%sT1 = %g s, T2 = %g s, T3 = %g s, allowed 0 < T1 < T2 < T3 < inf",
+                    bad, T1, T2, T3);
+    if (!(cond_max >= 1.0)) /* also rejects NaN; INFINITY is allowed */
+        return fail(out, PD_BAD_INPUT, "%scond_max = %g, allowed 1 <= cond_max (INFINITY: no limit)", bad,
+                    cond_max);
+    if (o->max_iter < 1)
+        return fail(out, PD_BAD_INPUT, "%smax_iter = %d, allowed max_iter >= 1", bad, o->max_iter);
+    if (!(positive_finite(o->rel_tol) && o->rel_tol < 1.0))
+        return fail(out, PD_BAD_INPUT, "%srel_tol = %g, allowed 0 < rel_tol < 1", bad, o->rel_tol);
+    if (o->method != PD_ITER_PAPER && o->method != PD_ITER_SECANT)
+        return fail(out, PD_BAD_INPUT, "%smethod = %d, allowed PD_ITER_PAPER (0) or PD_ITER_SECANT (1)", bad,
+                    (int)o->method);
+    return PD_OK;
+}
+
+/* ------------------------------------------------------------------------------------------------ */
+/* Eq. 26: constraint matrix, its conditioning and a pivoted 3x3 solve                              */
+
+/* 2-norm condition number of a 3x3 matrix from the invariants of E^T E: the characteristic polynomial
+ * lambda^3 - c2 lambda^2 + c1 lambda - c0 with c2 = |E|_F^2, c1 = sum of squared 2x2 minors
+ * (Cauchy-Binet), c0 = det^2. The largest root by Newton from c2 (monotone: the cubic is convex right
+ * of c2/3 <= lambda_max <= c2), the other two from their product c0/lambda_max and sum
+ * (c1 - c0/lambda_max)/lambda_max, both free of cancellation. det is passed in exactly (closed form). */
+static double cond2_3x3(const double E[9], double det)
+{
+    double c2 = 0.0, c1 = 0.0, c0 = det * det, lam, prod, sum, disc, lam2, lam3;
+    int i, j, k, l, it;
+    for (i = 0; i < 3; ++i)
+        for (j = 0; j < 3; ++j) c2 += E[3 * i + j] * E[3 * i + j];
+    for (i = 0; i < 3; ++i)
+        for (j = i + 1; j < 3; ++j)
+            for (k = 0; k < 3; ++k)
+                for (l = k + 1; l < 3; ++l) {
+                    double m = E[3 * i + k] * E[3 * j + l] - E[3 * i + l] * E[3 * j + k];
+                    c1 += m * m;
+                }
+    if (!(c0 > 0.0)) return INFINITY;
+    lam = c2;
+    for (it = 0; it < 200; ++it) {
+        double pv = ((lam - c2) * lam + c1) * lam - c0;
+        double dp = (3.0 * lam - 2.0 * c2) * lam + c1;
+        double next;
+        if (!(dp > 0.0) || !(pv > 0.0)) break;
+        next = lam - pv / dp;
+        if (!(next < lam)) break;
+        lam = next;
+    }
+    prod = c0 / lam;
+    sum = (c1 - prod) / lam;
+    disc = sum * sum - 4.0 * prod;
+    lam2 = 0.5 * (sum + sqrt(disc > 0.0 ? disc : 0.0));
+    if (!(lam2 > 0.0)) return INFINITY;
+    lam3 = prod / lam2;
+    if (!(lam3 > 0.0)) return INFINITY;
+    return sqrt(lam / lam3);
+}
+
+/* Gaussian elimination with partial pivoting; returns 0 on a zero pivot. */
+static int solve3(const double A_in[9], const double b_in[3], double x[3])
+{
+    double A[3][3], b[3];
+    int i, j, c;
+    for (i = 0; i < 3; ++i)
+        for (j = 0; j < 3; ++j) A[i][j] = A_in[3 * i + j];
+    memcpy(b, b_in, sizeof b);
+    for (c = 0; c < 3; ++c) {
+        int piv = c;
+        for (i = c + 1; i < 3; ++i)
+            if (fabs(A[i][c]) > fabs(A[piv][c])) piv = i;
+        if (A[piv][c] == 0.0) return 0;
+        if (piv != c) {
+            for (j = 0; j < 3; ++j) {
+                double t = A[c][j];
+                A[c][j] = A[piv][j];
+                A[piv][j] = t;
+            }
+            {
+                double t = b[c];
+                b[c] = b[piv];
+                b[piv] = t;
+            }
+        }
+        for (i = c + 1; i < 3; ++i) {
+            double f = A[i][c] / A[c][c];
+            for (j = c; j < 3; ++j) A[i][j] -= f * A[c][j];
+            b[i] -= f * b[c];
+        }
+    }
+    for (i = 2; i >= 0; --i) {
+        double s = b[i];
+        for (j = i + 1; j < 3; ++j) s -= A[i][j] * x[j];
+        x[i] = s / A[i][i];
+    }
+    return 1;
+}
+
+/* Constants of the Sec. 4 iteration for one plant, move and set of switching times. */
+typedef struct {
+    double w, M, fc, d, T1, T2, T3;
+    double E[9];    /* Eq. 26 left-hand side, row-major */
+    double a[3];    /* E^-1 [-1, -cos w T3, -sin w T3]: A1..A3 per unit A0 */
+} Sec4;
+
+/* One pass of the paper's iteration (Sec. 4) from the current coast time Tc_old:
+ * flexible state at T3 demanded by Eq. 25, A1..A3 = a A0 + b from Eq. 26, A0 from the quadratic
+ * Eq. 16 (with theta(T3), dtheta(T3) of Eq. 17-18), and the new coast time from Eq. 19,
+ * Tc = M dtheta(T3)/fc. Tc_old = 0 is the paper's start q(T3) = dq(T3) = 0.
+ * Of the roots of Eq. 16 only those with dtheta(T3) > 0 (a forward coast) are admissible; if both
+ * are, the one with the shorter coast is taken (the paper's objective, minimum Tc).
+ * Returns 0 if Eq. 16 has no admissible root. */
+static int sec4_step(const Sec4 *s, double Tc_old, double A[4], double *Tc_new, double *q3, double *dq3)
+{
+    const double w = s->w, M = s->M, fc = s->fc;
+    const double L1 = s->T3 - s->T1, L2 = s->T3 - s->T2, T3 = s->T3;
+    double rhs[3], b[3], al, be, ga, de, qa, qb, qc, A0 = 0.0, best_v = INFINITY;
+    int found = 0;
+
+    /* Eq. 25 */
+    *q3 = fc * one_minus_cos(w * Tc_old) / (w * w * M);
+    *dq3 = -fc * sin(w * Tc_old) / (w * M);
+    /* Eq. 26 right-hand side without the A0 column:
+     * [0, fc cos wT3 - fc + w^2 M q3, fc sin wT3 - w M dq3] */
+    rhs[0] = 0.0;
+    rhs[1] = fc * (one_minus_cos(w * Tc_old) - one_minus_cos(w * T3));
+    rhs[2] = fc * (sin(w * T3) + sin(w * Tc_old));
+    if (!solve3(s->E, rhs, b)) return 0;
+
+    /* Eq. 17-18 with A_i = a_i A0 + b_i: theta(T3) = al A0 + be, dtheta(T3) = ga A0 + de */
+    al = (T3 * T3 - s->a[0] * L1 * L1 + s->a[1] * L2 * L2) / (2.0 * M);
+    be = (-b[0] * L1 * L1 + b[1] * L2 * L2 - fc * T3 * T3) / (2.0 * M);
+    ga = (T3 - s->a[0] * L1 + s->a[1] * L2) / M;
+    de = (-b[0] * L1 + b[1] * L2 - fc * T3) / M;
+
+    /* Eq. 16: al A0 + be + M (ga A0 + de)^2 / (2 fc) = d */
+    qa = M * ga * ga / (2.0 * fc);
+    qb = al + M * ga * de / fc;
+    qc = be + M * de * de / (2.0 * fc) - s->d;
+    {
+        double roots[2];
+        int nr = 0, i;
+        if (qa == 0.0) {
+            if (qb != 0.0) roots[nr++] = -qc / qb;
+        } else {
+            double disc = qb * qb - 4.0 * qa * qc;
+            if (disc >= 0.0) {
+                double qq = -0.5 * (qb + copysign(sqrt(disc), qb));
+                roots[nr++] = qq / qa;
+                if (qq != 0.0) roots[nr++] = qc / qq;
+            }
+        }
+        for (i = 0; i < nr; ++i) {
+            double v = ga * roots[i] + de;
+            if (isfinite(v) && v > 0.0 && v < best_v) {
+                best_v = v;
+                A0 = roots[i];
+                found = 1;
+            }
+        }
+    }
+    if (!found) return 0;
+    A[0] = A0;
+    A[1] = s->a[0] * A0 + b[0];
+    A[2] = s->a[1] * A0 + b[1];
+    A[3] = s->a[2] * A0 + b[2];
+    /* Eq. 19: Tf = T3 + M dtheta(T3)/fc (= (A1 T1 - A2 T2 + A3 T3)/fc by Eq. 13) */
+    *Tc_new = M * best_v / fc;
+    return 1;
+}
+
+/* ------------------------------------------------------------------------------------------------ */
+/* closed-form response and the velocity bound (Eq. 28-41)                                          */
+
+typedef struct {
+    double a[5], tau[5]; /* steps of the friction-biased input, Eq. 11 */
+} Steps;
+
+static void make_steps(const double A[4], double fc, double T1, double T2, double T3, double Tf, Steps *s)
+{
+    s->a[0] = A[0] - fc; s->tau[0] = 0.0;
+    s->a[1] = -A[1];     s->tau[1] = T1;
+    s->a[2] = A[2];      s->tau[2] = T2;
+    s->a[3] = -A[3];     s->tau[3] = T3;
+    s->a[4] = fc;        s->tau[4] = Tf;
+}
+
+/* Mass-1 velocity, Eq. 28: v1 = (1/M) sum_j a_j g(t - tau_j), g(t) = t + r sin(w t)/w (Eq. 29). */
+static double velocity1(const Steps *s, double M, double r, double w, double t)
+{
+    double v = 0.0;
+    int j;
+    for (j = 0; j < 5; ++j) {
+        double dt = t - s->tau[j];
+        if (dt <= 0.0) break;
+        v += s->a[j] * (dt + r * sin(w * dt) / w);
+    }
+    return v / M;
+}
+
+/* Least mass-1 velocity over the interior candidates of (0, Tf): the switching times T1, T2, T3 and
+ * every stationary point of the closed form. On interval [ta, tb] with steps 0..n active,
+ * M x1'' = P + r sum_j a_j cos w(t - tau_j) = P + r R cos(w s + psi), s = t - ta (generalises Eq. 36),
+ * zero at w s = +-acos(-P/(r R)) - psi + 2 n pi (both families; cf. Eq. 37).
+ * Between consecutive candidates v1 is monotone and v1(0+) > 0 iff A0 > fc, v1(Tf-) > 0 always, so
+ * v1 > 0 on (0, Tf) iff A0 > fc and the returned minimum is > 0. */
+static void velocity_minimum(const Steps *s, double M, double r, double w, double *vmin, double *tmin)
+{
+    int iv, j;
+    *vmin = INFINITY;
+    *tmin = NAN;
+    for (iv = 1; iv <= 3; ++iv) { /* T1, T2, T3 */
+        double v = velocity1(s, M, r, w, s->tau[iv]);
+        if (v < *vmin) { *vmin = v; *tmin = s->tau[iv]; }
+    }
+    for (iv = 0; iv < 4; ++iv) {
+        const double ta = s->tau[iv], tb = s->tau[iv + 1], L = tb - ta;
+        double P = 0.0, Cc = 0.0, Cs = 0.0, R, rho, base[2];
+        int br;
+        if (!(L > 0.0)) continue;
+        for (j = 0; j <= iv; ++j) {
+            P += s->a[j];
+            Cc += s->a[j] * cos(w * (ta - s->tau[j]));
+            Cs += s->a[j] * sin(w * (ta - s->tau[j]));
+        }
+        R = hypot(Cc, Cs);
+        if (!(r * R > 0.0)) continue;
+        rho = -P / (r * R);
+        if (rho < -1.0 || rho > 1.0) continue;
+        base[0] = acos(rho) - atan2(Cs, Cc);
+        base[1] = -acos(rho) - atan2(Cs, Cc);
+        for (br = 0; br < 2; ++br) {
+            double nlo = ceil(-base[br] / PD_TWO_PI), nhi = floor((w * L - base[br]) / PD_TWO_PI), n;
+            for (n = nlo; n <= nhi; n += 1.0) {
+                double sx = (base[br] + PD_TWO_PI * n) / w, t, v;
+                if (!(sx > 0.0 && sx < L)) continue;
+                t = ta + sx;
+                v = velocity1(s, M, r, w, t);
+                if (v < *vmin) { *vmin = v; *tmin = t; }
+            }
+        }
+    }
+}
+
+void pulse_response(const PulsePlant *p, const PulseDesign *dsg, double T1, double T2, double T3,
+                    double t, double x[4])
+{
+    const double M = p->m1 + p->m2, r = p->m2 / p->m1, w = pulse_omega(p);
+    double th = 0.0, dth = 0.0, q = 0.0, dq = 0.0;
+    Steps s;
+    int j;
+    make_steps(dsg->A, p->fc, T1, T2, T3, dsg->Tf, &s);
+    for (j = 0; j < 5; ++j) { /* Eq. 7, superposition of step responses */
+        double dt = t - s.tau[j];
+        if (!(dt > 0.0)) break;
+        th += s.a[j] * dt * dt / (2.0 * M);
+        dth += s.a[j] * dt / M;
+        q -= s.a[j] * one_minus_cos(w * dt) / (w * w * M);
+        dq -= s.a[j] * sin(w * dt) / (w * M);
+    }
+    x[0] = th - r * q; /* x = V z, Eq. 8 */
+    x[1] = dth - r * dq;
+    x[2] = th + q;
+    x[3] = dth + dq;
+}
+
+double pulse_profile_u(const PulseDesign *dsg, double T1, double T2, double T3, double t)
+{
+    if (t < 0.0 || t >= T3) return 0.0;
+    if (t < T1) return dsg->A[0];
+    if (t < T2) return dsg->A[0] - dsg->A[1];
+    return dsg->A[0] - dsg->A[1] + dsg->A[2];
+}
+
+/* ------------------------------------------------------------------------------------------------ */
+/* the design                                                                                        */
+
+static void clear_design(PulseDesign *out)
+{
+    int i;
+    for (i = 0; i < 4; ++i) out->A[i] = NAN;
+    out->Tc = out->Tf = out->cond = out->det = NAN;
+    out->q_T3 = out->dq_T3 = out->v1_min = out->t_v1_min = out->contraction = NAN;
+    out->iterations = 0;
+    out->status = PD_OK;
+    out->message[0] = '\0';
+}
+
+PulseStatus pulse_design_three(const PulsePlant *p, double d, double T1, double T2, double T3,
+                               double cond_max, PulseDesign *out)
+{
+    return pulse_design_three_opts(p, d, T1, T2, T3, cond_max, NULL, out);
+}
+
+PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, double T2, double T3,
+                                    double cond_max, const PulseIterOptions *opt, PulseDesign *out)
+{
+    PulseIterOptions o = opt ? *opt : pulse_default_options();
+    Sec4 s;
+    double a1, a2, b0[3], A[4] = {0.0, 0.0, 0.0, 0.0}, q3 = 0.0, dq3 = 0.0, Tc = 0.0, Tc_new = 0.0;
+    double dprev = NAN, step = NAN, contraction = NAN, floor_tol;
+    int it = 0, converged = 0, failed_at = 0;
+    PulseStatus st;
+
+    if (!out) return PD_BAD_INPUT;
+    clear_design(out);
+    if (!p) return fail(out, PD_BAD_INPUT, "bad input: plant is NULL");
+    st = validate(p, d, T1, T2, T3, cond_max, &o, out);
+    if (st != PD_OK) return st;
+
+    s.w = pulse_omega(p);
+    s.M = p->m1 + p->m2;
+    s.fc = p->fc;
+    s.d = d;
+    s.T1 = T1;
+    s.T2 = T2;
+    s.T3 = T3;
+    a1 = s.w * (T3 - T1);
+    a2 = s.w * (T3 - T2);
+    s.E[0] = -1.0;     s.E[1] = 1.0;     s.E[2] = -1.0;
+    s.E[3] = -cos(a1); s.E[4] = cos(a2); s.E[5] = -1.0;
+    s.E[6] = -sin(a1); s.E[7] = sin(a2); s.E[8] = 0.0;
+
+    /* Eq. 43 (completed): the determinant in closed form, exact to rounding near the singularity */
+    out->det = -4.0 * sin(0.5 * a1) * sin(0.5 * a2) * sin(0.5 * (a1 - a2));
+    out->cond = cond2_3x3(s.E, out->det);
+    if (!(out->cond <= cond_max) || !isfinite(out->cond))
+        return fail(out, PD_ILL_CONDITIONED,
+                    "Eq. 26 matrix ill-conditioned (Eq. 43): cond = %.4g > cond_max = %.4g; singular when "
+                    "omega(T3-T1), omega(T3-T2) or omega(T2-T1) = 2n pi; here /2pi = %.5f, %.5f, %.5f",
+                    out->cond, cond_max, a1 / PD_TWO_PI, a2 / PD_TWO_PI, (a1 - a2) / PD_TWO_PI);
+
+    b0[0] = -1.0;
+    b0[1] = -cos(s.w * T3);
+    b0[2] = -sin(s.w * T3);
+    if (!solve3(s.E, b0, s.a))
+        return fail(out, PD_ILL_CONDITIONED, "Eq. 26 matrix singular (Eq. 43): zero pivot, cond = %.4g",
+                    out->cond);
+
+    /* Sec. 4 iteration on the coast time, started from q(T3) = dq(T3) = 0, i.e. Tc = 0.
+     * Converged when |Tc_new - Tc_old| <= rel_tol Tf, or when the corrections have stopped shrinking
+     * at the round-off floor of the map (|dTc| <= floor_tol Tf; Eq. 26 solves lose about cond eps). */
+    floor_tol = 1e3 * DBL_EPSILON * (out->cond > 1.0 ? out->cond : 1.0);
+    if (o.method == PD_ITER_PAPER) {
+        /* the paper's fixed point: Tc <- Phi(Tc) */
+        for (it = 1; it <= o.max_iter; ++it) {
+            if (!sec4_step(&s, Tc, A, &Tc_new, &q3, &dq3)) { failed_at = it; break; }
+            step = Tc_new - Tc;
+            if (it > 1 && fabs(dprev) > 1e-9 * (T3 + Tc_new)) contraction = step / dprev; /* ~ Phi'(Tc) */
+            if (fabs(step) <= o.rel_tol * (T3 + Tc_new) ||
+                (it > 2 && fabs(step) <= floor_tol * (T3 + Tc_new) && fabs(step) >= fabs(dprev))) {
+                converged = 1;
+                break;
+            }
+            dprev = step;
+            Tc = Tc_new;
+        }
+    } else {
+        /* the same map, accelerated: two plain steps, then secant steps on F(Tc) = Phi(Tc) - Tc */
+        double x_prev = 0.0, F_prev = 0.0;
+        for (it = 1; it <= o.max_iter; ++it) {
+            double F, next;
+            if (!sec4_step(&s, Tc, A, &Tc_new, &q3, &dq3)) { failed_at = it; break; }
+            F = Tc_new - Tc;
+            step = F;
+            if (it > 1 && fabs(Tc - x_prev) > 1e-9 * (T3 + Tc_new)) /* ~ Phi'(Tc) */
+                contraction = 1.0 + (F - F_prev) / (Tc - x_prev);
+            if (fabs(F) <= o.rel_tol * (T3 + Tc_new) ||
+                (it > 3 && fabs(F) <= floor_tol * (T3 + Tc_new) && fabs(F) >= fabs(F_prev))) {
+                converged = 1;
+                break;
+            }
+            if (it <= 2) {
+                next = Tc_new;
+            } else {
+                if (F == F_prev) { it = o.max_iter + 1; break; } /* stalled */
+                next = Tc - F * (Tc - x_prev) / (F - F_prev);
+                if (!(next > 0.0)) next = 0.5 * Tc;
+            }
+            x_prev = Tc;
+            F_prev = F;
+            Tc = next;
+        }
+    }
+    out->iterations = it > o.max_iter ? o.max_iter : it;
+    out->contraction = contraction;
+
+    if (!converged) {
+        if (failed_at == 1)
+            return fail(out, PD_NO_COAST_SOLUTION,
+                        "Eq. 16: no real root with positive coast velocity dtheta(T3) > 0 for d = %g m "
+                        "(Eq. 26 cond = %.4g)", d, out->cond);
+        if (failed_at > 1)
+            return fail(out, PD_NO_CONVERGENCE,
+                        "Sec. 4 iteration diverged: Eq. 16 has no admissible root at iteration %d (Tc = %.6g s);"
+                        " contraction %.3g; Eq. 26 cond = %.4g, omega(T3-T1)/2pi = %.4f, omega(T3-T2)/2pi = %.4f",
+                        failed_at, Tc, contraction, out->cond, a1 / PD_TWO_PI, a2 / PD_TWO_PI);
+        return fail(out, PD_NO_CONVERGENCE,
+                    "Sec. 4 iteration not converged in %d iterations: |dTc| = %.3g s, contraction %.4g "
+                    "(|Phi'| >= 1 repels); Eq. 26 cond = %.4g, omega(T3-T1)/2pi = %.4f, omega(T3-T2)/2pi = %.4f",
+                    out->iterations, fabs(step), contraction, out->cond, a1 / PD_TWO_PI, a2 / PD_TWO_PI);
+    }
+
+    memcpy(out->A, A, sizeof A);
+    out->Tc = Tc_new;
+    out->Tf = T3 + Tc_new;
+    out->q_T3 = q3;
+    out->dq_T3 = dq3;
+
+    /* Sec. 5 bounds */
+    {
+        const double M = s.M, r = p->m2 / p->m1;
+        const double lev[3] = {A[0], A[0] - A[1], A[0] - A[1] + A[2]};
+        const char *span[3] = {"[0,T1)", "[T1,T2)", "[T2,T3)"};
+        Steps stp;
+        int i, imax = 0;
+        make_steps(A, p->fc, T1, T2, T3, out->Tf, &stp);
+        velocity_minimum(&stp, M, r, s.w, &out->v1_min, &out->t_v1_min);
+        for (i = 1; i < 3; ++i)
+            if (fabs(lev[i]) > fabs(lev[imax])) imax = i;
+        out->status = PD_OK;
+        out->message[0] = '\0';
+        if (!(A[0] > p->fs)) {
+            out->status = PD_A0_BELOW_STATIC;
+            msg_append(out->message, sizeof out->message, "Eq. 27: A0 = %.6g N <= fs = %.6g N; ", A[0], p->fs);
+        }
+        if (!(fabs(lev[imax]) <= p->u_max)) {
+            if (out->status == PD_OK) out->status = PD_AMPLITUDE_ABOVE_MAX;
+            msg_append(out->message, sizeof out->message, "Eq. 27: |u| = %.6g N on %s > u_max = %.6g N; ",
+                       fabs(lev[imax]), span[imax], p->u_max);
+        }
+        if (!(out->v1_min > 0.0) || !(A[0] > p->fc)) {
+            if (out->status == PD_OK) out->status = PD_VELOCITY_NOT_POSITIVE;
+            msg_append(out->message, sizeof out->message,
+                       "Eq. 28-41: mass-1 velocity v1 = %.4g m/s <= 0 at t = %.6g s (A0 = %.6g N, fc = %.6g N); ",
+                       out->v1_min, out->t_v1_min, A[0], p->fc);
+        }
+        if (out->status == PD_OK)
+            msg_append(out->message, sizeof out->message, "ok: %d iterations, Tf = %.9g s, v1_min = %.4g m/s",
+                       out->iterations, out->Tf, out->v1_min);
+        return out->status;
+    }
+}

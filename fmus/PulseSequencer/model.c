@@ -1,0 +1,198 @@
+/* PulseSequencer glue: designs the pulse profile (pulse_design.h, stiction_design.h) at the end of
+ * initialization and plays it; optional successive application (Kim & Singh 2005, Sec. 6). */
+#include <math.h>
+#include <stdio.h>
+
+#include "fmu_model.h"
+
+#define EDGE_EPS 1e-9 /* [s] a switch time within 1 ns of a communication point is on it */
+
+static void read_plant(Instance *in) {
+    PulsePlant *p = &in->s.plant;
+    p->m1 = in->v[IX_m1];
+    p->m2 = in->v[IX_m2];
+    p->k = in->v[IX_k];
+    p->fc = in->v[IX_fc];
+    p->fs = in->v[IX_fs];
+    p->u_max = in->v[IX_u_max];
+}
+
+/* Profile value at time t after the start of the current move [N] (positive direction). */
+static double profile_u(const Instance *in, double t) {
+    const ModelState *s = &in->s;
+    const double *T = s->T;
+    switch (s->profile) {
+        case 0:
+            return pulse_profile_u(&s->pd, T[0], T[1], T[2], t);
+        case 1:
+            return stiction_profile_u(&s->sd, t);
+        default: {
+            double a0 = in->v[IX_A0_set], a1 = in->v[IX_A1_set], a2 = in->v[IX_A2_set], a3 = in->v[IX_A3_set];
+            if (t < 0.0) return 0.0;
+            if (t < T[0]) return a0;
+            if (t < T[1]) return a0 - a1;
+            if (t < T[2]) return a0 - a1 + a2;
+            return a0 - a1 + a2 - a3;
+        }
+    }
+}
+
+static double move_tf(const ModelState *s) {
+    return s->profile == 0 ? s->pd.Tf : s->profile == 1 ? s->sd.Tf : s->T[2];
+}
+
+/* Outputs at communication point t [s]: u is the value held over the step that starts at t. */
+static void publish(Instance *in, double t) {
+    ModelState *s = &in->s;
+    const double *A = s->profile == 0 ? s->pd.A : s->sd.A;
+    double manual[4] = {in->v[IX_A0_set], in->v[IX_A1_set], in->v[IX_A2_set], in->v[IX_A3_set]};
+    if (s->profile == 2) A = manual;
+    in->v[IX_A0] = A[0];
+    in->v[IX_A1] = A[1];
+    in->v[IX_A2] = A[2];
+    in->v[IX_A3] = A[3];
+    in->v[IX_Tc] = s->profile == 0 ? s->pd.Tc : s->profile == 1 ? s->sd.Tc : 0.0;
+    in->v[IX_Tf] = move_tf(s);
+    in->v[IX_t_final] = s->t_move + move_tf(s);
+    in->v[IX_tau] = s->profile == 1 ? s->sd.tau : -1.0;
+    in->v[IX_cond] = s->profile == 0 ? s->pd.cond : 0.0;
+    in->v[IX_v1_min] = s->profile == 0 ? s->pd.v1_min : 0.0;
+    in->v[IX_target] = s->target;
+    in->v[IX_error] = s->err;
+    in->v[IX_status] = (double)s->status;
+    in->v[IX_moves] = (double)s->moves;
+    in->v[IX_done] = s->done ? 1.0 : 0.0;
+    double rel = t - s->t_move + EDGE_EPS;
+    in->v[IX_u] = s->active ? s->sign * profile_u(in, rel) : 0.0;
+    if (!isfinite(in->v[IX_u])) in->v[IX_u] = 0.0;
+}
+
+/* Design a move of size dist > 0 with switch times scale * (T1..T4). Returns 0 on success, else the
+ * design status and the reason in msg. */
+static int design(Instance *in, double dist, double scale, char *msg, size_t n) {
+    ModelState *s = &in->s;
+    for (int i = 0; i < 4; ++i) s->T[i] = scale * in->v[IX_T1 + i];
+    if (s->profile == 0) {
+        int st = (int)pulse_design_three(&s->plant, dist, s->T[0], s->T[1], s->T[2], in->v[IX_cond_max], &s->pd);
+        if (st != PD_OK) snprintf(msg, n, "%s: %s", pulse_status_name((PulseStatus)st), s->pd.message);
+        return st;
+    }
+    if (s->profile == 1) {
+        StictionPlant sp = {s->plant.m1, s->plant.m2, s->plant.k, s->plant.fc, s->plant.fs, s->plant.u_max};
+        int st = stiction_design(&sp, dist, s->T[0], s->T[1], s->T[2], s->T[3], in->v[IX_K_gain],
+                                 (StictionCompensation)(int)in->v[IX_compensation], in->v[IX_Ts], &s->sd);
+        if (st != SD_OK) snprintf(msg, n, "stiction design status %d: %s", st, s->sd.message);
+        return st;
+    }
+    return 0;
+}
+
+FmuStatus model_exit_init(Instance *in) {
+    ModelState *s = &in->s;
+    read_plant(in);
+    s->profile = (int)in->v[IX_profile];
+    if (!(in->v[IX_T1] < in->v[IX_T2] && in->v[IX_T2] < in->v[IX_T3]) ||
+        (s->profile == 1 && !(in->v[IX_T3] < in->v[IX_T4]))) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                "exitInitializationMode: switch times T1 = %g, T2 = %g, T3 = %g, T4 = %g s must satisfy 0 < T1 < T2 < "
+                "T3 (< T4 for the stiction profile)",
+                in->v[IX_T1], in->v[IX_T2], in->v[IX_T3], in->v[IX_T4]);
+        return FMU_ERROR;
+    }
+    if (in->v[IX_fs] < in->v[IX_fc]) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                "exitInitializationMode: fs = %g N is out of range: must be >= fc = %g N", in->v[IX_fs], in->v[IX_fc]);
+        return FMU_ERROR;
+    }
+    s->t_move = in->time;
+    s->sign = 1.0;
+    s->target = in->v[IX_x1] + in->v[IX_d];
+    s->err = in->v[IX_d];
+    s->moves = 1;
+    s->done = 0;
+    s->warned_grid = 0;
+    char msg[300];
+    s->status = design(in, in->v[IX_d], 1.0, msg, sizeof msg);
+    if (s->status != 0) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "exitInitializationMode: no feasible design for d = %g m: %s",
+                in->v[IX_d], msg);
+        return FMU_ERROR;
+    }
+    s->active = 1;
+    fmu_log(in, FMU_OK, LOG_EVENTS, "move 1: d = %.9g m, Tf = %.9g s", in->v[IX_d], move_tf(s));
+    publish(in, in->time);
+    return FMU_OK;
+}
+
+/* Successive application: at rest after the current move, design the next one for the remaining error. */
+static void maybe_next_move(Instance *in) {
+    ModelState *s = &in->s;
+    if (!in->v[IX_successive] || s->done) return;
+    double t = in->time;
+    if (t < s->t_move + move_tf(s) - EDGE_EPS || in->v[IX_v1] != 0.0) return;
+    double err = s->target - in->v[IX_x1];
+    s->err = err;
+    if (fabs(err) <= in->v[IX_tol]) {
+        s->done = 1;
+        s->active = 0;
+        fmu_log(in, FMU_OK, LOG_EVENTS, "t = %.9g s: error %.3g m within tol after %d moves", t, err, s->moves);
+        return;
+    }
+    if (s->moves >= (int)in->v[IX_max_moves]) {
+        s->done = 1;
+        s->active = 0;
+        fmu_log(in, FMU_WARNING, LOG_STATUS_WARNING, "t = %.9g s: error %.3g m after max_moves = %d moves", t, err,
+                s->moves);
+        return;
+    }
+    char msg[300] = "";
+    double scale = 1.0;
+    int st = 1;
+    for (int i = 0; i < 16 && st != 0; ++i, scale *= 0.5) st = design(in, fabs(err), scale, msg, sizeof msg);
+    if (st != 0) {
+        s->done = 1;
+        s->active = 0;
+        s->status = st;
+        fmu_log(in, FMU_WARNING, LOG_STATUS_WARNING,
+                "t = %.9g s: no feasible move for the remaining error %.3g m, even with switch times scaled down: %s",
+                t, err, msg);
+        return;
+    }
+    s->status = 0;
+    s->moves += 1;
+    s->t_move = t;
+    s->sign = err > 0.0 ? 1.0 : -1.0;
+    s->active = 1;
+    fmu_log(in, FMU_OK, LOG_EVENTS, "t = %.9g s: move %d for error %.6g m (switch times x %g), Tf = %.6g s", t,
+            s->moves, err, scale * 2.0, move_tf(s));
+}
+
+FmuStatus model_eval_outputs(Instance *in) {
+    maybe_next_move(in);
+    publish(in, in->time);
+    return FMU_OK;
+}
+
+FmuStatus model_do_step(Instance *in, double t, double h) {
+    ModelState *s = &in->s;
+    maybe_next_move(in);
+    if (s->active && !s->warned_grid) {
+        const double *edges = s->T;
+        for (int i = 0; i < 4; ++i) {
+            double e = s->t_move + edges[i];
+            if (edges[i] > 0.0 && e > t + EDGE_EPS && e < t + h - EDGE_EPS) {
+                fmu_log(in, FMU_WARNING, LOG_STATUS_WARNING,
+                        "switch time %.9g s falls inside the communication step [%.9g, %.9g] s: the pulse edge moves "
+                        "to the next communication point and the design's zero residual vibration is lost (use a "
+                        "step that divides the switch times; warned once)",
+                        e, t, t + h);
+                s->warned_grid = 1;
+                break;
+            }
+        }
+    }
+    publish(in, t + h); /* the value to hold from the next communication point on */
+    return FMU_OK;
+}
+
+void model_rebind(Instance *in) { (void)in; }

@@ -1,0 +1,901 @@
+"""Stiction-aware four-switch-time pulse profile, Kim & Singh (2005), Sec. 7-8 (Eq. 44-71, Figs. 10-19).
+
+The plant is the floating oscillator of Sec. 2 (Eq. 1-8)::
+
+    m1 x1'' = u - f + k (x2 - x1),      m2 x2'' = k (x1 - x2),
+
+with static/Coulomb friction ``f`` on mass 1 (Eq. 3). The profile of Fig. 10 is::
+
+    u = A0            on [0, T1)
+    u = A0 - A1       on [T1, T2)
+    u = A0 - A1 - A2  on [T2, tau)   (= 0 by Eq. 59; mass 1 slides to rest at tau)
+    u = 0             on [tau, T3)   (mass 1 stuck at x1s; spring-force compensation replaces the 0)
+    u = A3            on [T3, T4)
+    u = 0             for t >= T4    (mass 1 coasts to rest at Tf = T4 + Tc)
+
+Sign convention (derived, see notes below): the steps at T1 and T2 are *negative* steps of size A1 and A2,
+``u(t) = A0 - A1 H(t - T1) - A2 H(t - T2)`` before tau, so Eq. 59 ``A0 - A1 - A2 = 0`` says that the input
+is already zero from T2 on and mass 1 is brought to rest by friction alone. This is the convention of
+Eq. 59-62 and 64, which agree with one another; it differs from the three-pulse profile of Sec. 3
+(Eq. 11-13), where A2 is a positive step.
+
+This module is an *independent* formulation of the design of Sec. 7: instead of the nested iterations of
+Fig. 11 it shoots through the phases in closed form from rest and solves the five boundary conditions
+(v1(tau) = 0, theta(Tf) = d, theta'(Tf) = q(Tf) = q'(Tf) = 0) for the five unknowns A0, A1, A3, tau, Tc
+with a Newton-type root finder (A2 = A0 - A1 by Eq. 59, x1s = x1(tau) by construction). It also provides
+an exact event-driven simulation of the floating oscillator with stick/slip to evaluate any
+piecewise-constant input.
+
+Notes on the paper's equations (the text came through a conversion; we derived every one):
+
+* Eq. 44 has its bars misplaced; the stick condition is ``|k (x2 - x1)| <= fs`` on [tau, T3].
+* Eq. 46-48, 50-54, 57, 60-62, 64, 66 check out against a first-principles derivation.
+* Eq. 63 needs theta'(tau) (the derivative of Eq. 64), not theta(tau).
+* Eq. 68 has the wrong sign on its sine term. While mass 1 is stuck, psi = x2 - x1 obeys
+  m2 psi'' + k psi = 0, so psi(t) = psi0 cos ws(t - tau) + psi0' sin ws(t - tau) / ws, and the input
+  that cancels the spring force k psi on mass 1 is u = -k [psi0 cos ws(t-tau) + psi0' sin ws(t-tau)/ws].
+* Eq. 69: with a constant input c the holding force is c + k psi(t), which stays within +-fs iff
+  -fs - min(k psi) <= c <= fs - max(k psi). The paper's c = max(u68) = -min(k psi), valid when
+  max(u68) - min(u68) < fs, is one admissible choice; we use the centre of the admissible interval,
+  c = -(max(k psi) + min(k psi)) / 2, admissible iff the spring-force range is <= 2 fs, which leaves the
+  largest margin to breakaway in both directions.
+"""
+
+from __future__ import annotations
+
+import enum
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq, root
+
+__all__ = [
+    "TABLE_1",
+    "FloatingOscillator",
+    "Mode",
+    "Phase",
+    "PiecewiseConstantInput",
+    "ProfileEvaluation",
+    "StictionDesign",
+    "Trajectory",
+    "design_stiction_profile",
+    "evaluate_profile",
+    "simulate",
+    "stiction_profile",
+]
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Plant
+# ----------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FloatingOscillator:
+    """Floating oscillator with static/Coulomb friction on mass 1, Kim & Singh (2005) Eq. 1-8.
+
+    Parameters
+    ----------
+    m1, m2 : float
+        Masses [kg]; friction acts on mass 1, the input u on mass 1.
+    k : float
+        Spring constant [N/m].
+    fc, fs : float
+        Coulomb and static friction [N], ``0 < fc <= fs``.
+    u_max : float
+        Peak input magnitude [N] (the paper's u_p, Eq. 27).
+    """
+
+    m1: float
+    m2: float
+    k: float
+    fc: float
+    fs: float
+    u_max: float = math.inf
+
+    def __post_init__(self) -> None:
+        vals = (self.m1, self.m2, self.k, self.fc, self.fs)
+        if not all(math.isfinite(v) and v > 0 for v in vals):
+            raise ValueError(f"m1, m2, k, fc, fs must be finite and > 0, got {vals}")
+        if self.fs < self.fc:
+            raise ValueError(f"static friction fs = {self.fs} N must be >= Coulomb friction fc = {self.fc} N")
+        if not self.u_max > 0:
+            raise ValueError(f"u_max = {self.u_max} N must be > 0")
+
+    @classmethod
+    def from_frequency(
+        cls, m1: float, m2: float, omega: float, fc: float, fs: float, u_max: float = math.inf
+    ) -> FloatingOscillator:
+        """Plant from its flexible-mode frequency omega [rad/s]: k = omega^2 m1 m2/(m1+m2) (Eq. 8)."""
+        return cls(m1, m2, omega**2 * m1 * m2 / (m1 + m2), fc, fs, u_max)
+
+    @property
+    def total_mass(self) -> float:
+        """m1 + m2 [kg]."""
+        return self.m1 + self.m2
+
+    @property
+    def omega(self) -> float:
+        """Flexible-mode frequency while both masses move, sqrt(k (m1+m2)/(m1 m2)) [rad/s] (Eq. 8)."""
+        return math.sqrt(self.k * (self.m1 + self.m2) / (self.m1 * self.m2))
+
+    @property
+    def omega_s(self) -> float:
+        """Frequency of mass 2 while mass 1 is stuck, sqrt(k/m2) [rad/s] (Eq. 57)."""
+        return math.sqrt(self.k / self.m2)
+
+
+#: Table 1 of the paper: m1 = 80 kg, m2 = 100 kg, omega = 50 rad/s, u_p = 1000 N, fs = 137 N, fc = 111 N.
+TABLE_1 = FloatingOscillator.from_frequency(80.0, 100.0, 50.0, fc=111.0, fs=137.0, u_max=1000.0)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Closed-form pieces
+# ----------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _AffineSinusoid:
+    """g(s) = a + b s + C cos(w s) + D sin(w s) on local time s >= 0."""
+
+    a: float
+    b: float
+    C: float
+    D: float
+    w: float
+
+    def __call__(self, s: float) -> float:
+        return self.a + self.b * s + self.C * math.cos(self.w * s) + self.D * math.sin(self.w * s)
+
+    def critical_points(self, h: float) -> list[float]:
+        """All s in (0, h) with g'(s) = b + w (D cos ws - C sin ws) = 0, ascending."""
+        R = math.hypot(self.C, self.D)
+        if R == 0.0 or h <= 0.0:
+            return []
+        # D cos x - C sin x = R cos(x + beta), beta = atan2(C, D)
+        rho = -self.b / (self.w * R)
+        if abs(rho) > 1.0:
+            return []
+        alpha = math.acos(rho)
+        beta = math.atan2(self.C, self.D)
+        period = 2.0 * math.pi / self.w
+        out: list[float] = []
+        for x0 in (alpha - beta, -alpha - beta):
+            s0 = x0 / self.w
+            n = math.ceil(-s0 / period)
+            s = s0 + n * period
+            while s < h:
+                if s > 0.0:
+                    out.append(s)
+                s += period
+        return sorted(out)
+
+    def extrema(self, s0: float, s1: float) -> tuple[float, float]:
+        """(min, max) of g over [s0, s1], exact up to round-off (endpoints and interior critical points)."""
+        pts = [s0, s1] + [s0 + c for c in _shift(self, s0).critical_points(s1 - s0)]
+        vals = [self(s) for s in pts]
+        return min(vals), max(vals)
+
+    def first_event(self, h: float, strict: bool) -> float | None:
+        """First s in [0, h] where g reaches 0 from below (``g >= 0``, or ``g > 0`` if strict), else None.
+
+        g is monotone between consecutive critical points, so each sign change is bracketed exactly and
+        located with Brent's method to ~1e-15 s.
+        """
+        pts = [0.0, *self.critical_points(h), h]
+        vals = [self(s) for s in pts]
+
+        def hit(v: float) -> bool:
+            return v > 0.0 if strict else v >= 0.0
+
+        for i in range(1, len(pts)):
+            if hit(vals[i]):
+                if vals[i - 1] < 0.0:
+                    return float(brentq(self, pts[i - 1], pts[i], xtol=1e-16, rtol=4 * np.finfo(float).eps))
+                return pts[i - 1]
+        return None
+
+
+def _shift(g: _AffineSinusoid, s0: float) -> _AffineSinusoid:
+    """g(s0 + s) as an affine sinusoid in s."""
+    c, s = math.cos(g.w * s0), math.sin(g.w * s0)
+    return _AffineSinusoid(g.a + g.b * s0, g.b, g.C * c + g.D * s, g.D * c - g.C * s, g.w)
+
+
+class Mode(enum.IntEnum):
+    """Stick/slip mode of mass 1 (Eq. 3)."""
+
+    SLIDING_BACKWARD = -1
+    STUCK = 0
+    SLIDING_FORWARD = 1
+
+
+@dataclass(frozen=True)
+class Phase:
+    """One interval [t0, t1] of constant input and constant friction mode, propagated in closed form.
+
+    Sliding (Eq. 7): rigid mode theta = (m1 x1 + m2 x2)/(m1+m2) and flexible mode q = m1 (x2-x1)/(m1+m2)
+    under the constant net force F = u - fc sgn(v1). Stuck: x1 fixed, psi = x2 - x1 with m2 psi'' + k psi = 0.
+    """
+
+    plant: FloatingOscillator
+    t0: float
+    t1: float
+    mode: Mode
+    u: float
+    state0: tuple[float, float, float, float]  # x1 [m], v1 [m/s], x2 [m], v2 [m/s] at t0
+
+    def _modal(self) -> tuple[float, float, float, float, float]:
+        p = self.plant
+        x1, v1, x2, v2 = self.state0
+        M = p.total_mass
+        th, dth = (p.m1 * x1 + p.m2 * x2) / M, (p.m1 * v1 + p.m2 * v2) / M
+        q, dq = p.m1 * (x2 - x1) / M, p.m1 * (v2 - v1) / M
+        F = self.u - self.mode * p.fc
+        return th, dth, q, dq, F
+
+    def state(self, t: float) -> tuple[float, float, float, float]:
+        """(x1, v1, x2, v2) at absolute time t in [t0, t1]."""
+        p, s = self.plant, t - self.t0
+        x1, _, x2, v2 = self.state0
+        if self.mode == Mode.STUCK:
+            ws = p.omega_s
+            psi, dpsi = x2 - x1, v2
+            c, sn = math.cos(ws * s), math.sin(ws * s)
+            return x1, 0.0, x1 + psi * c + dpsi * sn / ws, -psi * ws * sn + dpsi * c
+        th, dth, q, dq, F = self._modal()
+        M, w = p.total_mass, p.omega
+        c, sn = math.cos(w * s), math.sin(w * s)
+        Q = q + F / (M * w * w)
+        th1, dth1 = th + dth * s + F * s * s / (2 * M), dth + F * s / M
+        q1 = Q * c + dq * sn / w - F / (M * w * w)
+        dq1 = -Q * w * sn + dq * c
+        r = p.m2 / p.m1
+        return th1 - r * q1, dth1 - r * dq1, th1 + q1, dth1 + dq1
+
+    def velocity1(self) -> _AffineSinusoid:
+        """v1 [m/s] as a function of local time t - t0."""
+        p = self.plant
+        if self.mode == Mode.STUCK:
+            return _AffineSinusoid(0.0, 0.0, 0.0, 0.0, p.omega_s)
+        _, dth, q, dq, F = self._modal()
+        M, w, r = p.total_mass, p.omega, p.m2 / p.m1
+        Q = q + F / (M * w * w)
+        return _AffineSinusoid(dth, F / M, -r * dq, r * w * Q, w)
+
+    def spring_force(self) -> _AffineSinusoid:
+        """Spring force on mass 1, k (x2 - x1) [N], as a function of local time t - t0."""
+        p = self.plant
+        x1, _, x2, v2 = self.state0
+        if self.mode == Mode.STUCK:
+            return _AffineSinusoid(0.0, 0.0, p.k * (x2 - x1), p.k * v2 / p.omega_s, p.omega_s)
+        _, _, q, dq, F = self._modal()
+        M, w = p.total_mass, p.omega
+        Q = q + F / (M * w * w)
+        g = p.k * M / p.m1  # k (x2 - x1) = k (M/m1) q
+        return _AffineSinusoid(-g * F / (M * w * w), 0.0, g * Q, g * dq / w, w)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Inputs
+# ----------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PiecewiseConstantInput:
+    """u(t) = levels[i] on [breaks[i], breaks[i+1]); the last level holds for ever; u = 0 before breaks[0].
+
+    Parameters
+    ----------
+    breaks : sequence of float
+        Strictly increasing switch times [s], ``breaks[0] >= 0``.
+    levels : sequence of float
+        Input levels [N], one per break.
+    """
+
+    breaks: tuple[float, ...]
+    levels: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.breaks) != len(self.levels) or not self.breaks:
+            raise ValueError("breaks and levels must be non-empty and of equal length")
+        if any(b1 <= b0 for b0, b1 in zip(self.breaks, self.breaks[1:], strict=False)):
+            raise ValueError(f"breaks must be strictly increasing, got {self.breaks}")
+
+    def __call__(self, t: float) -> float:
+        """Input u(t) [N]."""
+        i = int(np.searchsorted(self.breaks, t, side="right")) - 1
+        return 0.0 if i < 0 else self.levels[i]
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Exact simulation with stick/slip
+# ----------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Trajectory:
+    """Piecewise closed-form response: a list of phases covering [0, t_end]."""
+
+    plant: FloatingOscillator
+    phases: tuple[Phase, ...]
+
+    @property
+    def t_end(self) -> float:
+        """End of the simulated interval [s]."""
+        return self.phases[-1].t1
+
+    def state(self, t: float) -> tuple[float, float, float, float]:
+        """(x1, v1, x2, v2) at time t [s]."""
+        for ph in self.phases:
+            if t <= ph.t1:
+                return ph.state(max(t, ph.t0))
+        return self.phases[-1].state(self.t_end)
+
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        """States at the times t, shape (len(t), 4): columns x1, v1, x2, v2."""
+        return np.array([self.state(float(ti)) for ti in t])
+
+    def _extrema(self, which: str, ta: float, tb: float) -> tuple[float, float]:
+        lo, hi = math.inf, -math.inf
+        for ph in self.phases:
+            a, b = max(ta, ph.t0), min(tb, ph.t1)
+            if b < a:
+                continue
+            g = ph.velocity1() if which == "v1" else ph.spring_force()
+            mn, mx = g.extrema(a - ph.t0, b - ph.t0)
+            lo, hi = min(lo, mn), max(hi, mx)
+        return lo, hi
+
+    def velocity1_extrema(self, ta: float = 0.0, tb: float = math.inf) -> tuple[float, float]:
+        """Exact (min, max) of v1 [m/s] over [ta, tb]."""
+        return self._extrema("v1", ta, tb)
+
+    def spring_force_extrema(self, ta: float = 0.0, tb: float = math.inf) -> tuple[float, float]:
+        """Exact (min, max) of the spring force k (x2 - x1) [N] over [ta, tb]."""
+        return self._extrema("spring", ta, tb)
+
+    def modes(self) -> list[tuple[float, Mode]]:
+        """(start time, mode) of every phase where the mode changes."""
+        out: list[tuple[float, Mode]] = []
+        for ph in self.phases:
+            if not out or out[-1][1] != ph.mode:
+                out.append((ph.t0, ph.mode))
+        return out
+
+
+def _mode_at_rest(p: FloatingOscillator, u: float, x1: float, x2: float) -> Mode:
+    """Eq. 3 at v1 = 0: stuck while the holding force u_s = u + k (x2 - x1) is within fs (Eq. 4)."""
+    us = u + p.k * (x2 - x1)
+    if abs(us) <= p.fs:
+        return Mode.STUCK
+    return Mode.SLIDING_FORWARD if us > 0 else Mode.SLIDING_BACKWARD
+
+
+def simulate(
+    plant: FloatingOscillator,
+    u: PiecewiseConstantInput,
+    t_end: float,
+    state0: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
+    max_events: int = 100000,
+) -> Trajectory:
+    """Exact event-driven response of the floating oscillator with stick/slip to a piecewise-constant input.
+
+    Between events each phase is propagated in closed form (modal solution while sliding, single-mass
+    oscillator while stuck). Events are the input switches, v1 = 0 while sliding, and |u_s| = fs while
+    stuck; the last two are bracketed between the analytically known extrema of the event function and
+    located with Brent's method. At v1 = 0 the mode is re-decided with Eq. 3.
+
+    Parameters
+    ----------
+    plant : FloatingOscillator
+    u : PiecewiseConstantInput
+        Input force [N].
+    t_end : float
+        End time [s].
+    state0 : tuple of float
+        Initial (x1 [m], v1 [m/s], x2 [m], v2 [m/s]).
+    max_events : int
+        Guard against Zeno behaviour.
+
+    Returns
+    -------
+    Trajectory
+    """
+    p = plant
+    grid = sorted({0.0, t_end, *(b for b in u.breaks if 0.0 < b < t_end)})
+    x1, v1, x2, v2 = state0
+    mode = _mode_at_rest(p, u(0.0), x1, x2) if v1 == 0.0 else Mode(int(np.sign(v1)))
+    phases: list[Phase] = []
+    t = 0.0
+    events = 0
+    for ta, tb in itertools.pairwise(grid):
+        level = u(ta)
+        t = ta
+        if mode == Mode.STUCK or v1 == 0.0:
+            mode = _mode_at_rest(p, level, x1, x2)
+            v1 = 0.0
+        while t < tb:
+            events += 1
+            if events > max_events:
+                raise RuntimeError(f"more than {max_events} events before t = {t} s")
+            ph = Phase(p, t, tb, mode, level, (x1, v1, x2, v2))
+            h = tb - t
+            if mode == Mode.STUCK:
+                g = ph.spring_force()
+                up = _AffineSinusoid(g.a + level - p.fs, g.b, g.C, g.D, g.w)
+                dn = _AffineSinusoid(-g.a - level - p.fs, -g.b, -g.C, -g.D, g.w)
+                s_up, s_dn = up.first_event(h, strict=True), dn.first_event(h, strict=True)
+                cands = [
+                    (s, m)
+                    for s, m in ((s_up, Mode.SLIDING_FORWARD), (s_dn, Mode.SLIDING_BACKWARD))
+                    if s is not None
+                ]
+                if not cands:
+                    phases.append(ph)
+                    x1, v1, x2, v2 = ph.state(tb)
+                    t = tb
+                    continue
+                s, new_mode = min(cands)
+                te = t + s
+                phases.append(Phase(p, t, te, mode, level, (x1, v1, x2, v2)))
+                x1, v1, x2, v2 = ph.state(te)
+                v1 = 0.0
+                mode, t = new_mode, te
+            else:
+                g = ph.velocity1()
+                sgn = float(mode)
+                ev = _AffineSinusoid(-sgn * g.a, -sgn * g.b, -sgn * g.C, -sgn * g.D, g.w).first_event(
+                    h, strict=False
+                )
+                if ev is None or ev >= h:
+                    phases.append(ph)
+                    x1, v1, x2, v2 = ph.state(tb)
+                    t = tb
+                    if ev is not None:  # came to rest exactly at the switch
+                        v1 = 0.0
+                        mode = Mode.STUCK
+                    continue
+                te = t + ev
+                phases.append(Phase(p, t, te, mode, level, (x1, v1, x2, v2)))
+                x1, _, x2, v2 = ph.state(te)
+                v1 = 0.0
+                mode, t = _mode_at_rest(p, level, x1, x2), te
+    return Trajectory(p, tuple(ph for ph in phases if ph.t1 > ph.t0 or len(phases) == 1))
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Design: independent shooting formulation of Sec. 7
+# ----------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class StictionDesign:
+    """The stiction-aware profile of Fig. 10 and the quantities of Sec. 7.
+
+    Attributes
+    ----------
+    A : tuple of float
+        (A0, A1, A2, A3) [N] in the Sec. 7 convention: levels A0, A0-A1, A0-A1-A2 (= 0), A3.
+    tau : float
+        Time mass 1 comes to rest [s], T2 < tau < T3.
+    x1s : float
+        Stuck position of mass 1 [m] (Eq. 66).
+    Tc : float
+        Coasting time after T4 [s] (Eq. 54); Tf = T4 + Tc.
+    psi0, dpsi0 : float
+        x2 - x1 [m] and x2' [m/s] at tau (Eq. 56-57).
+    eta0, deta0 : float
+        x2 - x1 [m] and x2' [m/s] at T3 (Eq. 45, 48).
+    spring_force_min, spring_force_max : float
+        Extremes of the signed spring force k (x2 - x1) [N] over [tau, T3] (exact).
+    residual_norm : float
+        Max-norm of the scaled boundary-condition residuals at the solution.
+    n_solutions, n_valid : int
+        Distinct solutions of the boundary conditions found by the global search, and how many of them
+        are physically valid profiles.
+    """
+
+    plant: FloatingOscillator
+    d: float
+    T: tuple[float, float, float, float]
+    A: tuple[float, float, float, float]
+    tau: float
+    x1s: float
+    Tc: float
+    psi0: float
+    dpsi0: float
+    eta0: float
+    deta0: float
+    spring_force_min: float
+    spring_force_max: float
+    residual_norm: float = field(default=0.0)
+    n_solutions: int = field(default=1)
+    n_valid: int = field(default=1)
+
+    @property
+    def Tf(self) -> float:
+        """Final time T4 + Tc [s]."""
+        return self.T[3] + self.Tc
+
+    @property
+    def peak_spring_force(self) -> float:
+        """max |k (x2 - x1)| over [tau, T3] [N], the left side of Eq. 44."""
+        return max(abs(self.spring_force_min), abs(self.spring_force_max))
+
+    @property
+    def needs_compensation(self) -> bool:
+        """True if Eq. 44, |k (x2 - x1)| <= fs on [tau, T3], is violated."""
+        return self.peak_spring_force > self.plant.fs
+
+    @property
+    def constant_compensation(self) -> float:
+        """Eq. 69 level [N]: centre of the admissible interval, -(max + min of k (x2-x1))/2."""
+        return -0.5 * (self.spring_force_max + self.spring_force_min)
+
+    @property
+    def constant_compensation_feasible(self) -> bool:
+        """The constant input keeps |u + k (x2-x1)| <= fs iff the spring-force range is <= 2 fs."""
+        return self.spring_force_max - self.spring_force_min <= 2.0 * self.plant.fs
+
+    def psi(self, t: float) -> float:
+        """x2 - x1 [m] at time t in [tau, T3] while mass 1 is stuck (Eq. 55, solution used in Eq. 68)."""
+        ws = self.plant.omega_s
+        s = t - self.tau
+        return self.psi0 * math.cos(ws * s) + self.dpsi0 * math.sin(ws * s) / ws
+
+
+def _slip(p: FloatingOscillator, z: tuple, F, h) -> tuple:
+    """Closed-form slip phase in modal coordinates z = (theta, theta', q, q') under net force F (Eq. 7).
+
+    Works elementwise on numpy arrays (broadcasting), so a whole grid of candidate designs is shot at once.
+    """
+    M, w = p.total_mass, p.omega
+    th, dth, q, dq = z
+    c, s = np.cos(w * h), np.sin(w * h)
+    Q = q + F / (M * w * w)
+    return (
+        th + dth * h + F * h * h / (2 * M),
+        dth + F * h / M,
+        Q * c + dq * s / w - F / (M * w * w),
+        -Q * w * s + dq * c,
+    )
+
+
+def _shoot(
+    p: FloatingOscillator, d: float, T: Sequence[float], A0, A1, A3, tau, Tc
+) -> tuple[np.ndarray, dict]:
+    """Propagate the Fig. 10 profile from rest under the design assumptions; return scaled BC residuals.
+
+    Assumptions: mass 1 slides forward on (0, tau) and (T3, Tf), is stuck on [tau, T3]. Residuals
+    (dimensionless): v1(tau) T4/d, (theta(Tf) - d)/d, theta'(Tf) T4/d, q(Tf)/d, q'(Tf) T4/d.
+    Arguments may be numpy arrays of a common shape; the residual array then has that shape plus (5,).
+    """
+    T1, T2, T3, T4 = T
+    M, r = p.total_mass, p.m2 / p.m1
+    zero = 0.0 * (A0 + A1 + A3 + tau + Tc)
+    z = (zero, zero, zero, zero)
+    z = _slip(p, z, A0 - p.fc, T1)
+    z = _slip(p, z, A0 - A1 - p.fc, T2 - T1)
+    z = _slip(p, z, -p.fc + zero, tau - T2)  # A0 - A1 - A2 = 0 (Eq. 59)
+    th, dth, q, dq = z
+    v1 = dth - r * dq
+    x1 = th - r * q
+    psi0, dpsi0 = q * M / p.m1, dth + dq  # x2 - x1 and x2' at tau (Eq. 56, 58)
+    ws = p.omega_s
+    h = T3 - tau
+    eta0 = psi0 * np.cos(ws * h) + dpsi0 * np.sin(ws * h) / ws  # stuck phase, Eq. 55 forward
+    deta0 = -psi0 * ws * np.sin(ws * h) + dpsi0 * np.cos(ws * h)
+    # state at T3: x1 = x1s, v1 = 0, x2 = x1s + eta0, v2 = deta0 (Eq. 45, 50-51)
+    z3 = (x1 + p.m2 / M * eta0, p.m2 / M * deta0, p.m1 / M * eta0, p.m1 / M * deta0)
+    z4 = _slip(p, z3, A3 - p.fc, T4 - T3)
+    zf = _slip(p, z4, -p.fc + zero, Tc)
+    res = np.stack([v1 * T4 / d, (zf[0] - d) / d, zf[1] * T4 / d, zf[2] / d, zf[3] * T4 / d], axis=-1)
+    info = {"x1s": x1, "psi0": psi0, "dpsi0": dpsi0, "eta0": eta0, "deta0": deta0}
+    return res, info
+
+
+def _linear_amplitudes(p: FloatingOscillator, d: float, T: Sequence[float], tau, Tc) -> tuple:
+    """For fixed (tau, Tc) the residuals are affine in (A0, A1, A3): least-squares amplitudes and residual."""
+    zero = 0.0 * (tau + Tc)
+    r0 = _shoot(p, d, T, zero, zero, zero, tau, Tc)[0]
+    cols = [_shoot(p, d, T, *(zero + e for e in unit), tau, Tc)[0] - r0 for unit in np.eye(3)]
+    J = np.stack(cols, axis=-1)  # (..., 5, 3)
+    Jt = np.swapaxes(J, -1, -2)
+    A = np.linalg.solve(Jt @ J, -(Jt @ r0[..., None]))[..., 0]
+    resid = np.linalg.norm((J @ A[..., None])[..., 0] + r0, axis=-1)
+    return A, resid
+
+
+def _feasibility(p: FloatingOscillator, d: float, T: Sequence[float], x: np.ndarray) -> list[str]:
+    """Reasons a solution of the boundary conditions is not a valid Fig. 10 profile (empty if valid)."""
+    T1, T2, T3, T4 = T
+    A0, A1, A3, tau, Tc = (float(v) for v in x)
+    _, info = _shoot(p, d, T, A0, A1, A3, tau, Tc)
+    bad = []
+    if not T2 < tau < T3:
+        bad.append(f"tau = {tau:.6g} s outside (T2, T3) = ({T2}, {T3}) s")
+    if not Tc > 0:
+        bad.append(f"Tc = {Tc:.6g} s <= 0")
+    if not A0 > p.fs:
+        bad.append(f"A0 = {A0:.6g} N <= fs = {p.fs} N (mass 1 does not break away)")
+    for name, lev in (("A0", A0), ("A0-A1", A0 - A1), ("A3", A3)):
+        if abs(lev) > p.u_max:
+            bad.append(f"level {name} = {lev:.6g} N above u_max = {p.u_max} N")
+    if not A3 + p.k * float(info["eta0"]) > p.fs:
+        bad.append(f"A3 + k eta0 = {A3 + p.k * float(info['eta0']):.6g} N <= fs: no breakaway at T3")
+    if bad:
+        return bad
+    # v1 > 0 inside both sliding intervals: v1 is monotone between its critical points, so checking the
+    # interior critical points and the inner phase boundaries is exact.
+    x1s, eta0, deta0 = float(info["x1s"]), float(info["eta0"]), float(info["deta0"])
+    Tf = T4 + Tc
+    for start, pieces in (
+        ((0.0, 0.0, 0.0, 0.0), ((0.0, T1, A0), (T1, T2, A0 - A1), (T2, tau, 0.0))),
+        ((x1s, 0.0, x1s + eta0, deta0), ((T3, T4, A3), (T4, Tf, 0.0))),
+    ):
+        state, t_stop = start, pieces[-1][1]
+        for ta, tb, lev in pieces:
+            ph = Phase(p, ta, tb, Mode.SLIDING_FORWARD, lev, state)
+            g, h = ph.velocity1(), tb - ta
+            eps = 1e-12 * t_stop
+            pts = [s for s in g.critical_points(h) if eps < s < h - eps] + ([h] if tb < t_stop else [])
+            if pts and min(g(s) for s in pts) <= 0.0:
+                bad.append(f"v1 reaches zero on ({ta:.6g}, {tb:.6g}) s before {t_stop:.6g} s")
+            state = ph.state(tb)
+    return bad
+
+
+def design_stiction_profile(
+    plant: FloatingOscillator,
+    d: float,
+    T1: float,
+    T2: float,
+    T3: float,
+    T4: float,
+    n_tau: int = 80,
+    n_tc: int = 160,
+) -> StictionDesign:
+    """Design the stiction-aware profile of Kim & Singh (2005) Sec. 7 by shooting on the boundary conditions.
+
+    Unknowns A0, A1, A3 [N], tau [s], Tc [s]; A2 = A0 - A1 (Eq. 59). The five residuals are
+    v1(tau) = 0 (Eq. 63) and, at Tf = T4 + Tc, theta = d, theta' = 0 (Eq. 49, 54), q = q' = 0 (Eq. 52-53),
+    with every phase propagated in closed form (mass 1 sliding forward on (0, tau) and (T3, Tf), stuck on
+    [tau, T3]). For fixed (tau, Tc) the residuals are affine in the amplitudes, so a grid over
+    tau in (T2, T3) and Tc (geometric, 1e-4 s to u_max T4/fc) gives least-squares amplitudes and a residual
+    landscape; each local minimum is polished with ``scipy.optimize.root`` (MINPACK hybrd) on all five
+    unknowns. Of the converged solutions the physically valid ones are kept (tau in (T2, T3), A0 > fs,
+    levels within u_max, v1 > 0 inside both sliding intervals, breakaway at T3); the one with the shortest
+    Tf is returned.
+
+    Parameters
+    ----------
+    plant : FloatingOscillator
+    d : float
+        Commanded displacement [m], > 0.
+    T1, T2, T3, T4 : float
+        Switch times [s], 0 < T1 < T2 < T3 < T4.
+    n_tau, n_tc : int
+        Grid sizes of the global search.
+
+    Returns
+    -------
+    StictionDesign
+
+    Raises
+    ------
+    ValueError
+        Bad inputs, or no valid solution (the message lists the reasons for the best candidates).
+    """
+    T = (T1, T2, T3, T4)
+    if not (math.isfinite(d) and d > 0):
+        raise ValueError(f"d = {d} m must be finite and > 0")
+    if not (all(math.isfinite(t) for t in T) and 0 < T1 < T2 < T3 < T4):
+        raise ValueError(f"switch times must satisfy 0 < T1 < T2 < T3 < T4, got {T}")
+    p = plant
+    tc_max = p.u_max * T4 / p.fc if math.isfinite(p.u_max) else 50.0 * T4
+    taus = np.linspace(T2, T3, n_tau + 2)[1:-1]
+    tcs = np.geomspace(1e-4, max(tc_max, 1e-3), n_tc)
+    TAU, TC = np.meshgrid(taus, tcs, indexing="ij")
+    A, N = _linear_amplitudes(p, d, T, TAU, TC)
+    # local minima of the residual landscape (3x3 neighbourhood), best first
+    pad = np.pad(N, 1, constant_values=np.inf)
+    neigh = np.min(
+        [
+            pad[1 + di : N.shape[0] + 1 + di, 1 + dj : N.shape[1] + 1 + dj]
+            for di in (-1, 0, 1)
+            for dj in (-1, 0, 1)
+            if (di, dj) != (0, 0)
+        ],
+        axis=0,
+    )
+    idx = np.argwhere(N <= neigh)
+    idx = idx[np.argsort(N[idx[:, 0], idx[:, 1]])][:24]
+    found: list[np.ndarray] = []
+    reasons: list[str] = []
+    for i, j in idx:
+        x0 = np.array([*A[i, j], TAU[i, j], TC[i, j]])
+        scale = np.where(np.abs(x0) > 0, np.abs(x0), 1.0)
+        sol = root(
+            lambda y, s=scale: _shoot(p, d, T, *(y * s))[0],
+            x0 / scale,
+            method="hybr",
+            options={"xtol": 1e-14, "maxfev": 2000},
+        )
+        x = sol.x * scale
+        if np.max(np.abs(_shoot(p, d, T, *x)[0])) > 1e-10:
+            continue
+        if any(np.allclose(x, f, rtol=1e-8, atol=0) for f in found):
+            continue
+        found.append(x)
+    valid = []
+    for x in found:
+        bad = _feasibility(p, d, T, x)
+        if bad:
+            reasons.append(f"tau = {x[3]:.6g} s, Tc = {x[4]:.6g} s: " + "; ".join(bad))
+        else:
+            valid.append(x)
+    if not valid:
+        raise ValueError(f"no valid stiction-aware profile for d = {d} m, T = {T} s: " + " | ".join(reasons))
+    x = min(valid, key=lambda v: v[4])
+    A0, A1, A3, tau, Tc = (float(v) for v in x)
+    res, info = _shoot(p, d, T, A0, A1, A3, tau, Tc)
+    # spring force extremes over [tau, T3]: k psi(t) = k R cos(ws s - phi), s = t - tau
+    ws = p.omega_s
+    psi0, dpsi0 = float(info["psi0"]), float(info["dpsi0"])
+    R, phi = math.hypot(psi0, dpsi0 / ws), math.atan2(dpsi0 / ws, psi0)
+    h = T3 - tau
+    cand = [0.0, h] + [
+        s for n in range(-1, int(ws * h / math.pi) + 3) if 0.0 < (s := (phi + n * math.pi) / ws) < h
+    ]
+    vals = [p.k * R * math.cos(ws * s - phi) for s in cand]
+    return StictionDesign(
+        plant=p,
+        d=d,
+        T=T,
+        A=(A0, A1, A0 - A1, A3),
+        tau=tau,
+        x1s=float(info["x1s"]),
+        Tc=Tc,
+        psi0=psi0,
+        dpsi0=dpsi0,
+        eta0=float(info["eta0"]),
+        deta0=float(info["deta0"]),
+        spring_force_min=min(vals),
+        spring_force_max=max(vals),
+        residual_norm=float(np.max(np.abs(res))),
+        n_solutions=len(found),
+        n_valid=len(valid),
+    )
+
+
+def stiction_profile(
+    design: StictionDesign, compensation: str = "none", Ts: float = 1e-3
+) -> PiecewiseConstantInput:
+    """The input of Fig. 10 / Fig. 12 as a piecewise-constant signal.
+
+    Parameters
+    ----------
+    design : StictionDesign
+    compensation : {"none", "sampled", "constant"}
+        Input on [tau, T3): 0; Eq. 68 (corrected sign) sampled at tau + n Ts and held; Eq. 69 at the
+        centre of the admissible interval.
+    Ts : float
+        Sampling period of the Eq. 68 compensation [s].
+
+    Returns
+    -------
+    PiecewiseConstantInput
+    """
+    T1, T2, T3, T4 = design.T
+    A0, A1, A2, A3 = design.A
+    breaks = [0.0, T1, T2]
+    levels = [A0, A0 - A1, A0 - A1 - A2]
+    if compensation == "none":
+        pass
+    elif compensation == "constant":
+        breaks.append(design.tau)
+        levels.append(design.constant_compensation)
+    elif compensation == "sampled":
+        if not Ts > 0:
+            raise ValueError(f"Ts = {Ts} s must be > 0")
+        n = 0
+        while (tn := design.tau + n * Ts) < T3:
+            breaks.append(tn)
+            levels.append(-design.plant.k * design.psi(tn))
+            n += 1
+    else:
+        raise ValueError(f"compensation must be 'none', 'sampled' or 'constant', got {compensation!r}")
+    breaks += [T3, T4]
+    levels += [A3, 0.0]
+    return PiecewiseConstantInput(tuple(breaks), tuple(levels))
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Evaluation
+# ----------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ProfileEvaluation:
+    """Figures of merit of a simulated profile.
+
+    Attributes
+    ----------
+    x1_final : float
+        Rest position of mass 1 after the final stop [m]; mass 2 oscillates about it (undamped).
+    x1_error : float
+        x1_final - d [m].
+    residual_vibration : float
+        Amplitude of the oscillation of mass 2 about x1_final after the final stop [m].
+    x2_error_max : float
+        sup |x2(t) - d| after the final stop, = |x1_error| + residual_vibration [m].
+    t_rest : float
+        Time mass 1 comes to rest for good [s].
+    v1_min : float
+        Minimum velocity of mass 1 over the whole response [m/s].
+    velocity_reversal : bool
+        True if mass 1 ever slides backward.
+    spring_force_max_stuck : float
+        max |k (x2 - x1)| [N] over [tau, T3] of the design, from the simulated response.
+    holding_force_max : float
+        max |u + k (x2 - x1)| [N] over [tau, T3] (the force friction must supply to hold mass 1).
+    trajectory : Trajectory
+    """
+
+    x1_final: float
+    x1_error: float
+    residual_vibration: float
+    x2_error_max: float
+    t_rest: float
+    v1_min: float
+    velocity_reversal: bool
+    spring_force_max_stuck: float
+    holding_force_max: float
+    trajectory: Trajectory
+
+
+def evaluate_profile(
+    design: StictionDesign, u: PiecewiseConstantInput, t_end: float | None = None
+) -> ProfileEvaluation:
+    """Simulate ``u`` on the design's plant exactly and measure final error, residual vibration, reversal.
+
+    Parameters
+    ----------
+    design : StictionDesign
+        Gives the plant, d, tau and T3.
+    u : PiecewiseConstantInput
+        Input [N], usually from :func:`stiction_profile`.
+    t_end : float, optional
+        End of the simulation [s]; default Tf + 2 s. Mass 1 must be stuck for good at t_end.
+
+    Returns
+    -------
+    ProfileEvaluation
+    """
+    p = design.plant
+    t_end = design.Tf + 2.0 if t_end is None else t_end
+    tr = simulate(p, u, t_end)
+    last = tr.phases[-1]
+    x1, _, x2, v2 = last.state(t_end)
+    R = math.hypot(x2 - x1, v2 / p.omega_s)
+    if last.mode != Mode.STUCK or u(t_end) != 0.0 or p.k * R > p.fs:
+        raise RuntimeError(f"mass 1 not at rest for good at t_end = {t_end} s (mode {last.mode.name})")
+    t_rest = last.t0
+    for ph in reversed(tr.phases):
+        if ph.mode != Mode.STUCK:
+            break
+        t_rest = ph.t0
+    v1_min = tr.velocity1_extrema()[0]
+    fmin, fmax = tr.spring_force_extrema(design.tau, design.T[2])
+    hold = 0.0
+    for ph in tr.phases:
+        a, b = max(design.tau, ph.t0), min(design.T[2], ph.t1)
+        if b <= a:
+            continue
+        g = ph.spring_force()
+        mn, mx = _AffineSinusoid(g.a + ph.u, g.b, g.C, g.D, g.w).extrema(a - ph.t0, b - ph.t0)
+        hold = max(hold, abs(mn), abs(mx))
+    return ProfileEvaluation(
+        x1_final=x1,
+        x1_error=x1 - design.d,
+        residual_vibration=R,
+        x2_error_max=abs(x1 - design.d) + R,
+        t_rest=t_rest,
+        v1_min=v1_min,
+        velocity_reversal=any(ph.mode == Mode.SLIDING_BACKWARD for ph in tr.phases),
+        spring_force_max_stuck=max(abs(fmin), abs(fmax)),
+        holding_force_max=hold,
+        trajectory=tr,
+    )

@@ -334,8 +334,8 @@ static int tau_newton(const Ctx *c, double eta0, double deta0, double *tau, TauE
 /* Solve v1(tau) = 0 for tau in [T2, T3]: Newton (Eq. 65) from the warm start; if that leaves the
  * interval or stalls (the paper gives no safeguard), scan v1(tau) on a grid, take the sign change
  * nearest the warm start and finish with Newton safeguarded by bisection. */
-static int tau_solve(const Ctx *c, double eta0, double deta0, double *tau, TauEval *e, int *iters,
-                     StictionDesign *out)
+static int tau_solve(const Ctx *c, double x1s, double eta0, double deta0, double *tau, TauEval *e,
+                     int *iters, StictionDesign *out)
 {
     const double start = *tau;
     if (tau_newton(c, eta0, deta0, tau, e, iters) == SD_OK) {
@@ -360,8 +360,8 @@ static int tau_solve(const Ctx *c, double eta0, double deta0, double *tau, TauEv
     }
     if (isnan(best_lo)) {
         snprintf(out->message, sizeof out->message,
-                 "tau outside (T2, T3) = (%.6g, %.6g) s: v1(tau) of Eq. 63 has no zero in the interval "
-                 "(Newton iteration Eq. 65 ended at tau = %.9g s)", c->T2, c->T3, *tau);
+                 "no tau in (T2, T3) = (%.6g, %.6g) s solves v1(tau) = 0 (Eq. 63) for x1s = %.6g m "
+                 "(Newton iteration Eq. 65 stalled at tau = %.9g s)", c->T2, c->T3, x1s, *tau);
         out->status = SD_TAU_OUT_OF_RANGE;
         return SD_TAU_OUT_OF_RANGE;
     }
@@ -553,7 +553,7 @@ int stiction_design(const StictionPlant *p, double d, double T1, double T2, doub
             x1s = isfinite(x_prev) ? x_prev + 0.5 * (x1s - x_prev) : 0.5 * x1s;
             continue;
         }
-        if (tau_solve(&c, co.eta0, co.deta0, &tau, &e, &out->tau_iterations, out) != SD_OK) {
+        if (tau_solve(&c, x1s, co.eta0, co.deta0, &tau, &e, &out->tau_iterations, out) != SD_OK) {
             return out->status;
         }
         out->outer_iterations = outer + 1;
@@ -731,7 +731,15 @@ double stiction_profile_u(const StictionDesign *s, double t)
         case SC_SAMPLED_EQ68: {
             double tn = t;
             if (s->Ts > 0.0) {
-                tn = s->tau + floor((t - s->tau) / s->Ts) * s->Ts;
+                /* sample instants are t_n = tau + n Ts as computed in double; make n consistent with
+                 * them when t is (numerically) at an instant */
+                double n = floor((t - s->tau) / s->Ts);
+                if (s->tau + (n + 1.0) * s->Ts <= t) {
+                    n += 1.0;
+                } else if (n > 0.0 && s->tau + n * s->Ts > t) {
+                    n -= 1.0;
+                }
+                tn = s->tau + n * s->Ts;
             }
             return -s->plant.k * stiction_stuck_psi(s, tn);
         }

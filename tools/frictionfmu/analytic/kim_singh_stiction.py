@@ -827,10 +827,11 @@ class ProfileEvaluation:
         Minimum velocity of mass 1 over the whole response [m/s].
     velocity_reversal : bool
         True if mass 1 ever slides backward.
-    spring_force_max_stuck : float
-        max |k (x2 - x1)| [N] over [tau, T3] of the design, from the simulated response.
+    spring_force_max_tau_T3 : float
+        max |k (x2 - x1)| [N] over [tau, T3] of the design, from the simulated response (any mode).
     holding_force_max : float
-        max |u + k (x2 - x1)| [N] over [tau, T3] (the force friction must supply to hold mass 1).
+        max |u + k (x2 - x1)| [N] over the stuck phases inside [tau, T3]: the force friction must supply
+        to hold mass 1 (0 if mass 1 never sticks there).
     trajectory : Trajectory
     """
 
@@ -841,7 +842,7 @@ class ProfileEvaluation:
     t_rest: float
     v1_min: float
     velocity_reversal: bool
-    spring_force_max_stuck: float
+    spring_force_max_tau_T3: float
     holding_force_max: float
     trajectory: Trajectory
 
@@ -882,7 +883,7 @@ def evaluate_profile(
     hold = 0.0
     for ph in tr.phases:
         a, b = max(design.tau, ph.t0), min(design.T[2], ph.t1)
-        if b <= a:
+        if b <= a or ph.mode != Mode.STUCK:
             continue
         g = ph.spring_force()
         mn, mx = _AffineSinusoid(g.a + ph.u, g.b, g.C, g.D, g.w).extrema(a - ph.t0, b - ph.t0)
@@ -895,7 +896,7 @@ def evaluate_profile(
         t_rest=t_rest,
         v1_min=v1_min,
         velocity_reversal=any(ph.mode == Mode.SLIDING_BACKWARD for ph in tr.phases),
-        spring_force_max_stuck=max(abs(fmin), abs(fmax)),
+        spring_force_max_tau_T3=max(abs(fmin), abs(fmax)),
         holding_force_max=hold,
         trajectory=tr,
     )

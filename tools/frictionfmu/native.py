@@ -1,0 +1,365 @@
+"""The master's stepping loop in C: same FMUs, same FMI calls, same results, ~100x less overhead.
+
+:class:`NativeMaster` is a :class:`~frictionfmu.master.Master` whose fixed-step loop runs in C
+(``native_loop.c``). fmpy still loads, instantiates and initialises the FMUs (through
+:class:`~frictionfmu.fmu.Slave`, so the loggers and the errors are the usual ones); the loop then calls
+the FMUs' own exported FMI functions -- ``fmi2DoStep``/``fmi2GetReal``/``fmi2SetReal`` (and the Integer
+and Boolean ones) or their FMI 3.0 counterparts -- through function pointers taken from the libraries
+fmpy loaded, on the instances fmpy created. The call sequence is that of :meth:`Master.run` (one
+variable per get/set, links in dependency order, record, then every doStep), so the results agree with
+the fmpy master to the last bit.
+
+Any FMI 2.0 or 3.0 co-simulation FMU works. Signals (piecewise-constant time tables) are evaluated in C
+with the rule of :meth:`frictionfmu.scenario.Signal.value`. A failing FMI call (status above Warning)
+stops the loop and raises the same :class:`~frictionfmu.fmu.FmuError` as the fmpy master, with what the
+FMU logged.
+
+The C source is compiled at first use with the system C compiler (``$CC`` or ``cc``) into
+``build/native/<hash>/`` (or ``$FRICTIONFMU_NATIVE_CACHE``), keyed by a hash of the source and the
+compiler command, and loaded with cffi (ABI mode: no Python headers needed).
+
+Reuse for sweeps: a :class:`NativeMaster` keeps its FMU instances; :meth:`NativeMaster.run` called again
+resets them (``fmi2Reset``/``fmi3Reset``) first, and :meth:`NativeMaster.rerun` does so with new
+parameter overrides (and optionally a new step and stop time), without extracting or instantiating
+anything again.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import platform
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cffi
+import numpy as np
+
+from .fmu import REPO, FmuError, Slave, VarRef
+from .master import Master, _Link
+from .scenario import Scenario, ScenarioError
+
+__all__ = ["NativeBuildError", "NativeMaster", "native_library", "step_only"]
+
+_HERE = Path(__file__).resolve().parent
+_HEADER = _HERE / "native_loop.h"
+_SOURCE = _HERE / "native_loop.c"
+_CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra", "-Wpedantic",
+           "-Werror"]
+_TYPE_CODE = {"Real": 0, "Integer": 1, "Boolean": 2}
+_FMX_NOT_FINITE, _FMX_NOT_INTEGER, _FMX_BAD_PLAN = 2, 3, 4
+_AT_LINK_GET, _AT_LINK_SET, _AT_RECORD, _AT_DO_STEP = 1, 2, 3, 4
+
+
+class NativeBuildError(RuntimeError):
+    """The C loop could not be compiled (no C compiler, or it rejected the source)."""
+
+
+@dataclass(frozen=True)
+class _Native:
+    ffi: cffi.FFI
+    lib: Any
+    path: Path
+
+
+def _cache_dir() -> Path:
+    env = os.environ.get("FRICTIONFMU_NATIVE_CACHE")
+    if env:
+        return Path(env)
+    if (REPO / "Makefile").exists() and os.access(REPO, os.W_OK):
+        return REPO / "build" / "native"
+    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "frictionfmu" / "native"
+
+
+def _compiler() -> list[str]:
+    cc = os.environ.get("CC")
+    if cc:
+        return shlex.split(cc)
+    for name in ("cc", "gcc", "clang"):
+        if shutil.which(name):
+            return [name]
+    raise NativeBuildError("no C compiler found (set CC, or install cc/gcc/clang) to build the native loop")
+
+
+@functools.lru_cache(maxsize=1)
+def native_library() -> _Native:
+    """Compile (once, cached by hash) and load the C loop; returns the cffi ``ffi`` and ``lib``."""
+    header = _HEADER.read_text()
+    source = _SOURCE.read_text()
+    cmd = [*_compiler(), *_CFLAGS]
+    key = hashlib.sha256("\0".join([header, source, *cmd, platform.machine(), sys.platform]).encode())
+    out_dir = _cache_dir() / key.hexdigest()[:16]
+    lib_path = out_dir / "native_loop.so"
+    if not lib_path.exists():
+        out_dir.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(suffix=".so", dir=out_dir)  # several processes may build at once
+        os.close(fd)
+        try:
+            res = subprocess.run([*cmd, f"-I{_HERE}", str(_SOURCE), "-o", tmp, "-lm"], capture_output=True,
+                                 text=True, check=False)
+            if res.returncode != 0:
+                raise NativeBuildError(f"compiling {_SOURCE} failed ({shlex.join(cmd)}):\n{res.stderr}")
+            os.replace(tmp, lib_path)
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+    ffi = cffi.FFI()
+    ffi.cdef("\n".join(line for line in header.splitlines() if not line.lstrip().startswith("#")))
+    return _Native(ffi, ffi.dlopen(str(lib_path)), lib_path)
+
+
+# --- FMI entry points of a loaded FMU -------------------------------------------------------------------
+
+_ENTRIES = {
+    2: {"do_step2": ("fmi2DoStep", "fmx2_do_step_fn"), "get_real2": ("fmi2GetReal", "fmx2_get_real_fn"),
+        "set_real2": ("fmi2SetReal", "fmx2_set_real_fn"), "get_int2": ("fmi2GetInteger", "fmx2_get_int_fn"),
+        "set_int2": ("fmi2SetInteger", "fmx2_set_int_fn"), "get_bool2": ("fmi2GetBoolean", "fmx2_get_int_fn"),
+        "set_bool2": ("fmi2SetBoolean", "fmx2_set_int_fn")},
+    3: {"do_step3": ("fmi3DoStep", "fmx3_do_step_fn"), "get_f64": ("fmi3GetFloat64", "fmx3_get_f64_fn"),
+        "set_f64": ("fmi3SetFloat64", "fmx3_set_f64_fn"), "get_i32": ("fmi3GetInt32", "fmx3_get_i32_fn"),
+        "set_i32": ("fmi3SetInt32", "fmx3_set_i32_fn"), "get_bool3": ("fmi3GetBoolean", "fmx3_get_bool_fn"),
+        "set_bool3": ("fmi3SetBoolean", "fmx3_set_bool_fn")},
+}
+
+
+def _fill_slave(nat: _Native, dst: Any, s: Slave) -> None:
+    """Fill an ``fmx_slave`` with the instance pointer and entry points of a Slave's loaded library."""
+    ffi = nat.ffi
+    dst.fmi_version = s.fmi_version
+    comp = s.raw.component
+    if not comp:
+        raise FmuError(f"{s.name} ({s.md.modelName}): the FMU is not instantiated")
+    dst.component = ffi.cast("void *", int(comp))
+    dll = s.raw.dll
+    for field, (name, ctype) in _ENTRIES[s.fmi_version].items():
+        try:
+            addr = ctypes.cast(getattr(dll, name), ctypes.c_void_p).value
+        except AttributeError:  # optional for our loop unless the plan uses it (checked in C)
+            addr = None
+        setattr(dst, field, ffi.cast(ctype, addr or 0))
+
+
+def step_only(slave: Slave, t0: float, h: float, n_steps: int) -> None:
+    """``n_steps`` doSteps of one initialised slave from ``t0`` with step ``h`` [s], nothing else, in C.
+
+    For benchmarks of an FMU's own doStep cost; raises :class:`FmuError` as :meth:`Slave.do_step` would.
+    """
+    nat = native_library()
+    cs = nat.ffi.new("fmx_slave *")
+    _fill_slave(nat, cs, slave)
+    err = nat.ffi.new("fmx_error *")
+    n_log = len(slave.log)
+    if nat.lib.fmx_step_only(cs, t0, h, n_steps, err) != 0:
+        raise _slave_error(slave, n_log, f"doStep(t = {err.t:.9g}, h = {err.value:.3g})")
+    slave.time = t0 + n_steps * h
+
+
+def _slave_error(s: Slave, n_log: int, what: str) -> FmuError:
+    """The error :meth:`Slave._call` raises, with the ERROR/FATAL messages logged since ``n_log``."""
+    new = [m for st, _, m in s.log[n_log:] if st in ("ERROR", "FATAL")]
+    reason = "; ".join(new) if new else s.last_errors()
+    return FmuError(f"{s.name} ({s.md.modelName}, FMI {s.fmi_version}): {what} failed: {reason}")
+
+
+class NativeMaster(Master):
+    """A :class:`Master` whose stepping loop runs in C; reusable across runs.
+
+    Parameters
+    ----------
+    scenario, fmi_version, parameters, slaves : as for :class:`Master`
+
+    Notes
+    -----
+    Setup, ordering and initialisation are the fmpy master's (Python, through fmpy); only the loop over
+    the communication points runs in C. ``run()`` may be called repeatedly: from the second call on, the
+    FMUs are reset (FMI reset) before they are set up again.
+    """
+
+    def __init__(self, scenario: Scenario, fmi_version: int | None = None,
+                 parameters: dict[str, float] | None = None, slaves: dict[str, Slave] | None = None) -> None:
+        super().__init__(scenario, fmi_version=fmi_version, parameters=parameters, slaves=slaves)
+        self._nat = native_library()
+        self._used = False
+        self._build_plan()
+
+    # --- the plan: what the C loop gets and sets, fixed for a scenario and its slaves ----------------------
+    def _build_plan(self) -> None:
+        ffi = self._nat.ffi
+        sc = self.sc
+        insts = list(self.slaves)
+        index = {inst: i for i, inst in enumerate(insts)}
+        self._c_slaves = ffi.new("fmx_slave[]", len(insts))
+        for i, inst in enumerate(insts):
+            _fill_slave(self._nat, self._c_slaves[i], self.slaves[inst])
+
+        def var(ref: str) -> tuple[int, VarRef]:
+            inst, name = ref.split(".")
+            return index[inst], self.slaves[inst].vars[name]
+
+        # links per destination: connections in scenario order, then signals (as Master.run builds them)
+        self._links: dict[str, list[_Link]] = {i: [] for i in self.slaves}
+        per_dst: dict[str, list[tuple[str | None, int, str]]] = {i: [] for i in self.slaves}
+        for c in sc.connections:
+            s, v = c.src.split(".")
+            d, w = c.dst.split(".")
+            self._links[d].append(_Link(self.slaves[s], v, self.slaves[d], w))
+            per_dst[d].append((c.src, -1, c.dst))
+        for k, sg in enumerate(sc.signals):
+            d, w = sg.dst.split(".")
+            self._links[d].append(_Link(None, "", self.slaves[d], w, signal=sg.value))
+            per_dst[d].append((None, k, sg.dst))
+        flat = [lk for inst in self.order for lk in per_dst[inst]]
+        self._link_refs = flat
+        self._c_links = ffi.new("fmx_link[]", max(1, len(flat)))
+        for i, (src, sig, dst) in enumerate(flat):
+            cl = self._c_links[i]
+            cl.signal = sig
+            if src is not None:
+                si, sv = var(src)
+                cl.src.slave, cl.src.vr, cl.src.type = si, sv.vr, _TYPE_CODE[sv.type]
+            di, dv = var(dst)
+            cl.dst.slave, cl.dst.vr, cl.dst.type = di, dv.vr, _TYPE_CODE[dv.type]
+        self._sig_arrays = [(np.asarray(sg.times, dtype=np.float64), np.asarray(sg.values, dtype=np.float64))
+                            for sg in sc.signals]
+        self._c_signals = ffi.new("fmx_signal[]", max(1, len(self._sig_arrays)))
+        self._sig_buffers = []
+        for i, (tt, vv) in enumerate(self._sig_arrays):
+            bt, bv = ffi.from_buffer("double[]", tt), ffi.from_buffer("double[]", vv)
+            self._sig_buffers += [bt, bv]
+            self._c_signals[i].n, self._c_signals[i].times, self._c_signals[i].values = len(tt), bt, bv
+        self._names = self.record_names()
+        self._c_record = ffi.new("fmx_var[]", max(1, len(self._names)))
+        for i, ref in enumerate(self._names):
+            si, sv = var(ref)
+            cr = self._c_record[i]
+            cr.slave, cr.vr, cr.type = si, sv.vr, _TYPE_CODE[sv.type]
+        self._c_order = ffi.new("int[]", [index[i] for i in self.order])
+        p = ffi.new("fmx_plan *")
+        p.n_slaves, p.slaves = len(insts), self._c_slaves
+        p.n_links, p.links = len(flat), self._c_links
+        p.n_signals, p.signals = len(self._sig_arrays), self._c_signals
+        p.n_record, p.record = len(self._names), self._c_record
+        p.n_step, p.step_order = len(self.order), self._c_order
+        self._plan = p
+        self._insts = insts
+        self._dtype = np.dtype([("time", "f8"), *[(n, "f8") for n in self._names]])
+
+    # --- life cycle ----------------------------------------------------------------------------------------
+    def reset(self, parameters: dict[str, float] | None = None) -> None:
+        """FMI-reset every FMU (back to the instantiated state); optionally replace the parameter overrides.
+
+        Parameters
+        ----------
+        parameters : the new ``{"instance.name": value}`` overrides (applied after the scenario's), or
+            None to keep the current ones
+        """
+        if parameters is not None:
+            for ref in parameters:
+                self._split(ref, f"(override {ref})")
+            self.extra = dict(parameters)
+        for inst in self.order:
+            self.slaves[inst].reset()
+        self._used = False
+
+    def rerun(self, parameters: dict[str, float], stop: float | None = None, *, step: float | None = None,
+              every: int = 1) -> np.ndarray:
+        """Reset, apply new parameter overrides and run again (the sweep form of :meth:`run`)."""
+        if self._used:
+            self.reset(parameters)
+        else:
+            for ref in parameters:
+                self._split(ref, f"(override {ref})")
+            self.extra = dict(parameters)
+        return self.run(stop, step=step, every=every)
+
+    def run(self, stop: float | None = None, *, step: float | None = None, every: int = 1) -> np.ndarray:
+        """Initialise, step to ``stop`` in C and return the recorded results.
+
+        Parameters
+        ----------
+        stop : end time [s] (default: the scenario's)
+        step : communication step [s] (default: the scenario's)
+        every : record every ``every``-th communication point (and always the last one); 1 = all
+
+        Returns
+        -------
+        numpy structured array, as :meth:`Master.run`: a ``time`` field [s] and one float64 field per
+        recorded variable, one row per recorded communication point.
+        """
+        if self._used:
+            self.reset()
+        sc = self.sc
+        t0 = sc.start
+        h = sc.step if step is None else float(step)
+        t_end = sc.stop if stop is None else stop
+        if not h > 0:
+            raise ScenarioError(sc.file, "scenario.step", f"step {h} must be > 0")
+        if int(every) != every or every < 1:
+            raise ValueError(f"every = {every!r}: must be an integer >= 1")
+        n_steps = round((t_end - t0) / h)
+        if abs(t0 + n_steps * h - t_end) > 1e-9 * max(1.0, abs(t_end)):
+            raise ScenarioError(sc.file, "scenario.step",
+                                f"step {h} does not divide stop - start = {t_end - t0}")
+        self._used = True
+        self._initialise(t0, t_end)
+        lib, ffi = self._nat.lib, self._nat.ffi
+        rows = int(lib.fmx_rows(n_steps, int(every)))
+        buf = np.zeros((rows, len(self._dtype.names or ())), dtype=np.float64)
+        p = self._plan
+        p.t0, p.h, p.n_steps, p.every = t0, h, n_steps, int(every)
+        err = ffi.new("fmx_error *")
+        n_log = {inst: len(s.log) for inst, s in self.slaves.items()}
+        got = lib.fmx_run(p, ffi.from_buffer("double[]", buf), rows, err)
+        if got < 0:
+            raise self._error(err, n_log)
+        for s in self.slaves.values():
+            s.time = t_end
+        return buf.view(self._dtype).reshape(rows)
+
+    def _initialise(self, t0: float, t_end: float) -> None:
+        """Set parameters, enter initialization, propagate the start outputs in order, exit: as Master.run."""
+        params: dict[str, dict[str, float]] = {i: dict(s.parameters) for i, s in self.sc.fmus.items()}
+        for ref, val in self.extra.items():
+            inst, var = ref.split(".")
+            params[inst][var] = val
+        for inst in self.order:
+            self.slaves[inst].setup(t0, t_end, params[inst])
+        for inst in self.order:
+            self._propagate(self._links[inst], t0, in_init=True)
+            self.slaves[inst].exit_init()
+
+    def _error(self, err: Any, n_log: dict[str, int]) -> Exception:
+        """The exception the fmpy master raises for the same failure."""
+        where, idx, value = int(err.where), int(err.index), float(err.value)
+        if err.kind == _FMX_BAD_PLAN:
+            missing = ""
+            if where == _AT_DO_STEP and 0 <= idx < len(self._insts):
+                missing = f" (doStep of {self._insts[idx]})"
+            return RuntimeError(f"native loop: inconsistent plan or a missing FMI entry point{missing}")
+        if where in (_AT_LINK_GET, _AT_LINK_SET):
+            src, _, dst = self._link_refs[idx]
+            ref = src if where == _AT_LINK_GET else dst
+            assert ref is not None
+            inst, name = ref.split(".")
+            what = f"get {name}" if where == _AT_LINK_GET else f"set {name} = {value}"
+        elif where == _AT_RECORD:
+            inst, name = self._names[idx].split(".")
+            what = f"get {name}"
+        else:
+            inst, name = self._insts[idx], ""
+            what = f"doStep(t = {float(err.t):.9g}, h = {value:.3g})"
+        s = self.slaves[inst]
+        if err.kind == _FMX_NOT_FINITE:
+            return ValueError(f"{s.name}.{name} = {value}: not finite")
+        if err.kind == _FMX_NOT_INTEGER:
+            return ValueError(f"{s.name}.{name} = {value}: must be an integer")
+        s.time = float(err.t)
+        return _slave_error(s, n_log[inst], what)

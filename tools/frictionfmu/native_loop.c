@@ -1,0 +1,211 @@
+/* The master's fixed-step loop in C (see native_loop.h for the semantics). No allocation, no globals:
+ * everything lives in the caller's plan and output buffer. */
+#include "native_loop.h"
+
+#include <math.h>
+
+#define FMX_WARNING 1 /* fmi2Warning == fmi3Warning; anything above fails, as fmpy's wrappers do */
+
+int64_t fmx_rows(int64_t n_steps, int64_t every) {
+    if (n_steps < 0 || every < 1) return -1;
+    return n_steps / every + 1 + (n_steps % every != 0 ? 1 : 0);
+}
+
+static int fail(fmx_error *err, int kind, int status, int where, int index, int64_t n, double t, double value) {
+    err->kind = kind;
+    err->status = status;
+    err->where = where;
+    err->index = index;
+    err->n = n;
+    err->t = t;
+    err->value = value;
+    return -1;
+}
+
+/* Get one variable as a double (Integer and Boolean converted), as Slave.get does. Returns the FMI status,
+ * or -1 if the slave lacks the entry point. */
+static int get_value(const fmx_slave *s, const fmx_var *v, double *out) {
+    int st;
+    if (s->fmi_version == 2) {
+        const unsigned int vr = (unsigned int)v->vr;
+        if (v->type == FMX_REAL) {
+            if (s->get_real2 == NULL) return -1;
+            return s->get_real2(s->component, &vr, 1, out);
+        }
+        int iv = 0;
+        if (v->type == FMX_INTEGER) {
+            if (s->get_int2 == NULL) return -1;
+            st = s->get_int2(s->component, &vr, 1, &iv);
+            *out = (double)iv;
+        } else {
+            if (s->get_bool2 == NULL) return -1;
+            st = s->get_bool2(s->component, &vr, 1, &iv);
+            *out = iv ? 1.0 : 0.0;
+        }
+        return st;
+    }
+    const uint32_t vr = v->vr;
+    if (v->type == FMX_REAL) {
+        if (s->get_f64 == NULL) return -1;
+        return s->get_f64(s->component, &vr, 1, out, 1);
+    }
+    if (v->type == FMX_INTEGER) {
+        int32_t iv = 0;
+        if (s->get_i32 == NULL) return -1;
+        st = s->get_i32(s->component, &vr, 1, &iv, 1);
+        *out = (double)iv;
+        return st;
+    }
+    bool bv = false;
+    if (s->get_bool3 == NULL) return -1;
+    st = s->get_bool3(s->component, &vr, 1, &bv, 1);
+    *out = bv ? 1.0 : 0.0;
+    return st;
+}
+
+/* Set one variable from a double, with Slave.set's checks: a Real must be finite, an Integer integral;
+ * a Boolean is value != 0. Returns the FMI status, -1 without the entry point, or -(10 + kind) when the
+ * value is refused before any call. */
+static int set_value(const fmx_slave *s, const fmx_var *v, double value) {
+    if (v->type == FMX_REAL) {
+        if (!isfinite(value)) return -(10 + FMX_NOT_FINITE);
+    } else if (v->type == FMX_INTEGER) {
+        if (!isfinite(value) || value != floor(value) || value < -2147483648.0 || value > 2147483647.0)
+            return -(10 + FMX_NOT_INTEGER);
+    }
+    if (s->fmi_version == 2) {
+        const unsigned int vr = (unsigned int)v->vr;
+        if (v->type == FMX_REAL) {
+            if (s->set_real2 == NULL) return -1;
+            return s->set_real2(s->component, &vr, 1, &value);
+        }
+        const int iv = v->type == FMX_INTEGER ? (int)value : (value != 0.0 ? 1 : 0);
+        fmx2_set_int_fn f = v->type == FMX_INTEGER ? s->set_int2 : s->set_bool2;
+        if (f == NULL) return -1;
+        return f(s->component, &vr, 1, &iv);
+    }
+    const uint32_t vr = v->vr;
+    if (v->type == FMX_REAL) {
+        if (s->set_f64 == NULL) return -1;
+        return s->set_f64(s->component, &vr, 1, &value, 1);
+    }
+    if (v->type == FMX_INTEGER) {
+        const int32_t iv = (int32_t)value;
+        if (s->set_i32 == NULL) return -1;
+        return s->set_i32(s->component, &vr, 1, &iv, 1);
+    }
+    const bool bv = value != 0.0;
+    if (s->set_bool3 == NULL) return -1;
+    return s->set_bool3(s->component, &vr, 1, &bv, 1);
+}
+
+static int do_step(const fmx_slave *s, double t, double h) {
+    if (s->fmi_version == 2) {
+        if (s->do_step2 == NULL) return -1;
+        return s->do_step2(s->component, t, h, 1);
+    }
+    if (s->do_step3 == NULL) return -1;
+    bool event = false, terminate = false, early = false;
+    double last = t;
+    /* the reference master ignores these flags too: a CS FMU without event mode steps on */
+    return s->do_step3(s->component, t, h, true, &event, &terminate, &early, &last);
+}
+
+/* The held value of a signal at t, as frictionfmu.scenario.Signal.value: the last i with
+ * t + 1e-12 max(1, |t|) >= times[i] (values[0] before the first). */
+static double signal_value(const fmx_signal *sg, double t) {
+    const double tt = t + 1e-12 * (fabs(t) > 1.0 ? fabs(t) : 1.0);
+    size_t lo = 0, hi = sg->n; /* first index with times[i] > tt */
+    while (lo < hi) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (tt >= sg->times[mid]) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    return sg->values[lo > 0 ? lo - 1 : 0];
+}
+
+static int check_var(const fmx_plan *p, const fmx_var *v) {
+    return v->slave >= 0 && v->slave < p->n_slaves && v->type >= FMX_REAL && v->type <= FMX_BOOLEAN;
+}
+
+static int check_plan(const fmx_plan *p, int64_t rows, fmx_error *err) {
+    if (p->n_steps < 0 || p->every < 1 || fmx_rows(p->n_steps, p->every) != rows || !(p->h > 0.0))
+        return fail(err, FMX_BAD_PLAN, 0, FMX_AT_NONE, -1, 0, p->t0, p->h);
+    for (int i = 0; i < p->n_slaves; ++i) {
+        const int v = p->slaves[i].fmi_version;
+        if ((v != 2 && v != 3) || p->slaves[i].component == NULL)
+            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_DO_STEP, i, 0, p->t0, 0.0);
+    }
+    for (int i = 0; i < p->n_links; ++i) {
+        const fmx_link *ln = &p->links[i];
+        if (!check_var(p, &ln->dst) || (ln->signal < 0 && !check_var(p, &ln->src)) ||
+            (ln->signal >= 0 && (ln->signal >= p->n_signals || p->signals[ln->signal].n == 0)))
+            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_LINK_SET, i, 0, p->t0, 0.0);
+    }
+    for (int i = 0; i < p->n_record; ++i)
+        if (!check_var(p, &p->record[i])) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_RECORD, i, 0, p->t0, 0.0);
+    for (int i = 0; i < p->n_step; ++i)
+        if (p->step_order[i] < 0 || p->step_order[i] >= p->n_slaves)
+            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_DO_STEP, i, 0, p->t0, 0.0);
+    return 0;
+}
+
+/* A status from get_value / set_value / do_step turned into an error record; 0 if the call succeeded. */
+static int check_status(int st, fmx_error *err, int where, int index, int64_t n, double t, double value) {
+    if (st >= 0 && st <= FMX_WARNING) return 0;
+    if (st <= -10) return fail(err, -st - 10, 0, where, index, n, t, value);
+    if (st < 0) return fail(err, FMX_BAD_PLAN, 0, where, index, n, t, value);
+    return fail(err, FMX_FMI_STATUS, st, where, index, n, t, value);
+}
+
+int64_t fmx_run(const fmx_plan *p, double *out, int64_t rows, fmx_error *err) {
+    err->kind = FMX_OK;
+    if (check_plan(p, rows, err) != 0) return -1;
+    const int64_t cols = 1 + p->n_record;
+    int64_t row = 0;
+    for (int64_t n = 0; n <= p->n_steps; ++n) {
+        const double t = p->t0 + (double)n * p->h;
+        for (int i = 0; i < p->n_links; ++i) {
+            const fmx_link *ln = &p->links[i];
+            double val = 0.0;
+            if (ln->signal >= 0) {
+                val = signal_value(&p->signals[ln->signal], t);
+            } else if (check_status(get_value(&p->slaves[ln->src.slave], &ln->src, &val), err, FMX_AT_LINK_GET, i,
+                                    n, t, 0.0) != 0) {
+                return -1;
+            }
+            if (check_status(set_value(&p->slaves[ln->dst.slave], &ln->dst, val), err, FMX_AT_LINK_SET, i, n, t,
+                             val) != 0)
+                return -1;
+        }
+        if (n % p->every == 0 || n == p->n_steps) {
+            double *r = out + row * cols;
+            r[0] = t;
+            for (int k = 0; k < p->n_record; ++k) {
+                const fmx_var *v = &p->record[k];
+                if (check_status(get_value(&p->slaves[v->slave], v, &r[1 + k]), err, FMX_AT_RECORD, k, n, t, 0.0) !=
+                    0)
+                    return -1;
+            }
+            ++row;
+        }
+        if (n == p->n_steps) break;
+        for (int i = 0; i < p->n_step; ++i) {
+            const int k = p->step_order[i];
+            if (check_status(do_step(&p->slaves[k], t, p->h), err, FMX_AT_DO_STEP, k, n, t, p->h) != 0) return -1;
+        }
+    }
+    return row;
+}
+
+int fmx_step_only(const fmx_slave *s, double t0, double h, int64_t n_steps, fmx_error *err) {
+    err->kind = FMX_OK;
+    for (int64_t n = 0; n < n_steps; ++n) {
+        const double t = t0 + (double)n * h;
+        if (check_status(do_step(s, t, h), err, FMX_AT_DO_STEP, 0, n, t, h) != 0) return -1;
+    }
+    return 0;
+}

@@ -1,0 +1,134 @@
+/* The master's fixed-step co-simulation loop in C, over FMUs that an importer (fmpy) has loaded,
+ * instantiated and initialised.  Only the FMUs' own exported FMI 2.0 / 3.0 functions are called, through
+ * function pointers taken from the loaded libraries; nothing here knows a model.
+ *
+ * At every communication point t_n = t0 + n h (from n, so no drift):
+ *   1. the links are visited in plan order (the master's dependency order: an FMU whose outputs depend
+ *      directly on an input comes after the FMU that drives it); each gets its source value (an output
+ *      of another FMU, or a piecewise-constant signal) and sets it on the destination input;
+ *   2. if n is a recorded point (n % every == 0, and the last point), row = t_n and the recorded
+ *      variables, one get per variable;
+ *   3. unless n is the last point, every FMU in step order does doStep(t_n, h).
+ * This is exactly the call sequence of frictionfmu.master.Master.run (one variable per get/set call).
+ *
+ * This header is also the cffi cdef: the Python side drops the lines that start with '#'. */
+#ifndef FRICTIONFMU_NATIVE_LOOP_H
+#define FRICTIONFMU_NATIVE_LOOP_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+/* FMI 2.0 entry points (fmi2Status and fmi2Boolean are int, fmi2ValueReference is unsigned int). */
+typedef int (*fmx2_do_step_fn)(void *c, double t, double h, int no_set_prior);
+typedef int (*fmx2_get_real_fn)(void *c, const unsigned int vr[], size_t nvr, double value[]);
+typedef int (*fmx2_set_real_fn)(void *c, const unsigned int vr[], size_t nvr, const double value[]);
+typedef int (*fmx2_get_int_fn)(void *c, const unsigned int vr[], size_t nvr, int value[]);
+typedef int (*fmx2_set_int_fn)(void *c, const unsigned int vr[], size_t nvr, const int value[]);
+
+/* FMI 3.0 entry points (fmi3Status is int, fmi3Boolean is bool, fmi3ValueReference is uint32_t). */
+typedef int (*fmx3_do_step_fn)(void *c, double t, double h, bool no_set_prior, bool *event_handling_needed,
+                               bool *terminate_simulation, bool *early_return, double *last_successful_time);
+typedef int (*fmx3_get_f64_fn)(void *c, const uint32_t vr[], size_t nvr, double values[], size_t nvalues);
+typedef int (*fmx3_set_f64_fn)(void *c, const uint32_t vr[], size_t nvr, const double values[], size_t nvalues);
+typedef int (*fmx3_get_i32_fn)(void *c, const uint32_t vr[], size_t nvr, int32_t values[], size_t nvalues);
+typedef int (*fmx3_set_i32_fn)(void *c, const uint32_t vr[], size_t nvr, const int32_t values[], size_t nvalues);
+typedef int (*fmx3_get_bool_fn)(void *c, const uint32_t vr[], size_t nvr, bool values[], size_t nvalues);
+typedef int (*fmx3_set_bool_fn)(void *c, const uint32_t vr[], size_t nvr, const bool values[], size_t nvalues);
+
+/* Variable types (the master's "Real", "Integer", "Boolean"). */
+enum { FMX_REAL = 0, FMX_INTEGER = 1, FMX_BOOLEAN = 2 };
+
+/* Where an error happened (fmx_error.where). */
+enum { FMX_AT_NONE = 0, FMX_AT_LINK_GET = 1, FMX_AT_LINK_SET = 2, FMX_AT_RECORD = 3, FMX_AT_DO_STEP = 4 };
+
+/* What went wrong (fmx_error.kind). */
+enum {
+    FMX_OK = 0,
+    FMX_FMI_STATUS = 1,   /* an FMI call returned a status above Warning (status holds it) */
+    FMX_NOT_FINITE = 2,   /* a Real input would be set to a non-finite value */
+    FMX_NOT_INTEGER = 3,  /* an Integer input would be set to a non-integral (or out-of-range) value */
+    FMX_BAD_PLAN = 4      /* the plan is inconsistent (a missing function pointer, an index out of range) */
+};
+
+/* One instantiated, initialised FMU: its instance pointer and the entry points the plan needs. */
+typedef struct {
+    int fmi_version; /* 2 or 3 */
+    void *component;
+    fmx2_do_step_fn do_step2;
+    fmx2_get_real_fn get_real2;
+    fmx2_set_real_fn set_real2;
+    fmx2_get_int_fn get_int2;
+    fmx2_set_int_fn set_int2;
+    fmx2_get_int_fn get_bool2;
+    fmx2_set_int_fn set_bool2;
+    fmx3_do_step_fn do_step3;
+    fmx3_get_f64_fn get_f64;
+    fmx3_set_f64_fn set_f64;
+    fmx3_get_i32_fn get_i32;
+    fmx3_set_i32_fn set_i32;
+    fmx3_get_bool_fn get_bool3;
+    fmx3_set_bool_fn set_bool3;
+} fmx_slave;
+
+/* A variable of one slave. */
+typedef struct {
+    int slave;
+    uint32_t vr;
+    int type;
+} fmx_var;
+
+/* A piecewise-constant time table: values[i] holds for times[i] <= t < times[i+1] (values[0] before). */
+typedef struct {
+    size_t n;
+    const double *times;
+    const double *values;
+} fmx_signal;
+
+/* dst <- src (an output), or dst <- signals[signal] when signal >= 0 (src is then unused). */
+typedef struct {
+    fmx_var src;
+    int signal;
+    fmx_var dst;
+} fmx_link;
+
+typedef struct {
+    int n_slaves;
+    const fmx_slave *slaves;
+    int n_links;
+    const fmx_link *links;        /* in propagation order */
+    int n_signals;
+    const fmx_signal *signals;
+    int n_record;
+    const fmx_var *record;
+    int n_step;
+    const int *step_order;        /* slave indices, in doStep order */
+    double t0;                    /* first communication point, s */
+    double h;                     /* communication step, s */
+    int64_t n_steps;              /* communication points are n = 0 .. n_steps */
+    int64_t every;                /* record every this many points (and the last), >= 1 */
+} fmx_plan;
+
+/* Set on failure: the first error, where it happened and with which value. */
+typedef struct {
+    int kind;
+    int status;
+    int where;
+    int index;  /* link, record or slave index, by where */
+    int64_t n;  /* communication point */
+    double t;
+    double value;
+} fmx_error;
+
+/* Rows the loop writes for a plan: n_steps / every + 1, plus the last point if every does not divide it. */
+int64_t fmx_rows(int64_t n_steps, int64_t every);
+
+/* Run the loop. out holds rows x (1 + n_record) doubles, row-major (time first). Returns the number of
+ * rows written, or -1 with *err filled in. */
+int64_t fmx_run(const fmx_plan *plan, double *out, int64_t rows, fmx_error *err);
+
+/* n_steps doSteps of one slave from t0 with step h and nothing else (benchmarks of the FMU's own cost).
+ * Returns 0, or -1 with *err filled in. */
+int fmx_step_only(const fmx_slave *slave, double t0, double h, int64_t n_steps, fmx_error *err);
+
+#endif

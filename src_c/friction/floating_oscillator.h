@@ -1,0 +1,62 @@
+/* FloatingOscillator: two masses joined by a spring k (and an optional damper c), friction on mass 1 and
+ * the input force u on mass 1 (Kim & Singh 2005, Eq. 1-8):
+ *
+ *     m1 x1'' = u - f + k (x2 - x1) + c (x2' - x1'),      m2 x2'' = -k (x2 - x1) - c (x2' - x1').
+ *
+ * Slip phase, in the modal coordinates of Eq. 7-8 (x = V z, V = [[1, -m2/m1], [1, 1]], M = m1 + m2):
+ *     theta'' = (u - fc sgn(x1'))/M,
+ *     q'' + (c M/(m1 m2)) q' + omega^2 q = -(u - fc sgn(x1'))/M,   omega^2 = k M/(m1 m2)   (Eq. 7, 8);
+ * stuck phase (x1 held, x1' = 0; Eq. 55 with the damper): m2 eta'' + c eta' + k eta = 0, eta = x2 - x1,
+ * holding force on mass 1: hold = u + k eta + c eta' (Eq. 4), stuck while |hold| <= fs (Eq. 3, 44).
+ * Both phases are propagated in closed form from a segment origin; events are located on the closed form
+ * (see fr_stickslip.h for the decision rule). The state is plain data: copying it snapshots the plant. */
+#ifndef FLOATING_OSCILLATOR_H
+#define FLOATING_OSCILLATOR_H
+
+#include <stddef.h>
+
+#include "fr_stickslip.h"
+
+typedef struct {
+    double m1, m2; /* masses [kg], > 0 */
+    double k;      /* spring stiffness [N/m], >= 0 */
+    double c;      /* damper between the masses [N s/m], >= 0 */
+    double fc;     /* Coulomb friction on mass 1 [N], >= 0 */
+    double fs;     /* static friction on mass 1 [N], >= fc */
+} FloatingOscillatorParams;
+
+typedef struct {
+    double t, x1, v1, x2, v2, a1, a2; /* [s], [m], [m/s], [m], [m/s], [m/s^2], [m/s^2] */
+    double f;                         /* friction force on mass 1 [N]: fc sgn(v1) sliding, holding force stuck */
+    double theta, dtheta, q, dq;      /* modal coordinates of Eq. 7-8: theta = (m1 x1 + m2 x2)/M,
+                                         q = m1 (x2 - x1)/M [m], and their rates [m/s] */
+    FrictionMode mode;
+    long events;         /* number of mode changes so far */
+    double t_last_event; /* [s], NaN if none yet */
+    FrEventFn on_event;  /* called at every mode change; NULL after fosc_init, set it afterwards */
+    void *event_ctx;
+    double u; /* input force at the current time [N] */
+    /* segment origin (internal): the closed form is evaluated from here */
+    double seg_t, seg_x1, seg_v1, seg_x2, seg_v2; /* origin time and physical state */
+    double seg_a1;                                /* acceleration of mass 1 at the origin used (slip) */
+    double seg_hold;                              /* holding force at the origin [N] */
+    double seg_u, seg_du;                         /* input at the origin [N] and its slope [N/s] */
+    double seg_tol;                               /* round-off band of the stick/slip decision [N] */
+} FloatingOscillatorState;
+
+/* Returns 0 if the parameters are valid; else nonzero, with a sentence in msg naming the parameter, its
+ * value and the allowed range, e.g. "parameter k = -1 is out of range: must be >= 0 (N/m)". */
+int fosc_check_params(const FloatingOscillatorParams *p, char *msg, size_t msg_len);
+
+/* Initial state at time t0: mode from v1 and, at rest, from the holding force u0 + k (x2 - x1) + c v2
+ * (stuck if its magnitude is <= fs). Clears the callback. */
+void fosc_init(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t0, double x1, double v1,
+               double x2, double v2, double u0);
+
+/* Advances from t_start (authoritative; == s->t up to round-off) by h > 0 under u(t) = u0 + du (t - t_start),
+ * exactly, through any number of stick/slip events. Returns FR_OK, or FR_ERR_INPUT (non-finite argument,
+ * h <= 0; state untouched), FR_ERR_TOO_MANY_EVENTS, FR_ERR_NONFINITE. */
+int fosc_step(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t_start, double h, double u0,
+              double du);
+
+#endif

@@ -1,0 +1,168 @@
+/* Closed-form propagation of one mode y'' + alpha y' + kappa y = f0 + f1 t (see fr_modal.h). */
+#include "fr_modal.h"
+
+#include <math.h>
+
+/* 1/j!, j = 0..25 */
+static const double INV_FACT[26] = {
+    1.0,
+    1.0,
+    1.0 / 2.0,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5040.0,
+    1.0 / 40320.0,
+    1.0 / 362880.0,
+    1.0 / 3628800.0,
+    1.0 / 39916800.0,
+    1.0 / 479001600.0,
+    1.0 / 6227020800.0,
+    1.0 / 87178291200.0,
+    1.0 / 1307674368000.0,
+    1.0 / 20922789888000.0,
+    1.0 / 355687428096000.0,
+    1.0 / 6402373705728000.0,
+    1.0 / 121645100408832000.0,
+    1.0 / 2432902008176640000.0,
+    1.0 / 51090942171709440000.0,
+    1.0 / 1124000727777607680000.0,
+    1.0 / 25852016738884976640000.0,
+    1.0 / 620448401733239439360000.0,
+    1.0 / 15511210043330985984000000.0,
+};
+
+#define SERIES_TERMS 22 /* |eigenvalues of tA| <= 1.2 on the series branch: 1.2^22/24! < 1e-22 */
+
+/* The entries of phi1(Z) and of the second column of phi2(Z), Z = tA. */
+typedef struct {
+    double p1_11, p1_12, p1_21, p1_22, p1_22m1; /* p1_22m1 = p1_22 - 1 */
+    double p2_12, p2_22;
+} Phi;
+
+/* Scalar phi1(z) = (e^z - 1)/z and phi2(z) = (e^z - 1 - z)/z^2 for real z <= 0. */
+static void phi12_scalar(double z, double *p1, double *p2)
+{
+    if (fabs(z) < 0.5) {
+        double s = INV_FACT[17];
+        for (int j = 16; j >= 2; --j) s = INV_FACT[j] + z * s;
+        *p2 = s;
+        *p1 = 1.0 + z * s;
+    } else {
+        *p1 = expm1(z) / z;
+        *p2 = (*p1 - 1.0) / z;
+    }
+}
+
+/* Power series of the matrix phi functions, Cayley-Hamilton reduced: Z^j = p_j I + q_j Z with
+ * Z^2 = T Z - D I (T = trace = -a, D = det = k). */
+static void phi_series(double tau, double a, double k, double kappa, Phi *f)
+{
+    const double T = -a, D = k;
+    double p = 1.0, q = 0.0, c0 = 0.0, c1 = 0.0;
+    for (int j = 0; j < SERIES_TERMS; ++j) {
+        c0 += p * INV_FACT[j + 2];
+        c1 += q * INV_FACT[j + 2];
+        const double pn = -D * q, qn = p + T * q;
+        p = pn;
+        q = qn;
+    }
+    /* phi2 = c0 I + c1 Z; phi1 = I + Z phi2 = (1 - D c1) I + (c0 + T c1) Z */
+    const double d0 = 1.0 - D * c1, d1 = c0 + T * c1;
+    f->p2_12 = c1 * tau;
+    f->p2_22 = c0 - c1 * a;
+    f->p1_11 = d0;
+    f->p1_12 = d1 * tau;
+    f->p1_21 = -d1 * kappa * tau;
+    f->p1_22m1 = -D * c1 - d1 * a;
+    f->p1_22 = 1.0 + f->p1_22m1;
+}
+
+/* Distinct real eigenvalues mu_s (slow) > mu_f (fast), well separated: phi(Z) = sum phi(mu_i) P_i. */
+static void phi_spectral(double tau, double a, double k, double kappa, double sd, Phi *f)
+{
+    const double mu_f = -0.5 * a - sd;
+    const double mu_s = -k / (0.5 * a + sd); /* = -a/2 + sd without cancellation */
+    const double dmu = mu_s - mu_f;
+    double s1, s2, g1, g2;
+    phi12_scalar(mu_s, &s1, &s2);
+    phi12_scalar(mu_f, &g1, &g2);
+    const double c1 = (s1 - g1) / dmu;
+    f->p1_11 = (mu_s * g1 - mu_f * s1) / dmu;
+    f->p1_12 = c1 * tau;
+    f->p1_21 = -c1 * kappa * tau;
+    f->p1_22 = (mu_s * s1 - mu_f * g1) / dmu;
+    f->p1_22m1 = f->p1_22 - 1.0;
+    f->p2_12 = (s2 - g2) / dmu * tau;
+    f->p2_22 = (mu_s * s2 - mu_f * g2) / dmu;
+}
+
+/* Complex or close real eigenvalues (k > 3/16 here): e^Z = e^m (C I + S N), N = Z - m I, N^2 = disc I,
+ * then phi1 = Z^-1 (e^Z - I), phi2 = Z^-1 (phi1 - I) with Z^-1 = [[-a, -tau], [kappa tau, 0]]/k. */
+static void phi_oscillatory(double tau, double a, double k, double disc, Phi *f)
+{
+    /* eC = e^m C, eS = e^m S with m = -a/2 (combined exponentials, so no overflow for large a) */
+    double eC, eS;
+    const double em = exp(-0.5 * a);
+    if (disc > 0.0) {
+        const double r = sqrt(disc);
+        if (r > 1.0) {
+            const double ep = exp(r - 0.5 * a), en = exp(-r - 0.5 * a);
+            eC = 0.5 * (ep + en);
+            eS = 0.5 * (ep - en) / r;
+        } else {
+            eC = em * cosh(r);
+            eS = em * (sinh(r) / r);
+        }
+    } else if (disc < 0.0) {
+        const double r = sqrt(-disc);
+        eC = em * cos(r);
+        eS = em * (sin(r) / r);
+    } else {
+        eC = em;
+        eS = em;
+    }
+    const double E11 = eC + 0.5 * a * eS, E12 = eS * tau;
+    const double E21_tau = -eS * k; /* E21 * tau */
+    const double E22m1 = (eC - 0.5 * a * eS) - 1.0;
+    const double G11 = E11 - 1.0;
+    f->p1_11 = (-a * G11 - E21_tau) / k;
+    f->p1_12 = (-a * E12 - tau * E22m1) / k;
+    f->p1_21 = G11 / tau;
+    f->p1_22 = eS;
+    f->p1_22m1 = f->p1_22 - 1.0;
+    f->p2_12 = (-a * f->p1_12 - tau * f->p1_22m1) / k;
+    f->p2_22 = f->p1_12 / tau;
+}
+
+/* Exact solution of one mode (Kim & Singh 2005, Eq. 7; Budai & Kovacs 2017, Eq. 1 for kappa = 0). */
+void fr_modal_increment(double alpha, double kappa, double v0, double a0, double f1, double t,
+                        FrModalIncrement *r)
+{
+    const double a = alpha * t, k = kappa * t * t;
+    Phi f;
+    r->small = 0;
+    if (a <= 1.0 && k <= 1.0) {
+        phi_series(t, a, k, kappa, &f);
+        r->small = 1;
+    } else {
+        const double disc = 0.25 * a * a - k;
+        const double sd = disc > 0.0 ? sqrt(disc) : 0.0;
+        if (kappa == 0.0 || (disc > 0.0 && sd >= 0.25 * a))
+            phi_spectral(t, a, k, kappa, sd, &f);
+        else
+            phi_oscillatory(t, a, k, disc, &f);
+    }
+    const double t2f1 = t * t * f1;
+    r->dy = t * (f.p1_11 * v0 + f.p1_12 * a0) + t2f1 * f.p2_12;
+    r->dv = t * (f.p1_21 * v0 + f.p1_22 * a0) + t2f1 * f.p2_22;
+    r->rv = r->small ? t * (f.p1_21 * v0 + f.p1_22m1 * a0) + t2f1 * f.p2_22 : r->dv - t * a0;
+    r->a = a0 + f1 * t - alpha * r->dv - kappa * r->dy;
+}
+
+/* Sampling interval for bracketing: 1/8 of the undamped period of the mode. */
+double fr_modal_sample_interval(double kappa)
+{
+    return kappa > 0.0 ? 0.7853981633974483 / sqrt(kappa) : INFINITY;
+}

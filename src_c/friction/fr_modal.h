@@ -1,0 +1,36 @@
+/* Closed-form propagation of one mode of a piecewise-linear mechanical plant:
+ *
+ *     y'' + alpha y' + kappa y = f0 + f1 t,     alpha >= 0, kappa >= 0,
+ *
+ * (rigid mode: alpha = kappa = 0; viscous mass: kappa = 0; damped oscillator: kappa > 0, under-, critically
+ * or over-damped). With X = (y, y') the exact solution over t is
+ *
+ *     X(t) - X(0) = t phi1(tA) X'(0) + t^2 phi2(tA) (0, f1),    A = [[0, 1], [-kappa, -alpha]],
+ *
+ * phi1(Z) = sum Z^j/(j+1)!, phi2(Z) = sum Z^j/(j+2)!, X'(0) = (y'(0), y''(0)), y''(0) = f0 - alpha y'(0) -
+ * kappa y(0). The 2x2 phi functions are evaluated without cancellation in every regime: a power series while
+ * |alpha t| <= 1 and kappa t^2 <= 1, the spectral form with expm1 for well separated real eigenvalues
+ * (over-damped, and kappa = 0), and exp/cos/sin (or cosh/sinh near critical damping) otherwise.
+ * The solution is returned as increments from the origin, so it is exact at t = 0 and loses nothing to the
+ * magnitude of y(0). */
+#ifndef FR_MODAL_H
+#define FR_MODAL_H
+
+typedef struct {
+    double dy; /* y(t) - y(0) */
+    double dv; /* y'(t) - y'(0) */
+    double rv; /* y'(t) - y'(0) - t y''(0): free of cancellation when small != 0 */
+    double a;  /* y''(t) */
+    int small; /* 1 on the power-series branch (|alpha t| <= 1 and kappa t^2 <= 1) */
+} FrModalIncrement;
+
+/* Exact solution of y'' + alpha y' + kappa y = f0 + f1 t over t >= 0 from y'(0) = v0, y''(0) = a0
+ * (Kim & Singh 2005, Eq. 7, one decoupled mode; Budai & Kovacs 2017, Eq. 1 with kappa = 0). */
+void fr_modal_increment(double alpha, double kappa, double v0, double a0, double f1, double t,
+                        FrModalIncrement *r);
+
+/* Longest sampling interval for event bracketing on this mode: 1/8 of the undamped period 2 pi/sqrt(kappa)
+ * (so no oscillation can hide a double crossing between samples), or +infinity when kappa == 0. */
+double fr_modal_sample_interval(double kappa);
+
+#endif

@@ -32,13 +32,12 @@
 #include <stdio.h>
 #include <string.h>
 
-#define PD_PI 3.14159265358979323846
 #define PD_TWO_PI 6.28318530717958647692
 
 /* ------------------------------------------------------------------------------------------------ */
 /* messages                                                                                          */
 
-static void msg_append(char *buf, size_t cap, const char *fmt, ...)
+static void pd_msg_append(char *buf, size_t cap, const char *fmt, ...)
 {
     size_t len = strlen(buf);
     va_list ap;
@@ -48,7 +47,7 @@ static void msg_append(char *buf, size_t cap, const char *fmt, ...)
     va_end(ap);
 }
 
-static PulseStatus fail(PulseDesign *out, PulseStatus st, const char *fmt, ...)
+static PulseStatus pd_fail(PulseDesign *out, PulseStatus st, const char *fmt, ...)
 {
     va_list ap;
     out->status = st;
@@ -89,7 +88,7 @@ double pulse_omega(const PulsePlant *p)
 }
 
 /* 1 - cos x without cancellation for small x. */
-static double one_minus_cos(double x)
+static double pd_one_minus_cos(double x)
 {
     double s = sin(0.5 * x);
     return 2.0 * s * s;
@@ -98,38 +97,38 @@ static double one_minus_cos(double x)
 /* ------------------------------------------------------------------------------------------------ */
 /* input validation: physical ranges of the plant, the move and the switching times                 */
 
-static int positive_finite(double x) { return isfinite(x) && x > 0.0; }
+static int pd_positive_finite(double x) { return isfinite(x) && x > 0.0; }
 
-static PulseStatus validate(const PulsePlant *p, double d, double T1, double T2, double T3,
+static PulseStatus pd_validate(const PulsePlant *p, double d, double T1, double T2, double T3,
                             double cond_max, const PulseIterOptions *o, PulseDesign *out)
 {
     const char *bad = "bad input: ";
-    if (!positive_finite(p->m1))
-        return fail(out, PD_BAD_INPUT, "%sm1 = %g kg, allowed 0 < m1 < inf", bad, p->m1);
-    if (!positive_finite(p->m2))
-        return fail(out, PD_BAD_INPUT, "%sm2 = %g kg, allowed 0 < m2 < inf", bad, p->m2);
-    if (!positive_finite(p->k))
-        return fail(out, PD_BAD_INPUT, "%sk = %g N/m, allowed 0 < k < inf", bad, p->k);
-    if (!positive_finite(p->fc))
-        return fail(out, PD_BAD_INPUT, "%sfc = %g N, allowed 0 < fc < inf", bad, p->fc);
+    if (!pd_positive_finite(p->m1))
+        return pd_fail(out, PD_BAD_INPUT, "%sm1 = %g kg, allowed 0 < m1 < inf", bad, p->m1);
+    if (!pd_positive_finite(p->m2))
+        return pd_fail(out, PD_BAD_INPUT, "%sm2 = %g kg, allowed 0 < m2 < inf", bad, p->m2);
+    if (!pd_positive_finite(p->k))
+        return pd_fail(out, PD_BAD_INPUT, "%sk = %g N/m, allowed 0 < k < inf", bad, p->k);
+    if (!pd_positive_finite(p->fc))
+        return pd_fail(out, PD_BAD_INPUT, "%sfc = %g N, allowed 0 < fc < inf", bad, p->fc);
     if (!(isfinite(p->fs) && p->fs >= p->fc))
-        return fail(out, PD_BAD_INPUT, "%sfs = %g N, allowed fc = %g N <= fs < inf", bad, p->fs, p->fc);
-    if (!positive_finite(p->u_max))
-        return fail(out, PD_BAD_INPUT, "%su_max = %g N, allowed 0 < u_max < inf", bad, p->u_max);
-    if (!positive_finite(d))
-        return fail(out, PD_BAD_INPUT, "%sd = %g m, allowed 0 < d < inf", bad, d);
+        return pd_fail(out, PD_BAD_INPUT, "%sfs = %g N, allowed fc = %g N <= fs < inf", bad, p->fs, p->fc);
+    if (!pd_positive_finite(p->u_max))
+        return pd_fail(out, PD_BAD_INPUT, "%su_max = %g N, allowed 0 < u_max < inf", bad, p->u_max);
+    if (!pd_positive_finite(d))
+        return pd_fail(out, PD_BAD_INPUT, "%sd = %g m, allowed 0 < d < inf", bad, d);
     if (!(isfinite(T1) && isfinite(T2) && isfinite(T3) && 0.0 < T1 && T1 < T2 && T2 < T3))
-        return fail(out, PD_BAD_INPUT, "%sT1 = %g s, T2 = %g s, T3 = %g s, allowed 0 < T1 < T2 < T3 < inf",
+        return pd_fail(out, PD_BAD_INPUT, "%sT1 = %g s, T2 = %g s, T3 = %g s, allowed 0 < T1 < T2 < T3 < inf",
                     bad, T1, T2, T3);
     if (!(cond_max >= 1.0)) /* also rejects NaN; INFINITY is allowed */
-        return fail(out, PD_BAD_INPUT, "%scond_max = %g, allowed 1 <= cond_max (INFINITY: no limit)", bad,
+        return pd_fail(out, PD_BAD_INPUT, "%scond_max = %g, allowed 1 <= cond_max (INFINITY: no limit)", bad,
                     cond_max);
     if (o->max_iter < 1)
-        return fail(out, PD_BAD_INPUT, "%smax_iter = %d, allowed max_iter >= 1", bad, o->max_iter);
-    if (!(positive_finite(o->rel_tol) && o->rel_tol < 1.0))
-        return fail(out, PD_BAD_INPUT, "%srel_tol = %g, allowed 0 < rel_tol < 1", bad, o->rel_tol);
+        return pd_fail(out, PD_BAD_INPUT, "%smax_iter = %d, allowed max_iter >= 1", bad, o->max_iter);
+    if (!(pd_positive_finite(o->rel_tol) && o->rel_tol < 1.0))
+        return pd_fail(out, PD_BAD_INPUT, "%srel_tol = %g, allowed 0 < rel_tol < 1", bad, o->rel_tol);
     if (o->method != PD_ITER_PAPER && o->method != PD_ITER_SECANT)
-        return fail(out, PD_BAD_INPUT, "%smethod = %d, allowed PD_ITER_PAPER (0) or PD_ITER_SECANT (1)", bad,
+        return pd_fail(out, PD_BAD_INPUT, "%smethod = %d, allowed PD_ITER_PAPER (0) or PD_ITER_SECANT (1)", bad,
                     (int)o->method);
     return PD_OK;
 }
@@ -142,7 +141,7 @@ static PulseStatus validate(const PulsePlant *p, double d, double T1, double T2,
  * (Cauchy-Binet), c0 = det^2. The largest root by Newton from c2 (monotone: the cubic is convex right
  * of c2/3 <= lambda_max <= c2), the other two from their product c0/lambda_max and sum
  * (c1 - c0/lambda_max)/lambda_max, both free of cancellation. det is passed in exactly (closed form). */
-static double cond2_3x3(const double E[9], double det)
+static double pd_cond2_3x3(const double E[9], double det)
 {
     double c2 = 0.0, c1 = 0.0, c0 = det * det, lam, prod, sum, disc, lam2, lam3;
     int i, j, k, l, it;
@@ -177,7 +176,7 @@ static double cond2_3x3(const double E[9], double det)
 }
 
 /* Gaussian elimination with partial pivoting; returns 0 on a zero pivot. */
-static int solve3(const double A_in[9], const double b_in[3], double x[3])
+static int pd_solve3(const double A_in[9], const double b_in[3], double x[3])
 {
     double A[3][3], b[3];
     int i, j, c;
@@ -220,7 +219,7 @@ typedef struct {
     double w, M, fc, d, T1, T2, T3;
     double E[9];    /* Eq. 26 left-hand side, row-major */
     double a[3];    /* E^-1 [-1, -cos w T3, -sin w T3]: A1..A3 per unit A0 */
-} Sec4;
+} PdSec4;
 
 /* One pass of the paper's iteration (Sec. 4) from the current coast time Tc_old:
  * flexible state at T3 demanded by Eq. 25, A1..A3 = a A0 + b from Eq. 26, A0 from the quadratic
@@ -229,7 +228,7 @@ typedef struct {
  * Of the roots of Eq. 16 only those with dtheta(T3) > 0 (a forward coast) are admissible; if both
  * are, the one with the shorter coast is taken (the paper's objective, minimum Tc).
  * Returns 0 if Eq. 16 has no admissible root. */
-static int sec4_step(const Sec4 *s, double Tc_old, double A[4], double *Tc_new, double *q3, double *dq3)
+static int pd_sec4_step(const PdSec4 *s, double Tc_old, double A[4], double *Tc_new, double *q3, double *dq3)
 {
     const double w = s->w, M = s->M, fc = s->fc;
     const double L1 = s->T3 - s->T1, L2 = s->T3 - s->T2, T3 = s->T3;
@@ -237,14 +236,14 @@ static int sec4_step(const Sec4 *s, double Tc_old, double A[4], double *Tc_new, 
     int found = 0;
 
     /* Eq. 25 */
-    *q3 = fc * one_minus_cos(w * Tc_old) / (w * w * M);
+    *q3 = fc * pd_one_minus_cos(w * Tc_old) / (w * w * M);
     *dq3 = -fc * sin(w * Tc_old) / (w * M);
     /* Eq. 26 right-hand side without the A0 column:
      * [0, fc cos wT3 - fc + w^2 M q3, fc sin wT3 - w M dq3] */
     rhs[0] = 0.0;
-    rhs[1] = fc * (one_minus_cos(w * Tc_old) - one_minus_cos(w * T3));
+    rhs[1] = fc * (pd_one_minus_cos(w * Tc_old) - pd_one_minus_cos(w * T3));
     rhs[2] = fc * (sin(w * T3) + sin(w * Tc_old));
-    if (!solve3(s->E, rhs, b)) return 0;
+    if (!pd_solve3(s->E, rhs, b)) return 0;
 
     /* Eq. 17-18 with A_i = a_i A0 + b_i: theta(T3) = al A0 + be, dtheta(T3) = ga A0 + de */
     al = (T3 * T3 - s->a[0] * L1 * L1 + s->a[1] * L2 * L2) / (2.0 * M);
@@ -293,9 +292,9 @@ static int sec4_step(const Sec4 *s, double Tc_old, double A[4], double *Tc_new, 
 
 typedef struct {
     double a[5], tau[5]; /* steps of the friction-biased input, Eq. 11 */
-} Steps;
+} PdSteps;
 
-static void make_steps(const double A[4], double fc, double T1, double T2, double T3, double Tf, Steps *s)
+static void pd_make_steps(const double A[4], double fc, double T1, double T2, double T3, double Tf, PdSteps *s)
 {
     s->a[0] = A[0] - fc; s->tau[0] = 0.0;
     s->a[1] = -A[1];     s->tau[1] = T1;
@@ -305,7 +304,7 @@ static void make_steps(const double A[4], double fc, double T1, double T2, doubl
 }
 
 /* Mass-1 velocity, Eq. 28: v1 = (1/M) sum_j a_j g(t - tau_j), g(t) = t + r sin(w t)/w (Eq. 29). */
-static double velocity1(const Steps *s, double M, double r, double w, double t)
+static double pd_velocity1(const PdSteps *s, double M, double r, double w, double t)
 {
     double v = 0.0;
     int j;
@@ -323,13 +322,13 @@ static double velocity1(const Steps *s, double M, double r, double w, double t)
  * zero at w s = +-acos(-P/(r R)) - psi + 2 n pi (both families; cf. Eq. 37).
  * Between consecutive candidates v1 is monotone and v1(0+) > 0 iff A0 > fc, v1(Tf-) > 0 always, so
  * v1 > 0 on (0, Tf) iff A0 > fc and the returned minimum is > 0. */
-static void velocity_minimum(const Steps *s, double M, double r, double w, double *vmin, double *tmin)
+static void pd_velocity_minimum(const PdSteps *s, double M, double r, double w, double *vmin, double *tmin)
 {
     int iv, j;
     *vmin = INFINITY;
     *tmin = NAN;
     for (iv = 1; iv <= 3; ++iv) { /* T1, T2, T3 */
-        double v = velocity1(s, M, r, w, s->tau[iv]);
+        double v = pd_velocity1(s, M, r, w, s->tau[iv]);
         if (v < *vmin) { *vmin = v; *tmin = s->tau[iv]; }
     }
     for (iv = 0; iv < 4; ++iv) {
@@ -354,7 +353,7 @@ static void velocity_minimum(const Steps *s, double M, double r, double w, doubl
                 double sx = (base[br] + PD_TWO_PI * n) / w, t, v;
                 if (!(sx > 0.0 && sx < L)) continue;
                 t = ta + sx;
-                v = velocity1(s, M, r, w, t);
+                v = pd_velocity1(s, M, r, w, t);
                 if (v < *vmin) { *vmin = v; *tmin = t; }
             }
         }
@@ -366,15 +365,15 @@ void pulse_response(const PulsePlant *p, const PulseDesign *dsg, double T1, doub
 {
     const double M = p->m1 + p->m2, r = p->m2 / p->m1, w = pulse_omega(p);
     double th = 0.0, dth = 0.0, q = 0.0, dq = 0.0;
-    Steps s;
+    PdSteps s;
     int j;
-    make_steps(dsg->A, p->fc, T1, T2, T3, dsg->Tf, &s);
+    pd_make_steps(dsg->A, p->fc, T1, T2, T3, dsg->Tf, &s);
     for (j = 0; j < 5; ++j) { /* Eq. 7, superposition of step responses */
         double dt = t - s.tau[j];
         if (!(dt > 0.0)) break;
         th += s.a[j] * dt * dt / (2.0 * M);
         dth += s.a[j] * dt / M;
-        q -= s.a[j] * one_minus_cos(w * dt) / (w * w * M);
+        q -= s.a[j] * pd_one_minus_cos(w * dt) / (w * w * M);
         dq -= s.a[j] * sin(w * dt) / (w * M);
     }
     x[0] = th - r * q; /* x = V z, Eq. 8 */
@@ -394,7 +393,7 @@ double pulse_profile_u(const PulseDesign *dsg, double T1, double T2, double T3, 
 /* ------------------------------------------------------------------------------------------------ */
 /* the design                                                                                        */
 
-static void clear_design(PulseDesign *out)
+static void pd_clear_design(PulseDesign *out)
 {
     int i;
     for (i = 0; i < 4; ++i) out->A[i] = NAN;
@@ -415,16 +414,16 @@ PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, do
                                     double cond_max, const PulseIterOptions *opt, PulseDesign *out)
 {
     PulseIterOptions o = opt ? *opt : pulse_default_options();
-    Sec4 s;
+    PdSec4 s;
     double a1, a2, b0[3], A[4] = {0.0, 0.0, 0.0, 0.0}, q3 = 0.0, dq3 = 0.0, Tc = 0.0, Tc_new = 0.0;
     double dprev = NAN, step = NAN, contraction = NAN, floor_tol;
     int it = 0, converged = 0, failed_at = 0;
     PulseStatus st;
 
     if (!out) return PD_BAD_INPUT;
-    clear_design(out);
-    if (!p) return fail(out, PD_BAD_INPUT, "bad input: plant is NULL");
-    st = validate(p, d, T1, T2, T3, cond_max, &o, out);
+    pd_clear_design(out);
+    if (!p) return pd_fail(out, PD_BAD_INPUT, "bad input: plant is NULL");
+    st = pd_validate(p, d, T1, T2, T3, cond_max, &o, out);
     if (st != PD_OK) return st;
 
     s.w = pulse_omega(p);
@@ -442,9 +441,9 @@ PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, do
 
     /* Eq. 43 (completed): the determinant in closed form, exact to rounding near the singularity */
     out->det = -4.0 * sin(0.5 * a1) * sin(0.5 * a2) * sin(0.5 * (a1 - a2));
-    out->cond = cond2_3x3(s.E, out->det);
+    out->cond = pd_cond2_3x3(s.E, out->det);
     if (!(out->cond <= cond_max) || !isfinite(out->cond))
-        return fail(out, PD_ILL_CONDITIONED,
+        return pd_fail(out, PD_ILL_CONDITIONED,
                     "Eq. 26 matrix ill-conditioned (Eq. 43): cond = %.4g > cond_max = %.4g; singular when "
                     "omega(T3-T1), omega(T3-T2) or omega(T2-T1) = 2n pi; here /2pi = %.5f, %.5f, %.5f",
                     out->cond, cond_max, a1 / PD_TWO_PI, a2 / PD_TWO_PI, (a1 - a2) / PD_TWO_PI);
@@ -452,8 +451,8 @@ PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, do
     b0[0] = -1.0;
     b0[1] = -cos(s.w * T3);
     b0[2] = -sin(s.w * T3);
-    if (!solve3(s.E, b0, s.a))
-        return fail(out, PD_ILL_CONDITIONED, "Eq. 26 matrix singular (Eq. 43): zero pivot, cond = %.4g",
+    if (!pd_solve3(s.E, b0, s.a))
+        return pd_fail(out, PD_ILL_CONDITIONED, "Eq. 26 matrix singular (Eq. 43): zero pivot, cond = %.4g",
                     out->cond);
 
     /* Sec. 4 iteration on the coast time, started from q(T3) = dq(T3) = 0, i.e. Tc = 0.
@@ -463,7 +462,7 @@ PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, do
     if (o.method == PD_ITER_PAPER) {
         /* the paper's fixed point: Tc <- Phi(Tc) */
         for (it = 1; it <= o.max_iter; ++it) {
-            if (!sec4_step(&s, Tc, A, &Tc_new, &q3, &dq3)) { failed_at = it; break; }
+            if (!pd_sec4_step(&s, Tc, A, &Tc_new, &q3, &dq3)) { failed_at = it; break; }
             step = Tc_new - Tc;
             if (it > 1 && fabs(dprev) > 1e-9 * (T3 + Tc_new)) contraction = step / dprev; /* ~ Phi'(Tc) */
             if (fabs(step) <= o.rel_tol * (T3 + Tc_new) ||
@@ -479,7 +478,7 @@ PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, do
         double x_prev = 0.0, F_prev = 0.0;
         for (it = 1; it <= o.max_iter; ++it) {
             double F, next;
-            if (!sec4_step(&s, Tc, A, &Tc_new, &q3, &dq3)) { failed_at = it; break; }
+            if (!pd_sec4_step(&s, Tc, A, &Tc_new, &q3, &dq3)) { failed_at = it; break; }
             F = Tc_new - Tc;
             step = F;
             if (it > 1 && fabs(Tc - x_prev) > 1e-9 * (T3 + Tc_new)) /* ~ Phi'(Tc) */
@@ -505,18 +504,14 @@ PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, do
     out->contraction = contraction;
 
     if (!converged) {
-        if (failed_at == 1)
-            return fail(out, PD_NO_COAST_SOLUTION,
-                        "Eq. 16: no real root with positive coast velocity dtheta(T3) > 0 for d = %g m "
-                        "(Eq. 26 cond = %.4g)", d, out->cond);
-        if (failed_at > 1)
-            return fail(out, PD_NO_CONVERGENCE,
-                        "Sec. 4 iteration diverged: Eq. 16 has no admissible root at iteration %d (Tc = %.6g s);"
-                        " contraction %.3g; Eq. 26 cond = %.4g, omega(T3-T1)/2pi = %.4f, omega(T3-T2)/2pi = %.4f",
-                        failed_at, Tc, contraction, out->cond, a1 / PD_TWO_PI, a2 / PD_TWO_PI);
-        return fail(out, PD_NO_CONVERGENCE,
+        if (failed_at > 0)
+            return pd_fail(out, PD_NO_COAST_SOLUTION,
+                        "Eq. 16: no real root with dtheta(T3) > 0 at iteration %d (Tc = %.6g s, d = %g m): Sec. 4 "
+                        "iteration diverging, contraction %.3g; Eq. 26 cond = %.4g, Eq. 43: omega(T3-T1)/2pi = %.4f",
+                        failed_at, Tc, d, contraction, out->cond, a1 / PD_TWO_PI);
+        return pd_fail(out, PD_NO_CONVERGENCE,
                     "Sec. 4 iteration not converged in %d iterations: |dTc| = %.3g s, contraction %.4g "
-                    "(|Phi'| >= 1 repels); Eq. 26 cond = %.4g, omega(T3-T1)/2pi = %.4f, omega(T3-T2)/2pi = %.4f",
+                    "(-1: period-2 cycle); Eq. 26 cond = %.4g, Eq. 43: omega(T3-T1)/2pi = %.4f, omega(T3-T2)/2pi = %.4f",
                     out->iterations, fabs(step), contraction, out->cond, a1 / PD_TWO_PI, a2 / PD_TWO_PI);
     }
 
@@ -531,31 +526,31 @@ PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, do
         const double M = s.M, r = p->m2 / p->m1;
         const double lev[3] = {A[0], A[0] - A[1], A[0] - A[1] + A[2]};
         const char *span[3] = {"[0,T1)", "[T1,T2)", "[T2,T3)"};
-        Steps stp;
+        PdSteps stp;
         int i, imax = 0;
-        make_steps(A, p->fc, T1, T2, T3, out->Tf, &stp);
-        velocity_minimum(&stp, M, r, s.w, &out->v1_min, &out->t_v1_min);
+        pd_make_steps(A, p->fc, T1, T2, T3, out->Tf, &stp);
+        pd_velocity_minimum(&stp, M, r, s.w, &out->v1_min, &out->t_v1_min);
         for (i = 1; i < 3; ++i)
             if (fabs(lev[i]) > fabs(lev[imax])) imax = i;
         out->status = PD_OK;
         out->message[0] = '\0';
         if (!(A[0] > p->fs)) {
             out->status = PD_A0_BELOW_STATIC;
-            msg_append(out->message, sizeof out->message, "Eq. 27: A0 = %.6g N <= fs = %.6g N; ", A[0], p->fs);
+            pd_msg_append(out->message, sizeof out->message, "Eq. 27: A0 = %.6g N <= fs = %.6g N; ", A[0], p->fs);
         }
         if (!(fabs(lev[imax]) <= p->u_max)) {
             if (out->status == PD_OK) out->status = PD_AMPLITUDE_ABOVE_MAX;
-            msg_append(out->message, sizeof out->message, "Eq. 27: |u| = %.6g N on %s > u_max = %.6g N; ",
+            pd_msg_append(out->message, sizeof out->message, "Eq. 27: |u| = %.6g N on %s > u_max = %.6g N; ",
                        fabs(lev[imax]), span[imax], p->u_max);
         }
         if (!(out->v1_min > 0.0) || !(A[0] > p->fc)) {
             if (out->status == PD_OK) out->status = PD_VELOCITY_NOT_POSITIVE;
-            msg_append(out->message, sizeof out->message,
+            pd_msg_append(out->message, sizeof out->message,
                        "Eq. 28-41: mass-1 velocity v1 = %.4g m/s <= 0 at t = %.6g s (A0 = %.6g N, fc = %.6g N); ",
                        out->v1_min, out->t_v1_min, A[0], p->fc);
         }
         if (out->status == PD_OK)
-            msg_append(out->message, sizeof out->message, "ok: %d iterations, Tf = %.9g s, v1_min = %.4g m/s",
+            pd_msg_append(out->message, sizeof out->message, "ok: %d iterations, Tf = %.9g s, v1_min = %.4g m/s",
                        out->iterations, out->Tf, out->v1_min);
         return out->status;
     }

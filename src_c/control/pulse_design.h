@@ -35,7 +35,9 @@ typedef enum {
     PD_OK = 0,
     PD_BAD_INPUT,             /* non-physical plant, displacement or switching times, NaN, NULL */
     PD_ILL_CONDITIONED,       /* Eq. 26 matrix singular or cond > cond_max (Eq. 43) */
-    PD_NO_COAST_SOLUTION,     /* Eq. 16 quadratic has no real root with positive coast velocity */
+    PD_NO_COAST_SOLUTION,     /* Eq. 16 has no real root with positive coast velocity at some iterate:
+                                 at the paper's start its constant term is -d < 0 so a root exists;
+                                 later it fails when the iterates run away (diverging iteration) */
     PD_NO_CONVERGENCE,        /* Sec. 4 iteration did not converge within the iteration cap */
     PD_A0_BELOW_STATIC,       /* Eq. 27: A0 <= fs, the first pulse cannot break mass 1 away */
     PD_AMPLITUDE_ABOVE_MAX,   /* Eq. 27: an applied input level |u| exceeds u_max */

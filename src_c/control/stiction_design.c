@@ -172,7 +172,7 @@ static int coast_pass(const Ctx *c, double x1s, double Tc_in, Coast *co, double 
  * time (hence q(T4), q'(T4)) converges, i.e. solve Tc = G(Tc). The plain repetition has slope G' near
  * -0.9 in the paper's d = 1 mm case, so each step is relaxed by the secant estimate 1/(1 - G') of the
  * optimal gain. If that fails (Eq. 49 without a forward root along the way, or no convergence), G(Tc) - Tc
- * is scanned over (0, Tc_max] and the first sign change is refined by bisection/secant (safeguard not
+ * is scanned over (0, Tc_max] and the first sign change is refined by bisection (safeguard not
  * in the paper). *Tc: start value on entry (0 = the paper's q(T4) = q'(T4) = 0), result on exit. */
 static int coast_design(const Ctx *c, double x1s, double *Tc, Coast *co, StictionDesign *out)
 {

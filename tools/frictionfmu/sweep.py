@@ -1,0 +1,291 @@
+"""Parameter sweeps on Dask: a generic map over points, and the scenario-driven ``[sweep]`` study.
+
+:func:`run_sweep` maps a function over a list of points on a ``dask.distributed`` cluster: by default an
+in-process :class:`distributed.LocalCluster` with one single-threaded worker process per core, or an
+existing cluster given by its scheduler address. A point whose run raises is kept, with the error text in
+its ``error`` field; no point is ever dropped, and results come back in the order of the points.
+
+:func:`scenario_sweep` runs a scenario's ``[sweep]`` table (schema in :mod:`frictionfmu.scenario`). Its
+tasks are small dicts (the scenario file, the FMI version, the parameter values); a worker loads the
+scenario and extracts each FMU once, keeps the instances in a per-process cache keyed by FMU path and
+instance name, and reuses them through ``reset`` for every further point. FMU objects never travel.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .checks import evaluate_all
+from .scenario import Metric, Scenario, ScenarioError, SweepSpec
+
+Point = dict[str, Any]
+Result = dict[str, Any]
+
+
+# --------------------------------------------------------------------------------------------------
+# The generic map
+# --------------------------------------------------------------------------------------------------
+def _guarded(fn: Callable[[Point], Result], point: Point) -> Result:
+    """Run ``fn(point)``; an exception becomes ``{"error": "<type>: <message>"}``."""
+    try:
+        out = dict(fn(point))
+        out.setdefault("error", "")
+        return out
+    except Exception as exc:  # a failed point is a result, not a lost task
+        return {"error": f"{type(exc).__name__}: {exc}".strip()}
+
+
+def _merge(point: Point, out: Result) -> Result:
+    return {**point, **{k: v for k, v in out.items() if k not in point}}
+
+
+def _bar(total: int, progress: bool, desc: str) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, disable=not progress, desc=desc, unit="run", leave=True)
+
+
+def run_serial(points: list[Point], fn: Callable[[Point], Result], progress: bool = True) -> list[Result]:
+    """The same as :func:`run_sweep`, in this process without Dask (the reference for tests)."""
+    results = []
+    with _bar(len(points), progress, "sweep (serial)") as bar:
+        for p in points:
+            results.append(_merge(p, _guarded(fn, p)))
+            bar.update(1)
+    return results
+
+
+def local_cluster(workers: int | None = None) -> Any:
+    """An in-process ``LocalCluster``: ``workers`` processes (default: the machine's cores), 1 thread each.
+
+    One thread per worker because FMU instances in a worker's cache are not thread-safe.
+    """
+    from distributed import LocalCluster
+
+    n = workers or os.cpu_count() or 1
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                        silence_logs=40)
+
+
+def run_sweep(points: list[Point], fn: Callable[[Point], Result], scheduler: str | None = None,
+              workers: int | None = None, progress: bool = True) -> list[Result]:
+    """Map ``fn`` over ``points`` on a Dask cluster; one result per point, in the points' order.
+
+    Parameters
+    ----------
+    points : the inputs, each a dict of plain (picklable) values
+    fn : ``point -> dict`` of results; must be picklable (a module-level function, or anything
+        cloudpickle handles); it runs in worker processes
+    scheduler : address of an existing scheduler (``"tcp://host:8786"``), or None for a local cluster
+    workers : size of the local cluster (default: the machine's cores); ``0`` runs serially in this process
+    progress : show a tqdm progress bar
+
+    Returns
+    -------
+    list of dicts: the point's keys, then ``fn``'s keys, and ``error`` (``""`` when the run succeeded,
+    else the exception's type and message; the point's other result keys are then absent).
+    """
+    if workers == 0 and scheduler is None:
+        return run_serial(points, fn, progress)
+    from distributed import Client, as_completed
+
+    cluster = None
+    if scheduler is None:
+        cluster = local_cluster(workers)
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
+    results: list[Result | None] = [None] * len(points)
+    try:
+        futures = client.map(_guarded, [fn] * len(points), points, pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        with _bar(len(points), progress, "sweep") as bar:
+            for fut in as_completed(futures):
+                i = index[fut.key]
+                try:
+                    out = fut.result()
+                except Exception as exc:  # the worker died or the task could not be run
+                    out = {"error": f"{type(exc).__name__}: {exc}".strip()}
+                results[i] = _merge(points[i], out)
+                bar.update(1)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return [r if r is not None else _merge(points[i], {"error": "no result returned"})
+            for i, r in enumerate(results)]
+
+
+# --------------------------------------------------------------------------------------------------
+# Points of a [sweep] table
+# --------------------------------------------------------------------------------------------------
+def sweep_points(spec: SweepSpec) -> list[Point]:
+    """The parameter values of every run: the grid's Cartesian product (first parameter slowest) or
+    ``samples`` draws from ``numpy.random.default_rng(seed)``, parameter by parameter."""
+    if spec.mode == "grid":
+        grids = np.meshgrid(*[np.asarray(p.values) for p in spec.parameters], indexing="ij")
+        flat = [g.ravel() for g in grids]
+        return [{p.ref: float(f[i]) for p, f in zip(spec.parameters, flat, strict=True)}
+                for i in range(flat[0].size)]
+    rng = np.random.default_rng(spec.seed)
+    cols: dict[str, np.ndarray] = {}
+    for p in spec.parameters:
+        o = p.options
+        if p.distribution == "uniform":
+            cols[p.ref] = rng.uniform(o["low"], o["high"], spec.samples)
+        elif p.distribution == "loguniform":
+            cols[p.ref] = np.exp(rng.uniform(math.log(o["low"]), math.log(o["high"]), spec.samples))
+        else:
+            cols[p.ref] = rng.normal(o["mean"], o["std"], spec.samples)
+    return [{k: float(v[i]) for k, v in cols.items()} for i in range(spec.samples)]
+
+
+# --------------------------------------------------------------------------------------------------
+# Metrics of one run
+# --------------------------------------------------------------------------------------------------
+def metric_value(metric: Metric, res: np.ndarray, scenario: Scenario) -> float:
+    """One metric of a result array of :class:`frictionfmu.master.Master` (see the scenario schema)."""
+    if metric.kind == "checks_failed":
+        return float(sum(not c.passed for c in evaluate_all(scenario, res)))
+    y = np.asarray(res[metric.variable], dtype=float)
+    t = np.asarray(res["time"], dtype=float)
+    if metric.kind == "final":
+        return float(y[-1])
+    if metric.kind == "initial":
+        return float(y[0])
+    if metric.kind == "min":
+        return float(np.min(y))
+    if metric.kind == "max":
+        return float(np.max(y))
+    if metric.kind == "max_abs":
+        return float(np.max(np.abs(y)))
+    if metric.kind in ("mean", "rms"):
+        span = t[-1] - t[0]
+        if span <= 0:
+            return float(y[0] if metric.kind == "mean" else abs(y[0]))
+        if metric.kind == "mean":
+            return float(np.trapezoid(y, t) / span)
+        return float(math.sqrt(np.trapezoid(y * y, t) / span))
+    if metric.kind == "at":
+        i = int(np.searchsorted(t, metric.time - 1e-12 * max(1.0, abs(metric.time))))
+        return float(y[min(i, len(y) - 1)])
+    raise ValueError(f"unknown metric kind {metric.kind!r}")
+
+
+# --------------------------------------------------------------------------------------------------
+# Worker side: scenario and FMU instance caches, one per worker process
+# --------------------------------------------------------------------------------------------------
+_SCENARIOS: dict[tuple[str, float], Scenario] = {}
+_UNZIPPED: dict[str, str] = {}
+_SLAVES: dict[tuple[str, str], Any] = {}
+
+
+def _scenario(path: str) -> Scenario:
+    from .scenario import load
+
+    key = (path, os.path.getmtime(path))
+    if key not in _SCENARIOS:
+        _SCENARIOS[key] = load(path)
+    return _SCENARIOS[key]
+
+
+def _slave(fmu: Path, instance: str) -> Any:
+    """A cached, reset instance of ``fmu`` (extracted once per process), or a new one."""
+    from fmpy import extract
+
+    from .fmu import Slave
+
+    key = (str(fmu), instance)
+    s = _SLAVES.get(key)
+    if s is not None:
+        try:
+            s.reset()
+            return s
+        except Exception:  # an instance left in error cannot be reset: replace it
+            _SLAVES.pop(key, None)
+    if str(fmu) not in _UNZIPPED:
+        _UNZIPPED[str(fmu)] = extract(str(fmu))
+    s = Slave(fmu, instance_name=instance, unzipdir=_UNZIPPED[str(fmu)])
+    _SLAVES[key] = s
+    return s
+
+
+def cache_info() -> dict[str, int]:
+    """How many FMUs this process has extracted and instances it holds (for tests and logs)."""
+    return {"extracted": len(_UNZIPPED), "instances": len(_SLAVES), "pid": os.getpid()}
+
+
+def _with_metric_variables(sc: Scenario, metrics: tuple[Metric, ...]) -> Scenario:
+    if not sc.record:
+        return sc
+    extra = [m.variable for m in metrics if m.variable and m.variable not in sc.record]
+    return replace(sc, record=[*sc.record, *dict.fromkeys(extra)]) if extra else sc
+
+
+def scenario_point(task: Point) -> Result:
+    """Run one point of a scenario sweep in this process and return its metrics.
+
+    ``task`` holds ``scenario`` (the file), ``fmi_version``, ``parameters`` (``{"inst.var": value}``) and
+    optionally ``metrics`` (names from the scenario's ``[sweep] metrics``; default all of them).
+    """
+    from .fmu import fmu_path
+    from .master import Master
+
+    sc = _scenario(task["scenario"])
+    spec = sc.sweep_spec
+    if spec is None:
+        raise ScenarioError(sc.file, "sweep", "the scenario has no [sweep] table")
+    v = int(task.get("fmi_version") or sc.fmi_version)
+    run_sc = _with_metric_variables(sc, spec.metrics)
+    slaves = {inst: _slave(fmu_path(f.fmu, v), inst) for inst, f in sc.fmus.items()}
+    res = Master(run_sc, fmi_version=v, parameters=task["parameters"], slaves=slaves).run()
+    return {m.name: metric_value(m, res, sc) for m in spec.metrics}
+
+
+def check_parameter_names(sc: Scenario, fmi_version: int) -> None:
+    """Fail early, naming the ``[sweep]`` key, when a swept or measured variable does not exist."""
+    from fmpy import read_model_description
+
+    from .fmu import fmu_path
+
+    spec = sc.sweep_spec
+    assert spec is not None
+    known: dict[str, set[str]] = {}
+    for inst, f in sc.fmus.items():
+        p = fmu_path(f.fmu, fmi_version)
+        if not p.exists():
+            raise ScenarioError(sc.file, f"fmus.{inst}.fmu", f"{p} does not exist (build ours with 'make fmus')")
+        known[inst] = {v.name for v in read_model_description(str(p)).modelVariables}
+    refs = [(f'sweep.parameters."{p.ref}"', p.ref) for p in spec.parameters]
+    refs += [(f"sweep.metrics[{i}]", m.variable) for i, m in enumerate(spec.metrics) if m.variable]
+    for key, ref in refs:
+        inst, var = ref.split(".")
+        if var not in known[inst]:
+            raise ScenarioError(sc.file, key, f"{sc.fmus[inst].fmu} ({inst}) has no variable {var!r}")
+
+
+def scenario_sweep(sc: Scenario, fmi_version: int | None = None, scheduler: str | None = None,
+                   workers: int | None = None, progress: bool = True) -> list[Result]:
+    """Run a scenario's ``[sweep]``: one row per point with its parameters, metrics and ``error``."""
+    if sc.sweep_spec is None:
+        raise ScenarioError(sc.file, "sweep", "the scenario has no [sweep] table")
+    v = int(fmi_version or sc.fmi_version)
+    check_parameter_names(sc, v)
+    points = sweep_points(sc.sweep_spec)
+    tasks = [{"scenario": str(Path(sc.file).resolve()), "fmi_version": v, "parameters": p} for p in points]
+    rows = run_sweep(tasks, scenario_point, scheduler=scheduler, workers=workers, progress=progress)
+    out = []
+    for p, r in zip(points, rows, strict=True):
+        row: Result = dict(p)
+        for m in sc.sweep_spec.metrics:
+            row[m.name] = r.get(m.name, math.nan)
+        row["error"] = r.get("error", "")
+        out.append(row)
+    return out

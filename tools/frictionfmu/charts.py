@@ -16,10 +16,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .analytic import budai_kovacs as bk  # noqa: E402
+from .analytic import budai_kovacs as bk
 
 
 def fig1(path: Path, n: int = 400) -> Path:
@@ -101,9 +101,9 @@ def _fig4_pointwise(tau_ms: np.ndarray) -> bk.Fig4Boundaries:
             b = bk.fig4_boundaries([float(t)])
             vals = (float(b.frictionless[0]), float(b.friction[0]), float(b.describing_function[0]))
         except (ZeroDivisionError, ValueError):
+            eff = bk.TABLE1_EFFECTIVE
             vals = (float(bk.frictionless_gain_limit(t * 1e-3, bk.TABLE1.m, bk.TABLE1.b)), np.nan,
-                    float(bk.describing_function_gain_limit(t * 1e-3, bk.TABLE1_EFFECTIVE.m,
-                                                            bk.TABLE1_EFFECTIVE.b_v, bk.TABLE1_EFFECTIVE.b_c)))
+                    float(bk.describing_function_gain_limit(t * 1e-3, eff.m, eff.b_v, eff.b_c)))
         for k, v in zip(cols, vals, strict=True):
             cols[k].append(v)
     return bk.Fig4Boundaries(tau_ms=np.asarray(tau_ms, dtype=float),

@@ -15,10 +15,10 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .scenario import Scenario  # noqa: E402
+from .scenario import Scenario
 
 MAX_AXES = 8  # per figure; an instance with more recorded variables gets several figures
 

@@ -68,7 +68,8 @@ def export_ssp(sc: Scenario, out: Path, fmi_version: int | None = None) -> SspEx
     for inst, spec in sc.fmus.items():
         p = fmu_path(spec.fmu, v)
         if not p.exists():
-            raise ScenarioError(sc.file, f"fmus.{inst}.fmu", f"{p} does not exist (build ours with 'make fmus')")
+            raise ScenarioError(sc.file, f"fmus.{inst}.fmu",
+                                f"{p} does not exist (build ours with 'make fmus')")
         mds[inst] = read_model_description(str(p))
         if str(p) not in files.values():
             name = p.name
@@ -94,7 +95,8 @@ def export_ssp(sc: Scenario, out: Path, fmi_version: int | None = None) -> SspEx
     # connectors of each component: every connected/driven input, every connection source and recorded output
     comp_conn: dict[str, dict[str, tuple[str, str]]] = {i: {} for i in sc.fmus}
     for i, c in enumerate(sc.connections):
-        for ref, kind, key in ((c.src, "output", f"connections[{i}].from"), (c.dst, "input", f"connections[{i}].to")):
+        ends = ((c.src, "output", f"connections[{i}].from"), (c.dst, "input", f"connections[{i}].to"))
+        for ref, kind, key in ends:
             inst, var = ref.split(".")
             comp_conn[inst][var] = (kind, typ(ref, key))
     inputs: list[tuple[str, str, str]] = []  # (system connector, ref, type)
@@ -123,7 +125,8 @@ def export_ssp(sc: Scenario, out: Path, fmi_version: int | None = None) -> SspEx
     ssv = _ssv(sc, types)
     if sc.signals:
         notes.append("the [[signals]] tables drive system inputs " + ", ".join(n for n, _, _ in inputs)
-                     + "; SSP 1.0 cannot hold time tables, they are in the org.frictionfmu.scenario annotation")
+                     + "; SSP 1.0 cannot hold time tables: they are in the org.frictionfmu.scenario "
+                     "annotation")
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
@@ -173,7 +176,8 @@ def _ssd(sc: Scenario, resources: dict[str, str], comp_conn: dict[str, dict[str,
         conns.append(f'startConnector={quoteattr(n)} endElement={quoteattr(di)} endConnector={quoteattr(dv)}')
     for n, ref, _ in outputs:
         si, sv = ref.split(".")
-        conns.append(f'startElement={quoteattr(si)} startConnector={quoteattr(sv)} endConnector={quoteattr(n)}')
+        conns.append(f'startElement={quoteattr(si)} startConnector={quoteattr(sv)} '
+                     f'endConnector={quoteattr(n)}')
     if conns:
         x.append("    <ssd:Connections>\n")
         x += [f"      <ssd:Connection {c}/>\n" for c in conns]
@@ -182,7 +186,8 @@ def _ssd(sc: Scenario, resources: dict[str, str], comp_conn: dict[str, dict[str,
     x.append(f'  <ssd:DefaultExperiment startTime="{sc.start!r}" stopTime="{sc.stop!r}">\n'
              "    <ssd:Annotations>\n"
              '      <ssc:Annotation type="org.frictionfmu.scenario">\n'
-             f'        <fx:Scenario xmlns:fx="{FX_NS}" stepSize="{sc.step!r}" fmiVersion="{sc.fmi_version}">\n')
+             f'        <fx:Scenario xmlns:fx="{FX_NS}" stepSize="{sc.step!r}" '
+             f'fmiVersion="{sc.fmi_version}">\n')
     for sg in sc.signals:
         x.append(f'          <fx:Signal to={quoteattr(sg.dst)} times="{" ".join(map(repr, sg.times))}" '
                  f'values="{" ".join(map(repr, sg.values))}"/>\n')

@@ -261,7 +261,8 @@ def check_parameter_names(sc: Scenario, fmi_version: int) -> None:
     for inst, f in sc.fmus.items():
         p = fmu_path(f.fmu, fmi_version)
         if not p.exists():
-            raise ScenarioError(sc.file, f"fmus.{inst}.fmu", f"{p} does not exist (build ours with 'make fmus')")
+            raise ScenarioError(sc.file, f"fmus.{inst}.fmu",
+                                f"{p} does not exist (build ours with 'make fmus')")
         known[inst] = {v.name for v in read_model_description(str(p)).modelVariables}
     refs = [(f'sweep.parameters."{p.ref}"', p.ref) for p in spec.parameters]
     refs += [(f"sweep.metrics[{i}]", m.variable) for i, m in enumerate(spec.metrics) if m.variable]

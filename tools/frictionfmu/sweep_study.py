@@ -29,8 +29,9 @@ class SweepOutcome:
     elapsed_s: float = 0.0
 
 
-def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None, scheduler: str | None = None,
-                 workers: int | None = None, progress: bool = True) -> tuple[SweepOutcome, list[dict[str, Any]]]:
+def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
+                 scheduler: str | None = None, workers: int | None = None,
+                 progress: bool = True) -> tuple[SweepOutcome, list[dict[str, Any]]]:
     """Run ``sc``'s sweep and write its files; returns the summary and the rows."""
     from .plots import sweep_map
     from .sweep import scenario_sweep
@@ -42,7 +43,8 @@ def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None, s
     t0 = time.perf_counter()
     out = Path(out_root) / sc.name
     out.mkdir(parents=True, exist_ok=True)
-    rows = scenario_sweep(sc, fmi_version=fmi_version, scheduler=scheduler, workers=workers, progress=progress)
+    rows = scenario_sweep(sc, fmi_version=fmi_version, scheduler=scheduler, workers=workers,
+                          progress=progress)
     params = [p.ref for p in spec.parameters]
     metrics = [m.name for m in spec.metrics]
     files = write_rows(rows, [*params, *metrics, "error"], out / "sweep.csv")

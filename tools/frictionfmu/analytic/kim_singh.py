@@ -39,6 +39,19 @@ Corrections to the converted text (each re-derived from Eq. 7):
   ``a1 = omega (T3 - T1)``, ``a2 = omega (T3 - T2)``, so ``omega (T2 - T1) = 2 n pi`` is singular too
   (it coincides with ``omega (T3 - T2) = 2 n pi`` for the paper's equal pulse widths).
 
+Findings (Table 1 plant; printed by ``tests/test_kim_singh_design.py``):
+
+* Main case ``d = 0.1 m``, ``T = 0.1, 0.2, 0.3 s``: ``A = 571.5507, 787.8572, 659.0024, 442.6959 N``,
+  ``Tf = 0.718865 s``; the least mass-1 velocity is the coast minimum ``fc g_min / M = 0.0374 m/s``.
+* Fig. 6 (``T = 0.04, 0.08, 0.12 s``): ``v1_min = 0`` at ``d = 0.003816 m`` (paper 0.0039; ``A2`` changes
+  sign at 0.003859 m), ``A0 = u_max`` at ``d = 0.277848 m`` (paper 0.278).
+* Fig. 7 (``d = 0.1 m``, same ``T``; the paper does not state them, Eq. 43 and the band imply them):
+  the paper's iteration fails for ``76.16 < omega < 81.21 rad/s`` because its fixed point is repelling,
+  ``Phi'(Tc) < -1`` (the iterates settle on a period-2 cycle or run away), around the Eq. 43
+  singularity ``omega (T3 - T1) = 2 pi`` at 78.54 rad/s; Eq. 26 has ``cond ~ 14`` at the band edges, so
+  it is not ill-conditioning that stops it. The direct formulation finds feasible designs at every
+  frequency of the band, the singular one included (there both Eq. 26 and ``B`` are singular).
+
 The module knows nothing of FMUs and plots nothing; every function is plain numerics.
 """
 

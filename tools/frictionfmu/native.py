@@ -187,7 +187,7 @@ class NativeMaster(Master):
                  parameters: dict[str, float] | None = None, slaves: dict[str, Slave] | None = None) -> None:
         super().__init__(scenario, fmi_version=fmi_version, parameters=parameters, slaves=slaves)
         self._nat = native_library()
-        self._used = False
+        self._used = bool(slaves)  # instances handed in may have run already: reset them before the first run
         self._build_plan()
 
     # --- the plan: what the C loop gets and sets, fixed for a scenario and its slaves ----------------------

@@ -1,0 +1,263 @@
+"""The C stepping loop (frictionfmu.native) against the fmpy master: equal results, equal errors, reuse."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from conftest import BUILD, fmu_file
+from frictionfmu import native
+from frictionfmu.fmu import FmuError, Slave
+from frictionfmu.master import Master
+from frictionfmu.native import NativeMaster, step_only
+from frictionfmu.scenario import Scenario, parse
+
+VERSIONS = (2, 3)
+TABLE1 = {"m": 7.58e-5, "b": 1e-4, "fc": 1.05e-2, "x0": 0.4, "v0": 0.0}  # Budai & Kovacs (2017) Table 1
+
+
+def integrator(version: int) -> str:
+    p = BUILD / "bench-fmus" / f"fmi{version}" / "Integrator.fmu"
+    if not p.exists():
+        pytest.fail(f"{p} is missing: run 'make fmus'")
+    return str(p)
+
+
+def budai_loop(version: int, tau: float = 2e-3, kp: float = 0.5, step: float = 2e-3, stop: float = 0.4,
+               record: list[str] | None = None) -> dict[str, Any]:
+    """FrictionMass under the sampled P law (Budai & Kovacs 2017 Eq. 1), point A by default."""
+    fmu_file("FrictionMass", version)
+    d: dict[str, Any] = {
+        "scenario": {"name": "budai", "start": 0.0, "stop": stop, "step": step, "fmi_version": version},
+        "fmus": {"plant": {"fmu": "FrictionMass", "parameters": dict(TABLE1)},
+                 "ctrl": {"fmu": "SampledPController", "parameters": {"kp": kp, "tau": tau}}},
+        "connections": [{"from": "plant.x", "to": "ctrl.x"}, {"from": "plant.v", "to": "ctrl.v"},
+                        {"from": "ctrl.u", "to": "plant.u"}],
+    }
+    if record is not None:
+        d["record"] = {"variables": record}
+    return d
+
+
+def integrator_loop(version: int) -> dict[str, Any]:
+    """Integrator x' = u under the sampled P law, a signal on the controller's velocity input (kd > 0)."""
+    fmu_file("SampledPController", version)
+    return {
+        "scenario": {"name": "integ", "start": 0.1, "stop": 0.35, "step": 5e-4, "fmi_version": version},
+        "fmus": {"plant": {"fmu": integrator(version), "parameters": {"x0": 0.4}},
+                 "ctrl": {"fmu": "SampledPController", "parameters": {"kp": 3.0, "kd": 0.01, "tau": 2e-3}}},
+        "connections": [{"from": "plant.x", "to": "ctrl.x"}, {"from": "ctrl.u", "to": "plant.u"}],
+        "signals": [{"to": "ctrl.v", "times": [0.0, 0.15, 0.2], "values": [0.0, 2.0, -1.5]}],
+        "record": {"variables": ["plant.x", "ctrl.u", "ctrl.x_sampled", "ctrl.samples"]},
+    }
+
+
+def scenario(d: dict[str, Any]) -> Scenario:
+    return parse(copy.deepcopy(d), Path("test_native.toml"))
+
+
+def both(sc: Scenario, version: int,
+         parameters: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    ref = Master(sc, fmi_version=version, parameters=parameters)
+    nat = NativeMaster(sc, fmi_version=version, parameters=parameters)
+    try:
+        return ref.run(), nat.run()
+    finally:
+        ref.close()
+        nat.close()
+
+
+def assert_same(a: np.ndarray, b: np.ndarray) -> None:
+    assert a.dtype == b.dtype
+    assert a.shape == b.shape
+    for name in a.dtype.names or ():
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)  # the same calls: bit-identical
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize(("tau", "kp", "step"),
+                         [(2e-3, 0.5, 2e-3), (2e-3, 0.5, 5e-4), (1.25e-3, 0.75, 1.25e-3),
+                          (4e-3, 0.285, 1e-3)],
+                         ids=["A-h=tau", "A-h=tau/4", "B", "C"])
+def test_budai_closed_loop_equals_fmpy_master(version: int, tau: float, kp: float, step: float) -> None:
+    rec = ["plant.x", "plant.v", "plant.a", "plant.f", "plant.mode", "plant.events", "plant.t_event",
+           "ctrl.u", "ctrl.samples"]
+    a, b = both(scenario(budai_loop(version, tau, kp, step, record=rec)), version)
+    assert a.size == round(0.4 / step) + 1
+    assert np.ptp(a["plant.x"]) > 0.1  # the loop does move
+    assert a["plant.events"][-1] >= 1  # and has stick/slip events
+    assert_same(a, b)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_default_record_signals_and_start_time(version: int) -> None:
+    d = integrator_loop(version)
+    a, b = both(scenario(d), version)
+    assert a["time"][0] == 0.1
+    assert len(set(np.round(a["ctrl.u"], 12))) > 10
+    assert_same(a, b)
+    del d["record"]  # every Real output
+    a, b = both(scenario(d), version)
+    assert set(a.dtype.names or ()) == {"time", "plant.x", "ctrl.u", "ctrl.x_sampled"}
+    assert_same(a, b)
+
+
+def test_mixed_fmi_versions_and_paths() -> None:
+    """An FMI 3.0 plant given by path beside an FMI 2.0 controller: both kinds of entry points in one loop."""
+    d = integrator_loop(2)
+    d["fmus"]["plant"]["fmu"] = integrator(3)
+    sc = scenario(d)
+    a, b = both(sc, 2)
+    nat = NativeMaster(sc, fmi_version=2)
+    assert {s.fmi_version for s in nat.slaves.values()} == {2, 3}
+    nat.close()
+    assert_same(a, b)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_error_in_loop_is_the_fmpy_masters_error(version: int) -> None:
+    """x overflows at the first doStep: the FMU says so; both masters raise the same FmuError."""
+    d = {"scenario": {"name": "ovf", "start": 0.0, "stop": 3.0, "step": 1.0, "fmi_version": version},
+         "fmus": {"plant": {"fmu": integrator(version), "parameters": {"x0": 1e308}}},
+         "signals": [{"to": "plant.u", "times": [0.0, 1.0], "values": [1.0, 1e308]}]}
+    sc = scenario(d)
+    msgs = []
+    for cls in (Master, NativeMaster):
+        m = cls(sc, fmi_version=version)
+        with pytest.raises(FmuError) as exc:
+            m.run()
+        msgs.append(str(exc.value))
+        m.close()
+    assert msgs[0] == msgs[1]
+    assert "doStep(t = 1, h = 1) failed" in msgs[1]
+    assert "non-finite" in msgs[1] and " x " in msgs[1]  # the FMU's own logged reason, naming the variable
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_error_in_closed_loop_then_reuse(version: int) -> None:
+    """An invalid parameter fails at initialisation; the master is then reset and reused."""
+    sc = scenario(budai_loop(version))
+    nat = NativeMaster(sc, fmi_version=version)
+    ref = Master(sc, fmi_version=version, parameters={"ctrl.kp": 0.3})
+    try:
+        with pytest.raises(FmuError, match="tau"):
+            nat.rerun({"ctrl.tau": 0.0})
+        assert_same(ref.run(), nat.rerun({"ctrl.kp": 0.3}))
+    finally:
+        nat.close()
+        ref.close()
+
+
+def test_error_at_a_later_step_names_the_time() -> None:
+    """A plant that diverges: the doStep that overflows is reported with its communication point."""
+    d = {"scenario": {"name": "ovf", "start": 0.0, "stop": 10.0, "step": 1.0, "fmi_version": 2},
+         "fmus": {"plant": {"fmu": integrator(2), "parameters": {"x0": 0.0}}},
+         "signals": [{"to": "plant.u", "times": [0.0], "values": [1e308]}]}
+    nat = NativeMaster(scenario(d))
+    with pytest.raises(FmuError, match=r"doStep\(t = 1, h = 1\)"):
+        nat.run()
+    nat.close()
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_reuse_after_reset_with_new_parameters(version: int) -> None:
+    sc = scenario(budai_loop(version, step=1e-3))
+    nat = NativeMaster(sc, fmi_version=version)
+    try:
+        first = nat.run()
+        assert_same(first, nat.run())  # a second run resets first and repeats the first exactly
+        for kp, tau in [(0.3, 1.6e-3), (0.1, 5e-4), (0.5, 2e-3)]:
+            pars = {"ctrl.kp": kp, "ctrl.tau": tau, "plant.x0": 0.3}
+            got = nat.rerun(pars, step=tau / 2)
+            ref_sc = scenario(budai_loop(version, tau, kp, step=tau / 2))
+            ref = Master(ref_sc, fmi_version=version, parameters={"plant.x0": 0.3})
+            assert_same(ref.run(), got)
+            ref.close()
+        nat.reset({})  # back to the scenario's parameters
+        assert_same(first, nat.run())
+    finally:
+        nat.close()
+
+
+def test_reuse_keeps_the_instances() -> None:
+    sc = scenario(budai_loop(2))
+    nat = NativeMaster(sc)
+    comps = {i: s.raw.component for i, s in nat.slaves.items()}
+    dirs = {i: s.unzipdir for i, s in nat.slaves.items()}
+    nat.run()
+    nat.rerun({"ctrl.kp": 0.2})
+    assert comps == {i: s.raw.component for i, s in nat.slaves.items()}
+    assert dirs == {i: s.unzipdir for i, s in nat.slaves.items()}
+    other = NativeMaster(sc, slaves=nat.slaves)  # the sweep form: instances cached per worker
+    assert_same(Master(sc, parameters={"ctrl.kp": 0.2}).run(), other.rerun({"ctrl.kp": 0.2}))
+    nat.close()
+
+
+def test_unknown_override_is_rejected() -> None:
+    nat = NativeMaster(scenario(budai_loop(2)))
+    with pytest.raises(ValueError, match="no variable 'gain'"):
+        nat.rerun({"ctrl.gain": 1.0})
+    nat.close()
+
+
+@pytest.mark.parametrize("every", [1, 3, 7, 200, 10_000])
+def test_every_records_a_decimated_subset(every: int) -> None:
+    sc = scenario(budai_loop(2, step=5e-4))
+    nat = NativeMaster(sc)
+    full = nat.run()
+    dec = nat.run(every=every)
+    idx = sorted({*range(0, full.size, every), full.size - 1})
+    assert_same(full[idx], dec)
+    with pytest.raises(ValueError, match="every"):
+        nat.run(every=0)
+    nat.close()
+
+
+def test_step_must_divide_the_horizon() -> None:
+    nat = NativeMaster(scenario(budai_loop(2)))
+    with pytest.raises(ValueError, match="does not divide"):
+        nat.run(step=3e-3)
+    nat.close()
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_step_only_equals_python_steps(version: int) -> None:
+    ss = [Slave(integrator(version), instance_name=f"i{k}") for k in range(2)]
+    for s in ss:
+        s.setup(0.0, None, {"x0": 0.25})
+        s.set("u", 1.5)
+        s.exit_init()
+    for n in range(100):
+        ss[0].do_step(n * 1e-3, 1e-3)
+    step_only(ss[1], 0.0, 1e-3, 100)
+    assert ss[0].get("x") == ss[1].get("x") == pytest.approx(0.25 + 0.15, rel=1e-12)
+    with pytest.raises(FmuError, match=r"doStep\(t = 0\.5"):  # not contiguous: the FMU refuses
+        step_only(ss[1], 0.5, 1e-3, 3)
+    for s in ss:
+        s.free()
+
+
+def test_library_builds_into_a_fresh_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("FRICTIONFMU_NATIVE_CACHE", str(tmp_path))
+    native.native_library.cache_clear()
+    try:
+        lib = native.native_library()
+        assert lib.path.is_relative_to(tmp_path) and lib.path.exists()
+        assert lib.lib.fmx_rows(10, 3) == 5 and lib.lib.fmx_rows(9, 3) == 4 and lib.lib.fmx_rows(0, 1) == 1
+        assert native.native_library() is lib  # compiled once per process
+    finally:
+        native.native_library.cache_clear()
+
+
+def test_broken_compiler_is_a_clear_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("FRICTIONFMU_NATIVE_CACHE", str(tmp_path))
+    monkeypatch.setenv("CC", "cc -DFMX_WARNING=oops")  # a redefinition the compiler rejects
+    native.native_library.cache_clear()
+    try:
+        with pytest.raises(native.NativeBuildError, match="compiling"):
+            native.native_library()
+    finally:
+        native.native_library.cache_clear()

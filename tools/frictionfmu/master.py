@@ -163,10 +163,12 @@ class Master:
         names = self.record_names()
         refs = [(self.slaves[r.split(".")[0]], self.slaves[r.split(".")[0]].vars[r.split(".")[1]]) for r in names]
         out = np.zeros(n_steps + 1, dtype=[("time", "f8"), *[(n, "f8") for n in names]])
+        ahead, behind = self._split_links(links)
         for n in range(n_steps + 1):
             t = t0 + n * h
             for inst in self.order:
-                self._propagate(links[inst], t, in_init=False)
+                self._propagate(ahead[inst], t, in_init=False)
+            self._propagate(behind, t, in_init=False)
             row = out[n]
             row["time"] = t
             for name, (s, v) in zip(names, refs, strict=True):
@@ -176,6 +178,20 @@ class Master:
             for inst in self.order:
                 self.slaves[inst].do_step(t, h)
         return out
+
+    def _split_links(self, links: dict[str, list[_Link]]) -> tuple[dict[str, list[_Link]], list[_Link]]:
+        """Links set in dependency order, and the links set after them (feedback into inputs without direct
+        feedthrough: their source comes at or after their destination in the order, so it must be read only
+        once its own inputs are set, e.g. a sampled controller's fresh output into a plant at t_j)."""
+        pos = {inst: i for i, inst in enumerate(self.order)}
+        inst_of = {id(s): i for i, s in self.slaves.items()}
+
+        def late(dst: str, ln: _Link) -> bool:
+            return ln.src is not None and pos[inst_of[id(ln.src)]] >= pos[dst]
+
+        ahead = {i: [ln for ln in links[i] if not late(i, ln)] for i in self.order}
+        behind = [ln for i in self.order for ln in links[i] if late(i, ln)]
+        return ahead, behind
 
     @staticmethod
     def _propagate(links: list[_Link], t: float, in_init: bool) -> None:

@@ -216,7 +216,13 @@ class NativeMaster(Master):
             d, w = sg.dst.split(".")
             self._links[d].append(_Link(None, "", self.slaves[d], w, signal=sg.value))
             per_dst[d].append((None, k, sg.dst))
-        flat = [lk for inst in self.order for lk in per_dst[inst]]
+        pos = {inst: i for i, inst in enumerate(self.order)}  # feedback links last, as Master._split_links
+
+        def late(dst: str, lk: tuple[str | None, int, str]) -> bool:
+            return lk[0] is not None and pos[lk[0].split(".")[0]] >= pos[dst]
+
+        flat = [lk for inst in self.order for lk in per_dst[inst] if not late(inst, lk)]
+        flat += [lk for inst in self.order for lk in per_dst[inst] if late(inst, lk)]
         self._link_refs = flat
         self._c_links = ffi.new("fmx_link[]", max(1, len(flat)))
         for i, (src, sig, dst) in enumerate(flat):

@@ -94,12 +94,9 @@ class Slave:
             libc.free.argtypes = [ctypes.c_void_p]
             self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(libc.calloc)
             self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(libc.free)
-            try:  # fmpy's C proxy formats the FMI 2 printf-style message before it reaches _log2
-                from fmpy.logging import addLoggerProxy
-
-                addLoggerProxy(ctypes.byref(self._callbacks))
-            except Exception:  # pragma: no cover - without the proxy messages arrive unformatted
-                pass
+            # fmpy's addLoggerProxy keeps ONE process-wide pointer to the Python logger, so installing it for
+            # a second callback struct leaves fmpy's defaults calling a freed callback (a crash). FMI 2
+            # messages therefore arrive unformatted here; ours escape '%' as '%%' (undone in _log2).
             self._call(lambda: self._fmu.instantiate(callbacks=self._callbacks, loggingOn=logging_on),
                        "instantiate")
         else:
@@ -110,8 +107,11 @@ class Slave:
 
     # --- logging ---
     def _log2(self, env: Any, name: bytes, status: int, category: bytes, message: bytes) -> None:
+        text = (message or b"").decode(errors="replace")
+        if self.fmi_version == 2:
+            text = text.replace("%%", "%")
         self.log.append((STATUS[status] if 0 <= status < 6 else str(status),
-                         (category or b"").decode(errors="replace"), (message or b"").decode(errors="replace")))
+                         (category or b"").decode(errors="replace"), text))
 
     def _log3(self, env: Any, status: int, category: bytes, message: bytes) -> None:
         self._log2(env, b"", status, category, message)

@@ -792,13 +792,17 @@ def critical_gain(theta: float, sigma_over_x0: float, saturate: bool = False) ->
     if not p_ns < p_high:
         return math.nan
 
-    def g(p: float) -> float:
+    def arg(p: float) -> float:
         rho, vartheta, _, _ = effective_oscillator(p, theta)
-        arg = math.pi * math.log(float(rho)) / (2.0 * float(vartheta))
-        return p / sigma_over_x0 - 1.0 / math.tanh(arg)
+        return math.pi * math.log(float(rho)) / (2.0 * float(vartheta))
+
+    def g(p: float) -> float:
+        return p / sigma_over_x0 - 1.0 / math.tanh(arg(p))
 
     lo = p_ns * (1.0 + 1e-12)
     hi = p_ns + (p_high - p_ns) * (1.0 - 1e-9)
+    while arg(lo) <= 0.0 and lo < hi:  # small theta: rho rounds to 1 next to p_NS; step off until rho > 1
+        lo = p_ns + 10.0 * (lo - p_ns)
     if not g(lo) < 0.0:
         return math.nan
     if not g(hi) > 0.0:

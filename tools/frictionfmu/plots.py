@@ -101,8 +101,13 @@ def sweep_map(rows: list[dict[str, Any]], params: list[str], metrics: list[str],
                          dtype=float).reshape(grid_shape)
             xs = np.array([r[params[0]] for r in rows]).reshape(grid_shape)[:, 0]
             ys = np.array([r[params[1]] for r in rows]).reshape(grid_shape)[0, :]
-            im = ax.pcolormesh(ys, xs, z, shading="nearest", cmap="viridis")
+            im = ax.pcolormesh(np.arange(len(ys)), np.arange(len(xs)), z, shading="nearest", cmap="viridis")
             fig.colorbar(im, ax=ax, label=m)
+            for setter, labels, vals in ((ax.set_xticks, ax.set_xticklabels, ys),
+                                         (ax.set_yticks, ax.set_yticklabels, xs)):
+                idx = np.unique(np.linspace(0, len(vals) - 1, min(len(vals), 6)).round().astype(int))
+                setter(idx)
+                labels([f"{vals[i]:.3g}" for i in idx], fontsize=7)
             ax.set_xlabel(params[1])
             ax.set_ylabel(params[0])
         else:
@@ -113,9 +118,12 @@ def sweep_map(rows: list[dict[str, Any]], params: list[str], metrics: list[str],
             ax.set_xlabel(xa)
             ax.set_ylabel(ya)
         if failed and len(params) >= 2:
-            ax.plot([r[params[1]] if grid_shape else r[params[0]] for r in failed],
-                    [r[params[0]] if grid_shape else r[params[1]] for r in failed],
-                    "x", color="C3", ms=7, label=f"failed ({len(failed)})")
+            if grid_shape is not None and len(params) == 2:
+                pos = [divmod(i, grid_shape[1]) for i, r in enumerate(rows) if r.get("error")]
+                fx, fy = [j for _, j in pos], [i for i, _ in pos]
+            else:
+                fx, fy = [r[params[0]] for r in failed], [r[params[1]] for r in failed]
+            ax.plot(fx, fy, "x", color="C3", ms=7, label=f"failed ({len(failed)})")
             ax.legend(fontsize=7)
         ax.set_title(m, fontsize=9)
         ax.grid(True, alpha=0.3)

@@ -1,0 +1,381 @@
+"""``frictionfmu``: the command line of the project (``frictionfmu <command> --help`` explains each).
+
+Exit codes: 0 success (every check passed); 1 a check or a sweep run failed; 2 the input is invalid (a
+scenario file with an error, a bad option: the message names the file, the key and the problem);
+3 a simulation or tool failed (an FMU error, a missing build).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from .fmu import REPO
+from .scenario import Scenario, ScenarioError, discover, load
+
+EXIT_OK, EXIT_FAIL, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3
+SCENARIOS = REPO / "scenarios"
+
+
+def _err(msg: str) -> None:
+    print(f"error: {msg}", file=sys.stderr)
+
+
+def resolve_scenario(arg: str) -> Path:
+    """A scenario file: the path itself, or the file under ``scenarios/`` whose stem or name is ``arg``."""
+    p = Path(arg)
+    if p.exists() or p.suffix == ".toml":
+        return p
+    for f in discover(SCENARIOS):
+        if f.stem == arg:
+            return f
+    for f in discover(SCENARIOS):
+        try:
+            if load(f).name == arg:
+                return f
+        except ScenarioError:
+            continue
+    return p
+
+
+def _load(arg: str) -> Scenario:
+    return load(resolve_scenario(arg))
+
+
+# --------------------------------------------------------------------------------------------------
+# run
+# --------------------------------------------------------------------------------------------------
+def cmd_run(a: argparse.Namespace) -> int:
+    from .runner import check_row, run_to_dir
+
+    sc = _load(a.scenario)
+    oc = run_to_dir(sc, Path(a.out), fmi_version=a.fmi, engine=a.engine, scheduler=a.scheduler,
+                    quick=a.quick)
+    folder = Path(a.out) / sc.name
+    print(f"{sc.name} ({sc.file}): FMI {oc.fmi_version}, engine {oc.engine}, "
+          f"{'co-simulated' if oc.simulated else 'study only'}, {oc.elapsed_s:.2f} s")
+    for c in oc.checks:
+        print("  " + check_row(c))
+    for n in oc.notes:
+        print(f"  note: {n}")
+    if oc.error:
+        _err(oc.error)
+    print(f"  -> {folder}/ ({', '.join(oc.tables + oc.plots + ['checks.json'])})")
+    print(f"{oc.status}: {len(oc.checks) - len(oc.failed)} of {len(oc.checks)} checks pass")
+    if oc.error_kind == "scenario":
+        return EXIT_INVALID
+    if oc.error:
+        return EXIT_ERROR
+    return EXIT_FAIL if oc.failed else EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------------
+# sweep
+# --------------------------------------------------------------------------------------------------
+def cmd_sweep(a: argparse.Namespace) -> int:
+    from .sweep_study import summary_lines, sweep_to_dir
+
+    sc = _load(a.scenario)
+    if sc.sweep_spec is None:
+        raise ScenarioError(sc.file, "sweep",
+                            "the scenario has no [sweep] table (see 'frictionfmu sweep --help')")
+    so, rows = sweep_to_dir(sc, Path(a.out), fmi_version=a.fmi, scheduler=a.scheduler, workers=a.workers,
+                            progress=not a.no_progress)
+    for line in summary_lines(so, rows):
+        print(line)
+    print(f"  -> {Path(a.out) / sc.name}/")
+    return EXIT_FAIL if so.failed else EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------------
+# design
+# --------------------------------------------------------------------------------------------------
+def cmd_design(a: argparse.Namespace) -> int:
+    from . import design_text
+
+    if a.k is not None and a.omega is not None:
+        raise _UsageError("give one of --k (spring constant, N/m) and --omega (flexible frequency, rad/s)")
+    if a.k is None and a.omega is None:
+        a.omega = 50.0
+    if len(a.T) != 3:
+        raise _UsageError(f"--T takes three switching times T1 T2 T3 [s], got {len(a.T)}")
+    try:
+        if a.T4 is None:
+            lines, ok = design_text.three_pulse(a.m1, a.m2, a.k, a.omega, a.fc, a.fs, a.u_max, a.d,
+                                                (a.T[0], a.T[1], a.T[2]), feasible_only=a.feasible_only)
+        else:
+            lines, ok = design_text.stiction(a.m1, a.m2, a.k, a.omega, a.fc, a.fs, a.u_max, a.d,
+                                             (a.T[0], a.T[1], a.T[2], a.T4))
+    except ImportError as exc:
+        _err(f"the pulse designer is not available: {exc}")
+        return EXIT_ERROR
+    except ValueError as exc:  # invalid plant or times, or no design (DesignError is a ValueError)
+        _err(str(exc))
+        return EXIT_FAIL
+    print("\n".join(lines))
+    return EXIT_OK if ok else EXIT_FAIL
+
+
+# --------------------------------------------------------------------------------------------------
+# chart, validate, report, export-ssp
+# --------------------------------------------------------------------------------------------------
+def cmd_chart(a: argparse.Namespace) -> int:
+    from .charts import all_charts
+
+    for p in all_charts(Path(a.out) / "charts"):
+        print(p)
+    return EXIT_OK
+
+
+def cmd_validate(a: argparse.Namespace) -> int:
+    from .validation import built_fmus, validate
+
+    paths = [Path(p) for p in a.fmus] if a.fmus else built_fmus()
+    if not paths:
+        _err("no FMU found under build/fmus/ (run 'make fmus')")
+        return EXIT_ERROR
+    bad = 0
+    for p, problems in validate(paths).items():
+        print(f"[{'PASS' if not problems else 'FAIL'}] {p}")
+        for pr in problems:
+            print(f"    {pr}")
+        bad += bool(problems)
+    print(f"{len(paths) - bad} of {len(paths)} FMUs valid")
+    return EXIT_FAIL if bad else EXIT_OK
+
+
+def cmd_report(a: argparse.Namespace) -> int:
+    from .report import collect, write_report
+
+    path = write_report(Path(a.out))
+    entries = collect(Path(a.out))
+    print(f"{path}: {len(entries)} scenarios, {sum(e.status == 'PASS' for e in entries)} pass")
+    return EXIT_OK
+
+
+def cmd_export_ssp(a: argparse.Namespace) -> int:
+    from .ssp import export_ssp
+
+    sc = _load(a.scenario)
+    out = Path(a.out)
+    path = out if out.suffix == ".ssp" else out / sc.name / f"{sc.name}.ssp"
+    ex = export_ssp(sc, path, fmi_version=a.fmi)
+    print(f"{ex.path}: components {', '.join(f'{i} ({s})' for i, s in ex.components.items())}")
+    print(f"  system outputs: {', '.join(ex.outputs) or '-'}; system inputs: {', '.join(ex.inputs) or '-'}")
+    for n in ex.notes:
+        print(f"  note: {n}")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------------
+# demo
+# --------------------------------------------------------------------------------------------------
+def cmd_demo(a: argparse.Namespace) -> int:
+    from .charts import all_charts
+    from .report import write_report
+    from .runner import Outcome, run_to_dir, write_outcome
+    from .sweep_study import sweep_to_dir
+
+    t0 = time.perf_counter()
+    out = Path(a.out)
+    files = discover(Path(a.scenarios))
+    if not files:
+        _err(f"no scenario files under {a.scenarios}")
+        return EXIT_INVALID
+    rows: list[tuple[str, str, str, float]] = []
+    for f in files:
+        t1 = time.perf_counter()
+        try:
+            sc = load(f)
+        except ScenarioError as exc:
+            name = f.stem
+            (out / name).mkdir(parents=True, exist_ok=True)
+            oc = Outcome(scenario=name, file=str(f), status="ERROR", error=str(exc), error_kind="scenario")
+            write_outcome(oc, out / name / "checks.json")
+            rows.append((name, "ERROR", str(exc), 0.0))
+            print(f"[ERROR] {name}: {exc}")
+            continue
+        oc = run_to_dir(sc, out, fmi_version=a.fmi, engine=a.engine, quick=a.quick, say=lambda m: None)
+        status, detail = oc.status, f"{len(oc.checks) - len(oc.failed)}/{len(oc.checks)} checks"
+        if oc.error:
+            detail += f"; {oc.error.splitlines()[0][:160]}"
+        if sc.sweep_spec is not None and not a.no_sweeps:
+            try:
+                so, _ = sweep_to_dir(sc, out, fmi_version=a.fmi, workers=a.workers, progress=False)
+                detail += f"; sweep {so.points - so.failed}/{so.points} runs"
+                if so.failed and status == "PASS":
+                    status = "FAIL"
+            except Exception as exc:
+                status, detail = "ERROR", detail + f"; sweep: {type(exc).__name__}: {exc}"
+        rows.append((sc.name, status, detail, time.perf_counter() - t1))
+        print(f"[{status}] {sc.name}: {detail} ({rows[-1][3]:.1f} s)", flush=True)
+    all_charts(out / "charts")
+    path = write_report(out)
+    n_ok = sum(r[1] == "PASS" for r in rows)
+    print(f"\nsummary: {n_ok} of {len(rows)} scenarios pass, {time.perf_counter() - t0:.1f} s; "
+          f"report: {path}")
+    for name, status, _, _ in rows:
+        if status != "PASS":
+            print(f"  {status}: {name}")
+    return EXIT_OK if n_ok == len(rows) else EXIT_FAIL
+
+
+# --------------------------------------------------------------------------------------------------
+# parser
+# --------------------------------------------------------------------------------------------------
+class _UsageError(Exception):
+    """A usage error found after parsing (exit code 2, no traceback)."""
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    pass
+
+
+def _sub(subs: argparse._SubParsersAction, name: str, help_: str, description: str,
+         example: str) -> argparse.ArgumentParser:
+    p = subs.add_parser(name, help=help_, description=description, epilog=f"example:\n  {example}",
+                        formatter_class=_Formatter)
+    p.set_defaults(parser=p)
+    return p
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="frictionfmu", formatter_class=_Formatter, description=__doc__)
+    subs = ap.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    p = _sub(subs, "run", "co-simulate one scenario, check it, write CSV, plots and checks.json",
+             "Co-simulate SCENARIO (a .toml file, or the name of one under scenarios/) with the Master,\n"
+             "write results/<name>/results.csv and one PNG per FMU instance, evaluate the [[checks]],\n"
+             "run the scenario's [analysis] study if it has one, and write results/<name>/checks.json.\n"
+             "Each check is printed with what was expected, what was got, the tolerance and PASS/FAIL.\n"
+             "Exit code 1 when a check fails (CI gates on it), 2 for an invalid scenario, 3 for a\n"
+             "failed run.",
+             "frictionfmu run scenarios/budai_kovacs_2017/point_A.toml --fmi 3 --out results")
+    p.add_argument("scenario", metavar="SCENARIO")
+    p.add_argument("--fmi", type=int, choices=(2, 3), default=None,
+                   help="FMI version (default: the scenario's)")
+    p.add_argument("--engine", choices=("fmpy", "native"), default="fmpy",
+                   help="fmpy: the Python master; native: the C stepping loop (frictionfmu.native), "
+                        "falling back to fmpy with a message when it is not built")
+    p.add_argument("--out", default="results", help="results root (default: results)")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address for studies that sweep")
+    p.add_argument("--quick", action="store_true", help="smaller grids in [analysis] studies")
+    p.set_defaults(fn=cmd_run)
+
+    p = _sub(subs, "sweep", "run the scenario's [sweep] parameter grid or Monte Carlo sample on Dask",
+             "Run every point of SCENARIO's [sweep] table (schema: frictionfmu.scenario; mode = \"grid\" or\n"
+             "\"monte_carlo\", [sweep.parameters.\"inst.var\"] tables, metrics = [\"final(plant.x)\", ...])\n"
+             "on a Dask cluster: an in-process LocalCluster with one worker per core, or --scheduler ADDR.\n"
+             "Writes results/<name>/sweep.csv (and sweep.parquet when pyarrow is installed),\n"
+             "sweep_map.png and sweep.json. A failed run keeps its row with its error; exit code 1 then.",
+             "frictionfmu sweep scenarios/budai_kovacs_2017/point_A.toml --workers 2")
+    p.add_argument("scenario", metavar="SCENARIO")
+    p.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="existing Dask scheduler, tcp://host:8786")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local cluster size (default: the machine's cores; 0: serial, no Dask)")
+    p.add_argument("--fmi", type=int, choices=(2, 3), default=None,
+                   help="FMI version (default: the scenario's)")
+    p.add_argument("--out", default="results", help="results root (default: results)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(fn=cmd_sweep)
+
+    p = _sub(subs, "design", "print a Kim & Singh (2005) pulse design and its feasibility checks",
+             "Design the pulse profile that moves the floating oscillator (m1 with friction, spring k, m2)\n"
+             "by d without residual vibration: three switching times give the three-pulse design\n"
+             "(Sec. 3-5: amplitudes A0..A3, coast time Tc, final time Tf); --T4 adds the fourth switching\n"
+             "time of the stiction-aware profile (Sec. 7). Prints every feasibility check (A0 > fs,\n"
+             "|u| <= u_max, v1 > 0, mass ratio, Eq. 26 regularity); exit code 1 if one fails.",
+             "frictionfmu design --m1 80 --m2 100 --omega 50 --fc 111 --fs 137 --u-max 1000 --d 0.1 "
+             "--T 0.1 0.2 0.3")
+    p.add_argument("--m1", type=float, default=80.0, help="mass 1 [kg] (default 80, Table 1)")
+    p.add_argument("--m2", type=float, default=100.0, help="mass 2 [kg] (default 100)")
+    p.add_argument("--k", type=float, default=None, help="spring constant [N/m]")
+    p.add_argument("--omega", type=float, default=None,
+                   help="flexible-mode frequency [rad/s] instead of --k (default 50 when neither is given)")
+    p.add_argument("--fc", type=float, default=111.0, help="Coulomb friction [N] (default 111)")
+    p.add_argument("--fs", type=float, default=137.0, help="static friction [N] (default 137)")
+    p.add_argument("--u-max", dest="u_max", type=float, default=1000.0, help="peak input [N] (default 1000)")
+    p.add_argument("--d", type=float, required=True, help="displacement [m]")
+    p.add_argument("--T", type=float, nargs="+", required=True, metavar="T",
+                   help="switching times T1 T2 T3 [s]")
+    p.add_argument("--T4", type=float, default=None, help="fourth switching time [s]: stiction-aware profile")
+    p.add_argument("--feasible-only", action="store_true", help="least-Tc design among the feasible ones")
+    p.set_defaults(fn=cmd_design)
+
+    p = _sub(subs, "chart", "draw the analytic stability charts of the sampled P controller",
+             "Draw Budai & Kovacs (2017) Figs. 1, 3 and 4 from the analytic module (no co-simulation)\n"
+             "into <out>/charts/budai_kovacs_fig{1,3,4}.png; 'report' shows them.",
+             "frictionfmu chart --out results")
+    p.add_argument("--out", default="results", help="results root (default: results)")
+    p.set_defaults(fn=cmd_chart)
+
+    p = _sub(subs, "validate", "run fmpy's validation on every built FMU",
+             "Run fmpy.validation.validate_fmu on every FMU under build/fmus/fmi2 and fmi3 (or the FMU\n"
+             "files given), print each problem, exit code 1 if any FMU has one.",
+             "frictionfmu validate")
+    p.add_argument("fmus", nargs="*", metavar="FMU", help="FMU files (default: every built one)")
+    p.set_defaults(fn=cmd_validate)
+
+    p = _sub(subs, "report", "write results/index.html from what run, sweep and chart left",
+             "Write <out>/index.html: an overview table, then per paper and scenario the check table\n"
+             "(analytic expectation against co-simulated value, PASS/FAIL), the plots and the sweep\n"
+             "maps, and the analytic charts. Relative links, no external assets: open it offline.",
+             "frictionfmu report --out results")
+    p.add_argument("--out", default="results", help="results root (default: results)")
+    p.set_defaults(fn=cmd_report)
+
+    p = _sub(subs, "export-ssp", "write an SSP 1.0 archive of a scenario (SSD, SSV, FMUs)",
+             "Write SCENARIO as an SSP 1.0 archive: SystemStructure.ssd (components, connections,\n"
+             "system connectors for recorded outputs and driven inputs), resources/<scenario>.ssv (the\n"
+             "parameter values, bound by a ParameterBinding) and the FMUs under resources/. Default\n"
+             "output: <out>/<name>/<name>.ssp; give --out file.ssp to choose the file.",
+             "frictionfmu export-ssp scenarios/budai_kovacs_2017/point_A.toml --out point_A.ssp")
+    p.add_argument("scenario", metavar="SCENARIO")
+    p.add_argument("--fmi", type=int, choices=(2, 3), default=None, help="FMI version of the FMUs")
+    p.add_argument("--out", default="results", help="results root or .ssp file (default: results)")
+    p.set_defaults(fn=cmd_export_ssp)
+
+    p = _sub(subs, "demo", "run every scenario under scenarios/, their sweeps, the charts, then report",
+             "Run every scenario file under scenarios/ (as 'run' does, and its [sweep] if it has one), draw\n"
+             "the analytic charts, write the report and print a summary. This is what 'make demo' does.\n"
+             "Exit code 1 unless every scenario passes.",
+             "frictionfmu demo --out results")
+    p.add_argument("--out", default="results", help="results root (default: results)")
+    p.add_argument("--scenarios", default=str(SCENARIOS), help="where the scenario files are")
+    p.add_argument("--fmi", type=int, choices=(2, 3), default=None,
+                   help="FMI version (default: each scenario's)")
+    p.add_argument("--engine", choices=("fmpy", "native"), default="fmpy", help="as for 'run'")
+    p.add_argument("--workers", type=int, default=None, help="Dask workers for sweeps (default: cores)")
+    p.add_argument("--quick", action="store_true", help="smaller grids in [analysis] studies")
+    p.add_argument("--no-sweeps", action="store_true", help="skip the [sweep] tables")
+    p.set_defaults(fn=cmd_demo)
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``frictionfmu`` console script; returns the exit code."""
+    parser = build_parser()
+    a = parser.parse_args(argv)
+    try:
+        return int(a.fn(a))
+    except ScenarioError as exc:
+        _err(str(exc))
+        return EXIT_INVALID
+    except _UsageError as exc:
+        getattr(a, "parser", parser).print_usage(sys.stderr)
+        _err(str(exc))
+        return EXIT_INVALID
+    except KeyboardInterrupt:
+        _err("interrupted")
+        return 130
+    except Exception as exc:  # a failed tool: one line, no traceback
+        _err(f"{type(exc).__name__}: {exc}")
+        return EXIT_ERROR
+
+
+if __name__ == "__main__":
+    sys.exit(main())

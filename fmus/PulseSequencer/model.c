@@ -148,8 +148,15 @@ static void maybe_next_move(Instance *in) {
     char msg[300] = "";
     double scale = 1.0;
     int st = 1;
+    const PulseDesign last_pd = s->pd; /* the last valid move stays published if no new one is feasible */
+    const StictionDesign last_sd = s->sd;
+    double last_T[4];
+    for (int i = 0; i < 4; ++i) last_T[i] = s->T[i];
     for (int i = 0; i < 16 && st != 0; ++i, scale *= 0.5) st = design(in, fabs(err), scale, msg, sizeof msg);
     if (st != 0) {
+        s->pd = last_pd;
+        s->sd = last_sd;
+        for (int i = 0; i < 4; ++i) s->T[i] = last_T[i];
         s->done = 1;
         s->active = 0;
         s->status = st;

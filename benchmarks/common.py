@@ -1,0 +1,52 @@
+"""Shared pieces of the benchmarks: the Budai & Kovacs (2017) closed loop as a scenario, and timers."""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from frictionfmu.scenario import Scenario, parse
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCH_FMUS = ROOT / "build" / "bench-fmus"
+
+#: Budai & Kovacs (2017) Table 1 plant (SI: kg m^2, N m s, N m, rad, rad/s).
+TABLE1 = {"m": 7.58e-5, "b": 1e-4, "fc": 1.05e-2, "x0": 0.4, "v0": 0.0}
+#: Table 2 point A: tau = 2 ms, kp = 0.5 N m/rad.
+POINT_A = {"tau": 2e-3, "kp": 0.5}
+
+
+def budai_loop(fmi_version: int = 2, tau: float = POINT_A["tau"], kp: float = POINT_A["kp"],
+               step: float | None = None, stop: float = 2.0, record: list[str] | None = None) -> Scenario:
+    """FrictionMass (Table 1) under the sampled P law u = -kp x(t_j) (SampledPController), Eq. 1."""
+    d: dict[str, Any] = {
+        "scenario": {"name": "bench", "start": 0.0, "stop": stop, "step": tau if step is None else step,
+                     "fmi_version": fmi_version},
+        "fmus": {"plant": {"fmu": "FrictionMass", "parameters": dict(TABLE1)},
+                 "ctrl": {"fmu": "SampledPController", "parameters": {"kp": kp, "tau": tau}}},
+        "connections": [{"from": "plant.x", "to": "ctrl.x"}, {"from": "ctrl.u", "to": "plant.u"}],
+        "record": {"variables": record or ["plant.x", "plant.v", "ctrl.u"]},
+    }
+    return parse(copy.deepcopy(d), ROOT / "benchmarks" / "budai_loop.toml")
+
+
+def best_time(fn: Callable[[], object], repeat: int = 5, number: int = 1) -> float:
+    """Smallest wall-clock time [s] of ``number`` calls of ``fn`` over ``repeat`` repetitions, per call."""
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        for _ in range(number):
+            fn()
+        best = min(best, (time.perf_counter() - t) / number)
+    return best
+
+
+def rss_kib() -> int:
+    """Resident set size of this process [KiB] (Linux /proc)."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1])
+    raise RuntimeError("no VmRSS in /proc/self/status")

@@ -1,0 +1,102 @@
+"""Speed and memory benchmarks of the native loop (``make bench``); every number beside its baseline.
+
+a. native loop vs the fmpy master, per coupled macro step (target >= 50x);
+b. native loop vs an event-driven scipy solve_ivp simulation at equal or better accuracy (>= 200x);
+c. FrictionMass doStep vs the trivial Integrator FMU (within 5x);
+d. a 100 x 100 stability-map sweep serially and on Dask with 2 workers (< 60 s), memory per instance.
+
+Prints a table and writes build/bench/results.json and build/bench/results.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import bench_dostep
+import bench_loop
+import bench_scipy
+import bench_sweep
+from common import ROOT
+from frictionfmu.native import native_library
+
+
+def _rows(res: dict[str, dict[str, Any]]) -> list[tuple[str, str, str, str, str, str]]:
+    a, b, c, d = res["a"], res["b"], res["c"], res["d"]
+    sp_all = b["scipy"]
+    rows = [
+        ("a. macro step, closed loop", f"{a['native_us_per_step']:.3f} us native",
+         f"{a['fmpy_us_per_step']:.1f} us fmpy", f"{a['ratio']:.0f}x", ">= 50x", _ok(a["ratio"] >= 50)),
+        ("b. closed loop vs solve_ivp", f"{b['native_ms']:.2f} ms, err {b['native_max_err']:.0e}", "", "",
+         ">= 200x", _ok(b["ratio"] >= 200)),
+        *[(f"   scipy {sp['method']} rtol {sp['rtol']:g}", "", f"{sp['ms']:.0f} ms, err {sp['max_err']:.0e}",
+           f"{sp['ratio']:.0f}x", "", "" if sp["native_as_accurate"] else "(less accurate native)")
+          for sp in sp_all],
+        ("c. doStep FrictionMass/Integrator", f"{c['plant_ns']:.0f} ns", f"{c['integrator_ns']:.0f} ns",
+         f"{c['ratio']:.2f}x", "<= 5x", _ok(c["ratio"] <= 5)),
+        ("d. 100x100 sweep, Dask 2 workers", f"{d['dask_s']:.1f} s",
+         f"{d['serial_s']:.1f} s serial{'' if d['serial_measured'] else ' (extrap.)'}", f"{d['ratio']:.2f}x",
+         "< 60 s", _ok(d["dask_s"] < 60)),
+        ("   memory per FMU instance", f"{d['kib_per_instance']:.0f} KiB",
+         f"{d['kib_per_closed_loop']:.0f} KiB/loop", "", "", ""),
+    ]
+    return rows
+
+
+def _ok(flag: bool) -> str:
+    return "ok" if flag else "MISSED"
+
+
+def _table(rows: list[tuple[str, ...]]) -> str:
+    head = ("benchmark", "measured", "baseline", "ratio", "target", "")
+    w = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+    fmt = "| " + " | ".join(f"{{:{n}}}" for n in w) + " |"
+    lines = [fmt.format(*head), "|" + "|".join("-" * (n + 2) for n in w) + "|"]
+    lines += [fmt.format(*r) for r in rows]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
+    ap.add_argument("--quick", action="store_true", help="shorter runs (a smoke test, not the numbers)")
+    ap.add_argument("--only", default="abcd", help="which benchmarks to run, e.g. 'ab'")
+    ap.add_argument("--out", type=Path, default=ROOT / "build" / "bench")
+    args = ap.parse_args(argv)
+    native_library()  # compile before anything is timed
+    load0 = os.getloadavg()[0]
+    if load0 > 1.0:
+        print(f"note: load average {load0:.1f} on {os.cpu_count()} CPUs before the run: other processes "
+              "compete; ratios are measured side by side, absolute times and the Dask speed-up suffer")
+    mods = {"a": bench_loop, "b": bench_scipy, "c": bench_dostep, "d": bench_sweep}
+    res: dict[str, dict[str, Any]] = {}
+    t0 = time.perf_counter()
+    for key in args.only:
+        t = time.perf_counter()
+        res[key] = mods[key].run(fmi_version=args.fmi_version, quick=args.quick)
+        res[key].pop("ratios", None)
+        dt = time.perf_counter() - t
+        print(f"[{res[key]['name']}: {dt:.1f} s] {res[key].get('detail', '')}", flush=True)
+    meta = {"loadavg_before": load0, "python": sys.version.split()[0], "machine": platform.machine(),
+            "platform": platform.platform(), "fmi_version": args.fmi_version, "quick": args.quick,
+            "total_s": time.perf_counter() - t0}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "results.json").write_text(json.dumps({"meta": meta, "results": res}, indent=2) + "\n")
+    if set(args.only) == set("abcd"):
+        table = _table(_rows(res))
+        print()
+        print(table)
+        (args.out / "results.md").write_text(f"# make bench ({meta['platform']}, FMI {args.fmi_version})\n\n"
+                                             f"{table}\n")
+    print(f"\nwrote {args.out / 'results.json'} ({meta['total_s']:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -8,7 +8,6 @@ from typing import Any
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
-
 from frictionfmu.fmu import Slave
 
 

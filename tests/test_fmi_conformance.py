@@ -14,7 +14,6 @@ from fmi_raw import default_run, slave
 from fmpy import read_model_description, simulate_fmu
 from fmpy.build import build_platform_binary
 from fmpy.validation import validate_fmu
-
 from frictionfmu.fmu import FmuError
 
 
@@ -201,7 +200,7 @@ def test_wrong_token_fails_instantiation(any_fmu: tuple[str, int, Path]) -> None
     _, _, path = any_fmu
     from fmi_raw import raw_slave
 
-    md, raw = raw_slave(path)
+    _, raw = raw_slave(path)
     raw.guid = "{00000000-0000-0000-0000-000000000000}"
     with pytest.raises(Exception, match="nstantiate"):
         raw.instantiate()

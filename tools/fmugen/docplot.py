@@ -8,8 +8,8 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from fmpy import read_model_description, simulate_fmu  # noqa: E402
+import matplotlib.pyplot as plt
+from fmpy import read_model_description, simulate_fmu
 
 
 def main(stage: str, png: str) -> int:

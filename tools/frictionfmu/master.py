@@ -139,7 +139,7 @@ class Master:
         sc = self.sc
         t0, h = sc.start, sc.step
         t_end = sc.stop if stop is None else stop
-        n_steps = int(round((t_end - t0) / h))
+        n_steps = round((t_end - t0) / h)
         if abs(t0 + n_steps * h - t_end) > 1e-9 * max(1.0, abs(t_end)):
             raise ScenarioError(sc.file, "scenario.step", f"step {h} does not divide stop - start = {t_end - t0}")
         params: dict[str, dict[str, float]] = {i: dict(s.parameters) for i, s in sc.fmus.items()}

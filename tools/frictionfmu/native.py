@@ -47,7 +47,7 @@ from .fmu import REPO, FmuError, Slave, VarRef
 from .master import Master, _Link
 from .scenario import Scenario, ScenarioError
 
-__all__ = ["NativeBuildError", "NativeMaster", "native_library", "step_only"]
+__all__ = ["NativeBuildError", "NativeMaster", "native_library", "run_scenario", "step_only"]
 
 _HERE = Path(__file__).resolve().parent
 _HEADER = _HERE / "native_loop.h"
@@ -369,3 +369,13 @@ class NativeMaster(Master):
             return ValueError(f"{s.name}.{name} = {value}: must be an integer")
         s.time = float(err.t)
         return _slave_error(s, n_log[inst], what)
+
+
+def run_scenario(scenario: Scenario, fmi_version: int | None = None,
+                 parameters: dict[str, float] | None = None) -> np.ndarray:
+    """Instantiate, run in C and free: the one-call form of :class:`NativeMaster` (as master.run_scenario)."""
+    m = NativeMaster(scenario, fmi_version=fmi_version, parameters=parameters)
+    try:
+        return m.run()
+    finally:
+        m.close()

@@ -220,4 +220,3 @@ def zoh_on_grid(values: np.ndarray, h_grid: float, h: float) -> tuple[np.ndarray
         raise ValueError("h_grid must be an integer multiple of h")
     u0 = np.repeat(np.asarray(values, dtype=float), ratio)
     return u0, np.zeros_like(u0)
-

@@ -42,6 +42,7 @@ typedef struct {
     double seg_hold;                              /* holding force at the origin [N] */
     double seg_u, seg_du;                         /* input at the origin [N] and its slope [N/s] */
     double seg_tol;                               /* round-off band of the stick/slip decision [N] */
+    double ind_tau, ind_g[2], ind_dg[2];          /* event indicators and rates at segment time ind_tau */
 } FloatingOscillatorState;
 
 /* Returns 0 if the parameters are valid; else nonzero, with a sentence in msg naming the parameter, its

@@ -1,11 +1,13 @@
 /* Event location by sampling and bracketing (see fr_events.h). */
 #include "fr_events.h"
 
+#include <stddef.h>
+
 #include "fr_roots.h"
 
 typedef struct {
     FrIndicatorFn fn;
-    const void *ctx;
+    void *ctx;
     int i;     /* which indicator */
     int deriv; /* 1: its derivative */
 } Pick;
@@ -28,7 +30,9 @@ static int fall_in(const Pick *pk, double p, double gp, double dgp, double q, do
         *t_root = ev;
         return 1;
     }
-    if (dgp < 0.0 && dgq > 0.0) { /* a minimum inside: does g dip below zero there? */
+    /* a minimum inside (dg: - to +): does g dip below zero there? With dg rising monotonically through the
+     * sub-interval g falls by less than (q - p) |dg(p)| before it, so a larger g(p) rules the dip out. */
+    if (dgp < 0.0 && dgq > 0.0 && gp <= 2.0 * (q - p) * -dgp) {
         Pick d = *pk;
         d.deriv = 1;
         double lo = q, hi = p; /* dg >= 0 at lo, dg < 0 at hi */
@@ -49,12 +53,18 @@ static int fall_in(const Pick *pk, double p, double gp, double dgp, double q, do
 }
 
 /* First event in (ta, tb]: sample, bracket, refine. */
-int fr_first_event(FrIndicatorFn fn, const void *ctx, int n, double ta, double tb, double dt_max, double xtol,
-                   double *t_event, int *which)
+int fr_first_event(FrIndicatorFn fn, void *ctx, int n, double ta, double tb, double dt_max, double xtol,
+                   const double *g_ta, const double *dg_ta, double *t_event, int *which)
 {
     double g[FR_MAX_INDICATORS], dg[FR_MAX_INDICATORS], gq[FR_MAX_INDICATORS], dgq[FR_MAX_INDICATORS];
     if (n < 1 || n > FR_MAX_INDICATORS || !(tb > ta)) return 0;
-    fn(ctx, ta, g, dg);
+    if (g_ta != NULL && dg_ta != NULL)
+        for (int i = 0; i < n; ++i) {
+            g[i] = g_ta[i];
+            dg[i] = dg_ta[i];
+        }
+    else
+        fn(ctx, ta, g, dg);
     for (int i = 0; i < n; ++i)
         if (g[i] < 0.0) {
             *t_event = ta;

@@ -33,7 +33,33 @@ static const double INV_FACT[26] = {
     1.0 / 15511210043330985984000000.0,
 };
 
-#define SERIES_TERMS 22 /* |eigenvalues of tA| <= 1.2 on the series branch: 1.2^22/24! < 1e-22 */
+/* RHO2_MAX[N - 2]: largest squared eigenvalue modulus rho^2 of tA for which N terms of the series give
+ * the coefficients to 1e-17 relative: the first term left out of c1 (~1/6) is below N rho^(N-1)/(N+2)!,
+ * the growth of Z^j near a double root included. */
+static const double RHO2_MAX[] = {
+    4e-34,
+    6.67e-17,
+    4.48e-11,
+    4.1e-08,
+    2.63e-06,
+    4.42e-05,
+    0.000344,
+    0.00165,
+    0.0057,
+    0.0157,
+    0.0364,
+    0.0743,
+    0.137,
+    0.235,
+    0.377,
+    0.575,
+    0.839,
+    1.18,
+    1.61,
+    2.14,
+    2.79,
+};
+#define SERIES_TERMS_MAX 22
 
 /* The entries of phi1(Z) and of the second column of phi2(Z), Z = tA. */
 typedef struct {
@@ -41,17 +67,23 @@ typedef struct {
     double p2_12, p2_22;
 } Phi;
 
-/* Scalar phi1(z) = (e^z - 1)/z and phi2(z) = (e^z - 1 - z)/z^2 for real z <= 0. */
-static void phi12_scalar(double z, double *p1, double *p2)
+/* Scalar phi1(z) = (e^z - 1)/z, phi2(z) = (e^z - 1 - z)/z^2, phi3(z) = (e^z - 1 - z - z^2/2)/z^3, real z <= 0:
+ * a Horner series for |z| < 1 (then phi2 = 1/2 + z phi3, phi1 = 1 + z phi2, stable), else expm1 and the
+ * recurrence phi_{j+1} = (phi_j - 1/j!)/z, which loses at most a few ulps for |z| >= 1. */
+static void phi_scalar(double z, double *p1, double *p2, double *p3)
 {
-    if (fabs(z) < 0.5) {
-        double s = INV_FACT[17];
-        for (int j = 16; j >= 2; --j) s = INV_FACT[j] + z * s;
-        *p2 = s;
-        *p1 = 1.0 + z * s;
+    const double az = fabs(z);
+    if (az < 1.0) {
+        const int top = az == 0.0 ? 3 : (az <= 0.05 ? 11 : 21); /* truncation < 1e-19 */
+        double s = INV_FACT[top];
+        for (int j = top - 1; j >= 3; --j) s = INV_FACT[j] + z * s;
+        *p3 = s;
+        *p2 = 0.5 + z * s;
+        *p1 = 1.0 + z * *p2;
     } else {
         *p1 = expm1(z) / z;
         *p2 = (*p1 - 1.0) / z;
+        *p3 = (*p2 - 0.5) / z;
     }
 }
 
@@ -60,8 +92,11 @@ static void phi12_scalar(double z, double *p1, double *p2)
 static void phi_series(double tau, double a, double k, double kappa, Phi *f)
 {
     const double T = -a, D = k;
+    const double rho2 = a * a > k ? a * a : k; /* >= |eigenvalues|^2 of Z; <= 1 on this branch */
+    int n = 2;
+    while (n < SERIES_TERMS_MAX && rho2 > RHO2_MAX[n - 2]) ++n;
     double p = 1.0, q = 0.0, c0 = 0.0, c1 = 0.0;
-    for (int j = 0; j < SERIES_TERMS; ++j) {
+    for (int j = 0; j < n; ++j) {
         c0 += p * INV_FACT[j + 2];
         c1 += q * INV_FACT[j + 2];
         const double pn = -D * q, qn = p + T * q;
@@ -85,9 +120,9 @@ static void phi_spectral(double tau, double a, double k, double kappa, double sd
     const double mu_f = -0.5 * a - sd;
     const double mu_s = -k / (0.5 * a + sd); /* = -a/2 + sd without cancellation */
     const double dmu = mu_s - mu_f;
-    double s1, s2, g1, g2;
-    phi12_scalar(mu_s, &s1, &s2);
-    phi12_scalar(mu_f, &g1, &g2);
+    double s1, s2, s3, g1, g2, g3;
+    phi_scalar(mu_s, &s1, &s2, &s3);
+    phi_scalar(mu_f, &g1, &g2, &g3);
     const double c1 = (s1 - g1) / dmu;
     f->p1_11 = (mu_s * g1 - mu_f * s1) / dmu;
     f->p1_12 = c1 * tau;
@@ -141,6 +176,16 @@ void fr_modal_increment(double alpha, double kappa, double v0, double a0, double
                         FrModalIncrement *r)
 {
     const double a = alpha * t, k = kappa * t * t;
+    if (kappa == 0.0) { /* rigid mode or viscous mass: scalar phi functions of z = -alpha t */
+        double p1, p2, p3;
+        phi_scalar(-a, &p1, &p2, &p3);
+        r->dy = t * (v0 + t * (p2 * a0 + t * p3 * f1));
+        r->dv = t * (p1 * a0 + t * p2 * f1);
+        r->rv = t * p2 * (t * f1 - a * a0); /* phi1 - 1 = z phi2: no cancellation */
+        r->a = a0 + f1 * t - alpha * r->dv;
+        r->small = a <= 1.0;
+        return;
+    }
     Phi f;
     r->small = 0;
     if (a <= 1.0 && k <= 1.0) {
@@ -149,7 +194,7 @@ void fr_modal_increment(double alpha, double kappa, double v0, double a0, double
     } else {
         const double disc = 0.25 * a * a - k;
         const double sd = disc > 0.0 ? sqrt(disc) : 0.0;
-        if (kappa == 0.0 || (disc > 0.0 && sd >= 0.25 * a))
+        if (disc > 0.0 && sd >= 0.25 * a)
             phi_spectral(t, a, k, kappa, sd, &f);
         else
             phi_oscillatory(t, a, k, disc, &f);

@@ -8,9 +8,10 @@
  *     X(t) - X(0) = t phi1(tA) X'(0) + t^2 phi2(tA) (0, f1),    A = [[0, 1], [-kappa, -alpha]],
  *
  * phi1(Z) = sum Z^j/(j+1)!, phi2(Z) = sum Z^j/(j+2)!, X'(0) = (y'(0), y''(0)), y''(0) = f0 - alpha y'(0) -
- * kappa y(0). The 2x2 phi functions are evaluated without cancellation in every regime: a power series while
- * |alpha t| <= 1 and kappa t^2 <= 1, the spectral form with expm1 for well separated real eigenvalues
- * (over-damped, and kappa = 0), and exp/cos/sin (or cosh/sinh near critical damping) otherwise.
+ * kappa y(0). The phi functions are evaluated without cancellation in every regime: for kappa = 0 the scalar
+ * phi_j(-alpha t) (series, or expm1); for kappa > 0 a power series of the 2x2 matrix while |alpha t| <= 1 and
+ * kappa t^2 <= 1, the spectral form with expm1 for well separated real eigenvalues (over-damped), and
+ * exp/cos/sin (or cosh/sinh near critical damping) otherwise.
  * The solution is returned as increments from the origin, so it is exact at t = 0 and loses nothing to the
  * magnitude of y(0). */
 #ifndef FR_MODAL_H
@@ -19,9 +20,9 @@
 typedef struct {
     double dy; /* y(t) - y(0) */
     double dv; /* y'(t) - y'(0) */
-    double rv; /* y'(t) - y'(0) - t y''(0): free of cancellation when small != 0 */
+    double rv; /* y'(t) - y'(0) - t y''(0): free of cancellation when small != 0 (and when kappa == 0) */
     double a;  /* y''(t) */
-    int small; /* 1 on the power-series branch (|alpha t| <= 1 and kappa t^2 <= 1) */
+    int small; /* 1 for short times, |alpha t| <= 1 and kappa t^2 <= 1 (use rv there, dv beyond) */
 } FrModalIncrement;
 
 /* Exact solution of y'' + alpha y' + kappa y = f0 + f1 t over t >= 0 from y'(0) = v0, y''(0) = a0

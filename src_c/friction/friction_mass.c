@@ -11,6 +11,8 @@
 typedef struct {
     const FrictionMassState *s;
     const FrictionMassParams *p;
+    double alpha, inv_m; /* b/m, 1/m */
+    double tau, x, v, a; /* the last point evaluated (tau = NaN: none) */
 } MassCtx;
 
 static int frictionless(const FrictionMassParams *p) { return !(p->fs > 0.0); }
@@ -22,24 +24,23 @@ static double friction_sliding(const FrictionMassState *s, const FrictionMassPar
 
 /* Sliding phase from the segment origin, Budai & Kovacs (2017) Eq. 1 with f = fc sgn(v) constant:
  * m x'' + b x' = u0 + du t - fc sgn(v), in closed form. */
-static void slide(const FrictionMassState *s, const FrictionMassParams *p, double tau, double *x, double *v,
-                  double *a)
+static void slide(const FrictionMassState *s, const MassCtx *c, double tau, double *x, double *v, double *a)
 {
     FrModalIncrement r;
-    fr_modal_increment(p->b / p->m, 0.0, s->seg_v, s->seg_a0, s->seg_du / p->m, tau, &r);
+    fr_modal_increment(c->alpha, 0.0, s->seg_v, s->seg_a0, s->seg_du * c->inv_m, tau, &r);
     *x = s->seg_x + r.dy;
     *v = s->seg_v + r.dv;
     *a = r.a;
 }
 
 /* Slip -> rest indicator: sgn(v0) v, negative once the velocity has fallen through zero. */
-static void slide_indicator(const void *ctx, double tau, double *g, double *dg)
+static void slide_indicator(void *ctx, double tau, double *g, double *dg)
 {
-    const MassCtx *c = ctx;
-    double x, v, a;
-    slide(c->s, c->p, tau, &x, &v, &a);
-    g[0] = (double)c->s->mode * v;
-    dg[0] = (double)c->s->mode * a;
+    MassCtx *c = ctx;
+    slide(c->s, c, tau, &c->x, &c->v, &c->a);
+    c->tau = tau;
+    g[0] = (double)c->s->mode * c->v;
+    dg[0] = (double)c->s->mode * c->a;
 }
 
 /* Mode of the mass at rest under input u, du (Budai & Kovacs 2017, Eq. 1 at v = 0: hold = u). */
@@ -66,6 +67,7 @@ static void begin_segment(FrictionMassState *s, const FrictionMassParams *p, dou
     s->seg_u = u0;
     s->seg_du = du;
     s->seg_tol = FR_TOL_REL * (p->fs + fabs(u0));
+    s->ind_tau = NAN;
     if (s->mode == FR_STUCK) {
         s->v = 0.0;
         s->seg_v = 0.0;
@@ -77,11 +79,15 @@ static void begin_segment(FrictionMassState *s, const FrictionMassParams *p, dou
     /* sliding off from rest with a net force inside the round-off band (fs == fc): start at zero acceleration */
     if (!frictionless(p) && s->v == 0.0 && (double)s->mode * a0 < 0.0) a0 = 0.0;
     s->seg_a0 = a0;
+    s->ind_tau = 0.0; /* the slip indicator at the origin */
+    s->ind_g = (double)s->mode * s->v;
+    s->ind_dg = (double)s->mode * a0;
 }
 
 /* Next event in (ta, tb] of segment time: velocity zero while sliding (bracketed, Brent), or break-away
  * while stuck, where |u0 + du t| reaches fs (closed form). */
-static int next_event(const FrictionMassState *s, const FrictionMassParams *p, double ta, double tb, double *tau)
+static int next_event(const FrictionMassState *s, const FrictionMassParams *p, MassCtx *c, double ta, double tb,
+                      double *tau)
 {
     if (frictionless(p) || !(tb > ta)) return 0;
     if (s->mode == FR_STUCK) {
@@ -91,14 +97,14 @@ static int next_event(const FrictionMassState *s, const FrictionMassParams *p, d
         *tau = te < ta ? ta : te;
         return 1;
     }
-    const MassCtx c = {s, p};
+    const int cached = s->ind_tau == ta;
     int which;
-    return fr_first_event(slide_indicator, &c, 1, ta, tb, INFINITY, 2.0 * DBL_EPSILON * fabs(s->seg_t), tau,
-                          &which);
+    return fr_first_event(slide_indicator, c, 1, ta, tb, INFINITY, 2.0 * DBL_EPSILON * fabs(s->seg_t),
+                          cached ? &s->ind_g : NULL, cached ? &s->ind_dg : NULL, tau, &which);
 }
 
-/* Outputs at time t of the current segment. */
-static void evaluate(FrictionMassState *s, const FrictionMassParams *p, double t)
+/* Outputs at time t of the current segment (from the last evaluated point if that is where it was). */
+static void evaluate(FrictionMassState *s, const FrictionMassParams *p, const MassCtx *c, double t)
 {
     const double tau = t - s->seg_t;
     s->t = t;
@@ -108,10 +114,19 @@ static void evaluate(FrictionMassState *s, const FrictionMassParams *p, double t
         s->v = 0.0;
         s->a = 0.0;
         s->f = s->u;
-    } else {
-        slide(s, p, tau, &s->x, &s->v, &s->a);
-        s->f = friction_sliding(s, p);
+        return;
     }
+    if (c->tau == tau) {
+        s->x = c->x;
+        s->v = c->v;
+        s->a = c->a;
+    } else {
+        slide(s, c, tau, &s->x, &s->v, &s->a);
+    }
+    s->f = friction_sliding(s, p);
+    s->ind_tau = tau; /* the slip indicator there, for the next step */
+    s->ind_g = (double)s->mode * s->v;
+    s->ind_dg = (double)s->mode * s->a;
 }
 
 int frmass_check_params(const FrictionMassParams *p, char *msg, size_t msg_len)
@@ -143,7 +158,8 @@ void frmass_init(FrictionMassState *s, const FrictionMassParams *p, double t0, d
     else
         s->mode = at_rest(p, u0, 0.0);
     begin_segment(s, p, t0, u0, 0.0);
-    evaluate(s, p, t0);
+    const MassCtx c = {s, p, p->b / p->m, 1.0 / p->m, NAN, 0.0, 0.0, 0.0};
+    evaluate(s, p, &c, t0);
 }
 
 /* One communication step of Budai & Kovacs (2017) Eq. 1 under an affine input, through all events. */
@@ -161,9 +177,11 @@ int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_star
     }
     double t = t_start;
     int status = FR_OK;
+    MassCtx c = {s, p, p->b / p->m, 1.0 / p->m, NAN, 0.0, 0.0, 0.0};
     for (int n = 0;; ++n) {
         double tau;
-        if (!next_event(s, p, t - s->seg_t, t_end - s->seg_t, &tau)) break;
+        c.tau = NAN;
+        if (!next_event(s, p, &c, t - s->seg_t, t_end - s->seg_t, &tau)) break;
         if (n >= FR_MAX_EVENTS_PER_STEP) {
             status = FR_ERR_TOO_MANY_EVENTS;
             break;
@@ -173,7 +191,7 @@ int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_star
         const double u_ev = s->seg_u + s->seg_du * tau;
         if (s->mode != FR_STUCK) {
             double v, a;
-            slide(s, p, tau, &s->x, &v, &a);
+            slide(s, &c, tau, &s->x, &v, &a);
         }
         s->v = 0.0; /* the event state: at rest */
         s->t = t_ev;
@@ -181,7 +199,7 @@ int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_star
         begin_segment(s, p, t_ev, u_ev, s->seg_du);
         t = t_ev;
     }
-    evaluate(s, p, status == FR_OK ? t_end : t);
+    evaluate(s, p, &c, status == FR_OK ? t_end : t);
     if (status == FR_OK && !(isfinite(s->x) && isfinite(s->v))) status = FR_ERR_NONFINITE;
     return status;
 }

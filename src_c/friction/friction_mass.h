@@ -36,6 +36,7 @@ typedef struct {
     double seg_a0;              /* acceleration at the origin used by the closed form [m/s^2] */
     double seg_u, seg_du;       /* input at the origin [N] and its slope [N/s] */
     double seg_tol;             /* round-off band of the stick/slip decision [N] */
+    double ind_tau, ind_g, ind_dg; /* slip indicator sgn(v) v and its rate at segment time ind_tau (cache) */
 } FrictionMassState;
 
 /* Returns 0 if the parameters are valid; else nonzero, with a sentence in msg naming the parameter, its

@@ -232,8 +232,9 @@ def _with_metric_variables(sc: Scenario, metrics: tuple[Metric, ...]) -> Scenari
 def scenario_point(task: Point) -> Result:
     """Run one point of a scenario sweep in this process and return its metrics.
 
-    ``task`` holds ``scenario`` (the file), ``fmi_version``, ``parameters`` (``{"inst.var": value}``) and
-    optionally ``metrics`` (names from the scenario's ``[sweep] metrics``; default all of them).
+    ``task`` holds ``scenario`` (the file), ``fmi_version`` and ``parameters`` (``{"inst.var": value}``);
+    with ``cache_info = True`` the result also reports this worker's cache (``worker_pid``,
+    ``worker_extracted``: FMU files unpacked, ``worker_instances``: instances held).
     """
     from .fmu import fmu_path
     from .master import Master
@@ -246,7 +247,10 @@ def scenario_point(task: Point) -> Result:
     run_sc = _with_metric_variables(sc, spec.metrics)
     slaves = {inst: _slave(fmu_path(f.fmu, v), inst) for inst, f in sc.fmus.items()}
     res = Master(run_sc, fmi_version=v, parameters=task["parameters"], slaves=slaves).run()
-    return {m.name: metric_value(m, res, sc) for m in spec.metrics}
+    out: Result = {m.name: metric_value(m, res, sc) for m in spec.metrics}
+    if task.get("cache_info"):
+        out.update({f"worker_{k}": val for k, val in cache_info().items()})
+    return out
 
 
 def check_parameter_names(sc: Scenario, fmi_version: int) -> None:

@@ -273,3 +273,29 @@ def test_run_scenario_is_the_engine_of_the_cli() -> None:
     assert_same(fmpy_run(sc, fmi_version=3, parameters={"ctrl.kp": 0.4}),
                 engine(sc, 3, {"ctrl.kp": 0.4}))
     assert_same(fmpy_run(sc, fmi_version=3), native.run_scenario(sc, fmi_version=3))
+
+
+SCENARIOS = sorted((Path(__file__).resolve().parents[1] / "scenarios").rglob("*.toml"))
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[f"{p.parent.name}/{p.stem}" for p in SCENARIOS])
+def test_every_scenario_file_agrees(path: Path) -> None:
+    """The project's own scenarios (first 300 communication points): same rows, or the same error."""
+    from frictionfmu.scenario import load
+
+    sc = load(path)
+    stop = min(sc.stop, sc.start + 300 * sc.step)
+    stop = sc.start + round((stop - sc.start) / sc.step) * sc.step
+    out: list[Any] = []
+    for cls in (Master, NativeMaster):
+        m = cls(sc)
+        try:
+            out.append(m.run(stop=stop))
+        except (FmuError, ValueError) as exc:
+            out.append(f"{type(exc).__name__}: {exc}")
+        finally:
+            m.close()
+    if isinstance(out[0], str):
+        assert out[0] == out[1]
+    else:
+        assert_same(out[0], out[1])

@@ -66,7 +66,7 @@ def fig3(path: Path, sigma_over_x0: float = 1.0, n: int = 300) -> Path:
     return _save(fig, path)
 
 
-def fig4(path: Path, n: int = 300) -> Path:
+def fig4(path: Path, n: int = 120) -> Path:
     """Dimensional chart for the Table 1 disk with the Table 2 points (Fig. 4)."""
     tau_ms = np.linspace(0.05, 5.0, n)
     b = _fig4_pointwise(tau_ms)
@@ -90,11 +90,15 @@ def fig4(path: Path, n: int = 300) -> Path:
 
 
 def _fig4_pointwise(tau_ms: np.ndarray) -> bk.Fig4Boundaries:
-    """:func:`bk.fig4_boundaries` point by point; a point where Eq. 24 cannot be evaluated is NaN.
+    """:func:`bk.fig4_boundaries`, else point by point with NaN where Eq. 24 cannot be evaluated.
 
     (``critical_gain`` divides by ``tanh(pi ln rho / (2 vartheta))``, which rounds to 0 just above the
     Neimark-Sacker gain for small ``theta``, e.g. ``tau < 0.17 ms`` with Table 1.)
     """
+    try:
+        return bk.fig4_boundaries(tau_ms)
+    except (ZeroDivisionError, ValueError):
+        pass
     cols: dict[str, list[float]] = {"frictionless": [], "friction": [], "describing_function": []}
     for t in tau_ms:
         try:

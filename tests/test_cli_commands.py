@@ -1,0 +1,221 @@
+"""``frictionfmu`` subcommands end to end: files written, checks printed, exit codes."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import fmu_file
+from frictionfmu import cli
+from frictionfmu.analyses import AnalysisResult, register
+from frictionfmu.checks import CheckResult
+from frictionfmu.tables import read_array_csv
+
+# Budai & Kovacs point A loop for 0.1 s; sample count and the start value checked exactly
+LOOP = """
+[scenario]
+name = "{name}"
+paper = "cli_test"
+description = "sampled P loop, 0.1 s"
+stop = 0.1
+step = 1e-3
+[fmus.plant]
+fmu = "FrictionMass"
+parameters = {{ m = 7.58e-5, b = 1e-4, fc = 1.05e-2, fs = 1.05e-2, x0 = 0.4, v0 = 0.0 }}
+[fmus.ctrl]
+fmu = "SampledPController"
+parameters = {{ kp = 0.5, tau = 2e-3, x_ref = 0.0 }}
+[[connections]]
+from = "plant.x"
+to = "ctrl.x"
+[[connections]]
+from = "ctrl.u"
+to = "plant.u"
+[record]
+variables = ["plant.x", "plant.v", "ctrl.u", "ctrl.samples"]
+[[checks]]
+name = "one sample per tau"
+kind = "final"
+variable = "ctrl.samples"
+expected = {samples}
+tol = 0
+[[checks]]
+name = "starts at x0"
+kind = "at_time"
+variable = "plant.x"
+time = 0.0
+expected = 0.4
+tol = 0
+"""
+
+
+def _loop(tmp_path: Path, name: str = "cli_loop", samples: int = 51) -> Path:
+    fmu_file("FrictionMass", 2)
+    fmu_file("SampledPController", 2)
+    f = tmp_path / f"{name}.toml"
+    f.write_text(LOOP.format(name=name, samples=samples))
+    return f
+
+
+def test_every_command_has_help_with_an_example(capsys: pytest.CaptureFixture[str]) -> None:
+    for cmd in ("run", "sweep", "design", "chart", "validate", "report", "export-ssp", "demo"):
+        with pytest.raises(SystemExit) as ei:
+            cli.main([cmd, "--help"])
+        assert ei.value.code == 0
+        out = capsys.readouterr().out
+        assert f"usage: frictionfmu {cmd}" in out and "example:" in out and f"frictionfmu {cmd}" in out.split(
+            "example:")[1], cmd
+
+
+def test_run_writes_csv_plots_checks_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    f = _loop(tmp_path)
+    rc = cli.main(["run", str(f), "--out", str(tmp_path / "res")])
+    out = capsys.readouterr().out
+    assert rc == 0
+    folder = tmp_path / "res" / "cli_loop"
+    res = read_array_csv(folder / "results.csv")
+    assert res.dtype.names == ("time", "plant.x", "plant.v", "ctrl.u", "ctrl.samples")
+    assert len(res) == 101 and res["ctrl.samples"][-1] == 51 and res["plant.x"][0] == 0.4
+    np.testing.assert_allclose(res["time"], np.arange(101) * 1e-3, rtol=0, atol=1e-15)
+    for png in ("plant.png", "ctrl.png"):
+        assert (folder / png).stat().st_size > 5_000
+    rec = json.loads((folder / "checks.json").read_text())
+    assert rec["status"] == "PASS" and rec["simulated"] and len(rec["checks"]) == 2
+    assert rec["checks"][0]["got"] == 51.0 and rec["checks"][0]["passed"] is True
+    assert "[PASS] one sample per tau: expected 51, got 51" in out
+
+
+def test_run_exits_nonzero_when_a_check_fails(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    f = _loop(tmp_path, samples=50)
+    rc = cli.main(["run", str(f), "--out", str(tmp_path / "res"), "--fmi", "3"])
+    out = capsys.readouterr().out
+    assert rc == cli.EXIT_FAIL
+    assert "[FAIL] one sample per tau: expected 50, got 51" in out and "FMI 3" in out
+    rec = json.loads((tmp_path / "res" / "cli_loop" / "checks.json").read_text())
+    assert rec["status"] == "FAIL" and rec["fmi_version"] == 3
+
+
+def test_native_engine_falls_back_with_a_message(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from frictionfmu.runner import resolve_engine
+
+    _, name, msg = resolve_engine("native")
+    f = _loop(tmp_path)
+    rc = cli.main(["run", str(f), "--out", str(tmp_path / "res"), "--engine", "native"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    if name == "fmpy":
+        assert "falling back to the fmpy master" in out and msg in out
+    else:
+        assert "engine native" in out
+
+
+@register("cli_test_study")
+def _study(sc, ctx) -> AnalysisResult:  # type: ignore[no-untyped-def]
+    """A study with no time run of its own: one check and one table of its own."""
+    table = ctx.out_dir / "study.csv"
+    table.write_text("a,b\n1,2\n")
+    want = float(sc.analysis["expect"])
+    return AnalysisResult(checks=[CheckResult("study value", "study", f"{want:g}", 2.0, "exact", want == 2.0)],
+                          tables=[table], notes=["made by the test"])
+
+
+@pytest.mark.parametrize("expect", [2.0, 3.0])
+def test_analysis_only_scenario_has_no_time_run(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                expect: float) -> None:
+    f = _loop(tmp_path)
+    text = f.read_text()
+    text = text[:text.index("[record]")] + f'[analysis]\nkind = "cli_test_study"\nexpect = {expect}\n'
+    f.write_text(text)
+    rc = cli.main(["run", str(f), "--out", str(tmp_path / "res")])
+    out = capsys.readouterr().out
+    folder = tmp_path / "res" / "cli_loop"
+    assert not (folder / "results.csv").exists()
+    rec = json.loads((folder / "checks.json").read_text())
+    assert rec["simulated"] is False and rec["tables"] == ["study.csv"] and rec["notes"] == ["made by the test"]
+    assert [c["source"] for c in rec["checks"]] == ["analysis"]
+    assert "study only" in out
+    assert rc == (0 if expect == 2.0 else cli.EXIT_FAIL)
+
+
+def test_design_prints_amplitudes_and_checks(capsys: pytest.CaptureFixture[str]) -> None:
+    from frictionfmu.analytic import kim_singh as ks
+
+    rc = cli.main(["design", "--m1", "80", "--m2", "100", "--omega", "50", "--fc", "111", "--fs", "137",
+                   "--u-max", "1000", "--d", "0.1", "--T", "0.1", "0.2", "0.3"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    des = ks.design_three_pulse(ks.TABLE1, 0.1, ks.MAIN_TIMES)
+    assert f"A0 = {des.A[0]:.9g} N" in out and f"Tc = {des.Tc:.9g} s" in out and f"Tf = {des.Tf:.9g} s" in out
+    assert out.count("[PASS]") >= 5 and "[FAIL]" not in out and "feasible: yes" in out
+
+
+def test_design_reports_an_infeasible_move(capsys: pytest.CaptureFixture[str]) -> None:
+    # a peak input below the static friction: no three-pulse design can break away (A0 > fs fails)
+    rc = cli.main(["design", "--omega", "50", "--u-max", "120", "--d", "0.1", "--T", "0.1", "0.2", "0.3"])
+    out = capsys.readouterr().out
+    assert rc == cli.EXIT_FAIL
+    assert "[FAIL]" in out and "feasible: no" in out
+
+
+def test_design_usage_errors(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["design", "--k", "1e5", "--omega", "50", "--d", "0.1", "--T", "0.1", "0.2", "0.3"]) == 2
+    assert cli.main(["design", "--d", "0.1", "--T", "0.1", "0.2"]) == 2
+    err = capsys.readouterr().err
+    assert "usage: frictionfmu design" in err and "three switching times" in err
+
+
+def test_design_stiction_profile(capsys: pytest.CaptureFixture[str]) -> None:
+    rc = cli.main(["design", "--omega", "50", "--d", "0.001", "--T", "0.005", "0.01", "0.09", "--T4", "0.1"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "stiction-aware" in out and "mass 1 at rest at tau" in out and "[FAIL]" not in out
+
+
+def test_validate_passes_built_fmus_and_flags_a_broken_one(tmp_path: Path,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    good = fmu_file("SampledPController", 2)
+    assert cli.main(["validate", str(good)]) == 0
+    broken = tmp_path / "Broken.fmu"
+    with zipfile.ZipFile(good) as zin, zipfile.ZipFile(broken, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'causality="output"', b'causality="outptu"', 1)
+            zout.writestr(item, data)
+    capsys.readouterr()
+    assert cli.main(["validate", str(good), str(broken)]) == cli.EXIT_FAIL
+    out = capsys.readouterr().out
+    assert f"[PASS] {good}" in out and f"[FAIL] {broken}" in out and "1 of 2 FMUs valid" in out
+
+
+def test_chart_draws_three_figures(tmp_path: Path) -> None:
+    assert cli.main(["chart", "--out", str(tmp_path)]) == 0
+    pngs = sorted((tmp_path / "charts").glob("*.png"))
+    assert [p.name for p in pngs] == ["budai_kovacs_fig1.png", "budai_kovacs_fig3.png", "budai_kovacs_fig4.png"]
+    assert all(p.stat().st_size > 20_000 for p in pngs)
+
+
+def test_report_and_demo(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    scen = tmp_path / "scenarios" / "cli_test"
+    scen.mkdir(parents=True)
+    _loop(scen, "demo_ok")
+    _loop(scen, "demo_fail", samples=7)
+    (scen / "demo_broken.toml").write_text("[scenario]\nname = 'x'\nstpo = 1\n")
+    out_dir = tmp_path / "results"
+    rc = cli.main(["demo", "--scenarios", str(tmp_path / "scenarios"), "--out", str(out_dir)])
+    out = capsys.readouterr().out
+    assert rc == cli.EXIT_FAIL
+    assert "summary: 1 of 3 scenarios pass" in out
+    assert "FAIL: demo_fail" in out and "ERROR: demo_broken" in out
+    page = (out_dir / "index.html").read_text()
+    for name in ("demo_ok", "demo_fail", "demo_broken"):
+        assert f'id="scenario-{name}"' in page
+    assert 'data-status="FAIL"' in page and "scenario.stpo: unknown key" in page
+    assert "http://" not in page and "https://" not in page
+    assert 'src="demo_ok/plant.png"' in page and 'src="charts/budai_kovacs_fig4.png"' in page
+    shutil.rmtree(out_dir / "demo_fail")
+    assert cli.main(["report", "--out", str(out_dir)]) == 0
+    assert 'id="scenario-demo_fail"' not in (out_dir / "index.html").read_text()

@@ -272,9 +272,14 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
     return (fmi2Status)fmu_unsupported(INST(c), "fmi2CancelStep (doStep never returns fmi2Pending)");
 }
 
+static fmi2Status null_value(Instance *in, const char *fn) {
+    fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: value is NULL", fn);
+    return fmi2Error;
+}
+
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
     GUARD(c, "fmi2GetStatus");
-    if (value == NULL) return fmi2Error;
+    if (value == NULL) return null_value(INST(c), "fmi2GetStatus");
     if (s == fmi2DoStepStatus) {
         *value = fmi2OK;
         return fmi2OK;
@@ -284,7 +289,7 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
     GUARD(c, "fmi2GetRealStatus");
-    if (value == NULL) return fmi2Error;
+    if (value == NULL) return null_value(INST(c), "fmi2GetRealStatus");
     if (s == fmi2LastSuccessfulTime) {
         *value = INST(c)->time;
         return fmi2OK;
@@ -301,7 +306,7 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
     GUARD(c, "fmi2GetBooleanStatus");
-    if (value == NULL) return fmi2Error;
+    if (value == NULL) return null_value(INST(c), "fmi2GetBooleanStatus");
     if (s == fmi2Terminated) {
         *value = fmi2False;
         return fmi2OK;

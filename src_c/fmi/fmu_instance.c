@@ -24,6 +24,21 @@ static uint64_t token_hash(const char *s) {
     return h;
 }
 
+static uint64_t fnv_bytes(uint64_t h, const unsigned char *p, size_t n) {
+    for (size_t i = 0; i < n; ++i) {
+        h ^= p[i];
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
+/* FNV-1a over every byte of a snapshot except its checksum field. */
+static uint64_t snapshot_checksum(const FmuSnapshot *s) {
+    const unsigned char *b = (const unsigned char *)s;
+    size_t at = offsetof(FmuSnapshot, checksum), after = at + sizeof s->checksum;
+    return fnv_bytes(fnv_bytes(1469598103934665603ull, b, at), b + after, sizeof *s - after);
+}
+
 static void set_starts(Instance *in) {
     for (int i = 0; i < N_VARS; ++i) in->v[i] = VAR_TABLE[i].start;
     memset(&in->s, 0, sizeof in->s);
@@ -146,21 +161,30 @@ FmuStatus fmu_enter_init(Instance *in) {
     return FMU_OK;
 }
 
-FmuStatus fmu_exit_init(Instance *in) {
-    if (!fmu_allowed(in, "exitInitializationMode", ST(LS_INITIALIZATION_MODE))) return FMU_ERROR;
-    FmuStatus st = model_exit_init(in);
-    if (st >= FMU_ERROR) {
-        in->state = LS_ERROR;
-        return st;
-    }
-    for (int i = 0; i < N_VARS; ++i) {
+/* After a model call that may change outputs: if it failed or left an output non-finite, say why, put back
+ * the values of the last good communication point (`saved`; so that nothing non-finite is ever returned) and
+ * enter Error. */
+static FmuStatus outputs_checked(Instance *in, FmuStatus st, const double saved[N_VARS], const char *fn) {
+    for (int i = 0; st < FMU_ERROR && i < N_VARS; ++i) {
         if (VAR_TABLE[i].causality == CA_OUTPUT && !isfinite(in->v[i])) {
-            fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "exitInitializationMode: output %s is not finite (%g)",
+            fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s at t = %g: output %s became non-finite (%g)", fn, in->time,
                     VAR_TABLE[i].name, in->v[i]);
-            in->state = LS_ERROR;
-            return FMU_ERROR;
+            st = FMU_ERROR;
         }
     }
+    if (st >= FMU_ERROR) {
+        memcpy(in->v, saved, sizeof in->v);
+        in->state = LS_ERROR;
+    }
+    return st;
+}
+
+FmuStatus fmu_exit_init(Instance *in) {
+    if (!fmu_allowed(in, "exitInitializationMode", ST(LS_INITIALIZATION_MODE))) return FMU_ERROR;
+    double saved[N_VARS];
+    memcpy(saved, in->v, sizeof saved);
+    FmuStatus st = outputs_checked(in, model_exit_init(in), saved, "exitInitializationMode");
+    if (st >= FMU_ERROR) return st;
     in->dirty = 0;
     in->state = LS_STEP_MODE;
     return st;
@@ -175,6 +199,12 @@ FmuStatus fmu_do_step(Instance *in, double t, double h) {
                 t, h);
         return FMU_ERROR;
     }
+    if (!isfinite(in->time + h)) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                "doStep: communicationStepSize = %g from t = %g: the end of the step is not a finite time", h,
+                in->time);
+        return FMU_ERROR;
+    }
     double tol = 1e-9 * (fabs(in->time) > 1.0 ? fabs(in->time) : 1.0);
     if (fabs(t - in->time) > tol) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
@@ -183,26 +213,14 @@ FmuStatus fmu_do_step(Instance *in, double t, double h) {
                 t, in->time);
         return FMU_ERROR;
     }
+    double saved[N_VARS];
+    memcpy(saved, in->v, sizeof saved);
     if (in->dirty) {
-        FmuStatus st = model_eval_outputs(in);
-        if (st >= FMU_ERROR) {
-            in->state = LS_ERROR;
-            return st;
-        }
+        FmuStatus st = outputs_checked(in, model_eval_outputs(in), saved, "doStep");
+        if (st >= FMU_ERROR) return st;
     }
-    FmuStatus st = model_do_step(in, in->time, h);
-    if (st >= FMU_ERROR) {
-        in->state = LS_ERROR;
-        return st;
-    }
-    for (int i = 0; i < N_VARS; ++i) {
-        if (VAR_TABLE[i].causality == CA_OUTPUT && !isfinite(in->v[i])) {
-            fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "doStep at t = %g: output %s became non-finite (%g)", t,
-                    VAR_TABLE[i].name, in->v[i]);
-            in->state = LS_ERROR;
-            return FMU_ERROR;
-        }
-    }
+    FmuStatus st = outputs_checked(in, model_do_step(in, in->time, h), saved, "doStep");
+    if (st >= FMU_ERROR) return st;
     /* keep time exact: start + n h while the step size is constant */
     if (h == in->h_last) {
         in->n_steps += 1;
@@ -256,7 +274,9 @@ FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[
         return FMU_ERROR;
     }
     if (in->dirty && in->state == LS_STEP_MODE) {
-        FmuStatus st = model_eval_outputs(in);
+        double saved[N_VARS];
+        memcpy(saved, in->v, sizeof saved);
+        FmuStatus st = outputs_checked(in, model_eval_outputs(in), saved, fn);
         if (st >= FMU_ERROR) return st;
         in->dirty = 0;
     }
@@ -366,12 +386,17 @@ static void snapshot_take(const Instance *in, FmuSnapshot *s) {
     s->dirty = in->dirty;
     memcpy(s->v, in->v, sizeof s->v);
     s->s = in->s;
+    s->checksum = snapshot_checksum(s);
 }
 
 static int snapshot_valid(Instance *in, const FmuSnapshot *s, const char *fn) {
     if (s->magic != SNAPSHOT_MAGIC || s->size != sizeof *s || s->token_hash != token_hash(INSTANTIATION_TOKEN)) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: the FMU state was not made by this FMU (%s)", fn,
                 MODEL_IDENTIFIER);
+        return 0;
+    }
+    if (s->checksum != snapshot_checksum(s)) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: the FMU state is corrupted (checksum mismatch)", fn);
         return 0;
     }
     if (s->state > LS_TERMINATED) {

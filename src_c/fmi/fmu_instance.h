@@ -52,11 +52,13 @@ typedef struct Instance {
     ModelState s;                     /* the model's internal state */
 } Instance;
 
-/* A saved FMU state (FMI getFMUState / serialize): plain data, relocatable. */
+/* A saved FMU state (FMI getFMUState / serialize): plain data, relocatable. `checksum` (FNV-1a over every
+ * other byte) makes setFMUState / deserializeFMUState reject corrupted bytes instead of restoring them. */
 typedef struct {
     uint32_t magic;
     uint32_t size;
     uint64_t token_hash;
+    uint64_t checksum;
     LifeState state;
     double time, t_base, h_last;
     uint64_t n_steps;

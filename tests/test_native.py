@@ -299,3 +299,38 @@ def test_every_scenario_file_agrees(path: Path) -> None:
         assert out[0] == out[1]
     else:
         assert_same(out[0], out[1])
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("bad", [{"ctrl.tau": 0.0}, {"ctrl.tau": -1e-3}, {"plant.x0": float("nan")},
+                                 {"ctrl.delay": 0.5}, {"ctrl.delay": 3}, {"plant.fs": 0.005}],
+                         ids=["tau=0", "tau<0", "x0=nan", "delay=0.5", "delay=3", "fs<fc"])
+def test_initialisation_errors_are_the_fmpy_masters(version: int, bad: dict[str, float]) -> None:
+    """Start values refused at set, at exitInitializationMode, or before any call: the same exception."""
+    sc = scenario(budai_loop(version))
+    got = []
+    for cls in (Master, NativeMaster):
+        m = cls(sc, fmi_version=version, parameters=bad)
+        with pytest.raises((FmuError, ValueError)) as exc:
+            m.run()
+        got.append((type(exc.value), str(exc.value)))
+        m.close()
+    assert got[0] == got[1]
+    name = next(iter(bad)).split(".")[1]
+    assert name in got[1][1]
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_rerun_after_a_failed_initialisation(version: int) -> None:
+    sc = scenario(budai_loop(version))
+    nat = NativeMaster(sc, fmi_version=version)
+    ref = Master(sc, fmi_version=version)
+    try:
+        expected = ref.run()
+        for bad in ({"plant.fs": 0.005}, {"ctrl.tau": 0.0}):
+            with pytest.raises(FmuError):
+                nat.rerun(bad)
+            assert_same(expected, nat.rerun({}))
+    finally:
+        nat.close()
+        ref.close()

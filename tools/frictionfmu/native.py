@@ -57,6 +57,9 @@ _CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", 
 _TYPE_CODE = {"Real": 0, "Integer": 1, "Boolean": 2}
 _FMX_NOT_FINITE, _FMX_NOT_INTEGER, _FMX_BAD_PLAN = 2, 3, 4
 _AT_LINK_GET, _AT_LINK_SET, _AT_RECORD, _AT_DO_STEP = 1, 2, 3, 4
+_AT_RESET, _AT_START, _AT_SETUP, _AT_ENTER_INIT, _AT_INIT_LINK, _AT_EXIT_INIT = 5, 6, 7, 8, 9, 10
+_SLAVE_CALLS = {_AT_RESET: "reset", _AT_SETUP: "setupExperiment", _AT_ENTER_INIT: "enterInitializationMode",
+                _AT_EXIT_INIT: "exitInitializationMode"}
 
 
 class NativeBuildError(RuntimeError):
@@ -119,11 +122,16 @@ def native_library() -> _Native:
 # --- FMI entry points of a loaded FMU -------------------------------------------------------------------
 
 _ENTRIES = {
-    2: {"do_step2": ("fmi2DoStep", "fmx2_do_step_fn"), "get_real2": ("fmi2GetReal", "fmx2_get_real_fn"),
+    2: {"reset": ("fmi2Reset", "fmx_instance_fn"), "exit_init": ("fmi2ExitInitializationMode", "fmx_instance_fn"),
+        "setup2": ("fmi2SetupExperiment", "fmx2_setup_fn"),
+        "enter_init2": ("fmi2EnterInitializationMode", "fmx_instance_fn"),
+        "do_step2": ("fmi2DoStep", "fmx2_do_step_fn"), "get_real2": ("fmi2GetReal", "fmx2_get_real_fn"),
         "set_real2": ("fmi2SetReal", "fmx2_set_real_fn"), "get_int2": ("fmi2GetInteger", "fmx2_get_int_fn"),
         "set_int2": ("fmi2SetInteger", "fmx2_set_int_fn"), "get_bool2": ("fmi2GetBoolean", "fmx2_get_int_fn"),
         "set_bool2": ("fmi2SetBoolean", "fmx2_set_int_fn")},
-    3: {"do_step3": ("fmi3DoStep", "fmx3_do_step_fn"), "get_f64": ("fmi3GetFloat64", "fmx3_get_f64_fn"),
+    3: {"reset": ("fmi3Reset", "fmx_instance_fn"), "exit_init": ("fmi3ExitInitializationMode", "fmx_instance_fn"),
+        "enter_init3": ("fmi3EnterInitializationMode", "fmx3_enter_init_fn"),
+        "do_step3": ("fmi3DoStep", "fmx3_do_step_fn"), "get_f64": ("fmi3GetFloat64", "fmx3_get_f64_fn"),
         "set_f64": ("fmi3SetFloat64", "fmx3_set_f64_fn"), "get_i32": ("fmi3GetInt32", "fmx3_get_i32_fn"),
         "set_i32": ("fmi3SetInt32", "fmx3_set_i32_fn"), "get_bool3": ("fmi3GetBoolean", "fmx3_get_bool_fn"),
         "set_bool3": ("fmi3SetBoolean", "fmx3_set_bool_fn")},
@@ -188,6 +196,10 @@ class NativeMaster(Master):
         super().__init__(scenario, fmi_version=fmi_version, parameters=parameters, slaves=slaves)
         self._nat = native_library()
         self._used = bool(slaves)  # instances handed in may have run already: reset them before the first run
+        self._checked: set[str] = set(self.extra)  # override names known to exist
+        self._scenario_starts = [v for spec in scenario.fmus.values() for v in spec.parameters.values()]
+        self._start_layouts: dict[tuple[str, ...], tuple[list[tuple[str, str]], Any, Any, Any, list[int]]] = {}
+        self._slave_list = list(self.slaves.values())
         self._build_plan()
 
     # --- the plan: what the C loop gets and sets, fixed for a scenario and its slaves ----------------------
@@ -203,6 +215,15 @@ class NativeMaster(Master):
         def var(ref: str) -> tuple[int, VarRef]:
             inst, name = ref.split(".")
             return index[inst], self.slaves[inst].vars[name]
+
+        def fill_link(cl: Any, lk: tuple[str | None, int, str]) -> None:
+            src, sig, dst = lk
+            cl.signal = sig
+            if src is not None:
+                si, sv = var(src)
+                cl.src.slave, cl.src.vr, cl.src.type = si, sv.vr, _TYPE_CODE[sv.type]
+            di, dv = var(dst)
+            cl.dst.slave, cl.dst.vr, cl.dst.type = di, dv.vr, _TYPE_CODE[dv.type]
 
         # links per destination: connections in scenario order, then signals (as Master.run builds them)
         self._links: dict[str, list[_Link]] = {i: [] for i in self.slaves}
@@ -225,14 +246,17 @@ class NativeMaster(Master):
         flat += [lk for inst in self.order for lk in per_dst[inst] if late(inst, lk)]
         self._link_refs = flat
         self._c_links = ffi.new("fmx_link[]", max(1, len(flat)))
-        for i, (src, sig, dst) in enumerate(flat):
-            cl = self._c_links[i]
-            cl.signal = sig
-            if src is not None:
-                si, sv = var(src)
-                cl.src.slave, cl.src.vr, cl.src.type = si, sv.vr, _TYPE_CODE[sv.type]
-            di, dv = var(dst)
-            cl.dst.slave, cl.dst.vr, cl.dst.type = di, dv.vr, _TYPE_CODE[dv.type]
+        for i, lk in enumerate(flat):
+            fill_link(self._c_links[i], lk)
+        # initialisation: each FMU's links in their own order, FMU after FMU (as Master.run)
+        self._init_link_refs = [lk for inst in self.order for lk in per_dst[inst]]
+        self._c_init_links = ffi.new("fmx_link[]", max(1, len(self._init_link_refs)))
+        for i, lk in enumerate(self._init_link_refs):
+            fill_link(self._c_init_links[i], lk)
+        first = [0]
+        for inst in self.order:
+            first.append(first[-1] + len(per_dst[inst]))
+        self._c_link_first = ffi.new("int[]", first)
         self._sig_arrays = [(np.asarray(sg.times, dtype=np.float64), np.asarray(sg.values, dtype=np.float64))
                             for sg in sc.signals]
         self._c_signals = ffi.new("fmx_signal[]", max(1, len(self._sig_arrays)))
@@ -256,7 +280,14 @@ class NativeMaster(Master):
         p.n_step, p.step_order = len(self.order), self._c_order
         self._plan = p
         self._insts = insts
+        self._index = index
+        ip = ffi.new("fmx_init_plan *")
+        ip.n_order, ip.order = len(self.order), self._c_order
+        ip.link_first, ip.links = self._c_link_first, self._c_init_links
+        self._init_plan = ip
         self._dtype = np.dtype([("time", "f8"), *[(n, "f8") for n in self._names]])
+        self._n_cols = 1 + len(self._names)
+        self._err = ffi.new("fmx_error *")
 
     # --- life cycle ----------------------------------------------------------------------------------------
     def reset(self, parameters: dict[str, float] | None = None) -> None:
@@ -268,23 +299,30 @@ class NativeMaster(Master):
             None to keep the current ones
         """
         if parameters is not None:
-            for ref in parameters:
-                self._split(ref, f"(override {ref})")
-            self.extra = dict(parameters)
+            self._set_overrides(parameters)
         for inst in self.order:
             self.slaves[inst].reset()
         self._used = False
 
     def rerun(self, parameters: dict[str, float], stop: float | None = None, *, step: float | None = None,
               every: int = 1) -> np.ndarray:
-        """Reset, apply new parameter overrides and run again (the sweep form of :meth:`run`)."""
-        if self._used:
-            self.reset(parameters)
-        else:
-            for ref in parameters:
-                self._split(ref, f"(override {ref})")
-            self.extra = dict(parameters)
+        """Run again with new parameter overrides (the sweep form of :meth:`run`; resets the FMUs first).
+
+        Parameters
+        ----------
+        parameters : ``{"instance.name": value}`` overrides, applied after the scenario's start values;
+            variables not named here get the scenario's (or the FMU's) start values again
+        stop, step, every : as for :meth:`run`
+        """
+        self._set_overrides(parameters)
         return self.run(stop, step=step, every=every)
+
+    def _set_overrides(self, parameters: dict[str, float]) -> None:
+        for ref in parameters:
+            if ref not in self._checked:
+                self._split(ref, f"(override {ref})")
+                self._checked.add(ref)
+        self.extra = dict(parameters)
 
     def run(self, stop: float | None = None, *, step: float | None = None, every: int = 1) -> np.ndarray:
         """Initialise, step to ``stop`` in C and return the recorded results.
@@ -300,8 +338,6 @@ class NativeMaster(Master):
         numpy structured array, as :meth:`Master.run`: a ``time`` field [s] and one float64 field per
         recorded variable, one row per recorded communication point.
         """
-        if self._used:
-            self.reset()
         sc = self.sc
         t0 = sc.start
         h = sc.step if step is None else float(step)
@@ -314,37 +350,80 @@ class NativeMaster(Master):
         if abs(t0 + n_steps * h - t_end) > 1e-9 * max(1.0, abs(t_end)):
             raise ScenarioError(sc.file, "scenario.step",
                                 f"step {h} does not divide stop - start = {t_end - t0}")
-        self._used = True
-        self._initialise(t0, t_end)
-        lib, ffi = self._nat.lib, self._nat.ffi
-        rows = int(lib.fmx_rows(n_steps, int(every)))
-        buf = np.zeros((rows, len(self._dtype.names or ())), dtype=np.float64)
+        every = int(every)
+        rows = n_steps // every + 1 + (1 if n_steps % every else 0)  # fmx_rows
+        buf = np.zeros((rows, self._n_cols), dtype=np.float64)
         p = self._plan
-        p.t0, p.h, p.n_steps, p.every = t0, h, n_steps, int(every)
-        err = ffi.new("fmx_error *")
-        n_log = {inst: len(s.log) for inst, s in self.slaves.items()}
-        got = lib.fmx_run(p, ffi.from_buffer("double[]", buf), rows, err)
-        if got < 0:
-            raise self._error(err, n_log)
-        for s in self.slaves.values():
+        p.t0, p.h, p.n_steps, p.every = t0, h, n_steps, every
+        self._initialise(t0, t_end)
+        n_log = self._log_lengths()
+        if self._nat.lib.fmx_run(p, self._nat.ffi.from_buffer("double[]", buf), rows, self._err) < 0:
+            raise self._error(self._err, n_log)
+        for s in self._slave_list:
             s.time = t_end
         return buf.view(self._dtype).reshape(rows)
 
     def _initialise(self, t0: float, t_end: float) -> None:
-        """Set parameters, enter initialization, propagate the start outputs in order, exit: as Master.run."""
-        params: dict[str, dict[str, float]] = {i: dict(s.parameters) for i, s in self.sc.fmus.items()}
-        for ref, val in self.extra.items():
-            inst, var = ref.split(".")
-            params[inst][var] = val
+        """Reset if used, set parameters, enter initialization, propagate the start outputs, exit: in C.
+
+        The calls are those of Master.run (and of :meth:`Slave.setup` / :meth:`Slave.exit_init`), in the same
+        order: per FMU in dependency order its start values (the scenario's, then the overrides) and
+        setupExperiment + enterInitializationMode; then per FMU its links (a source not readable yet is
+        skipped) and exitInitializationMode.
+        """
+        ip = self._init_plan
+        layout = self._start_layouts.get(tuple(self.extra))
+        if layout is None:  # the start values' order for this set of override names, built once
+            layout = self._start_layout()
+            self._start_layouts[tuple(self.extra)] = layout
+        starts, c_starts, c_values, c_first, where = layout
+        values = [*self._scenario_starts, *self.extra.values()]
+        c_values[0:len(where)] = [float(values[k]) for k in where]
+        ip.starts, ip.start_values, ip.start_first = c_starts, c_values, c_first
+        self._start_values = (starts, where, values)  # for error messages
+        ip.do_reset = 1 if self._used else 0
+        ip.has_stop, ip.t_stop = 1, t_end
+        self._used = True
+        n_log = self._log_lengths()
+        if self._nat.lib.fmx_initialise(self._plan, ip, self._err) != 0:
+            raise self._error(self._err, n_log)
+        for s in self._slave_list:
+            s.time = t0
+
+    def _log_lengths(self) -> dict[str, int]:
+        return {inst: len(s.log) for inst, s in self.slaves.items()}
+
+    def _start_layout(self) -> tuple[list[tuple[str, str]], Any, Any, Any, list[int]]:
+        """Start values in call order (per FMU in order: the scenario's, then new override names), as cffi
+        arrays, and for each the index of its value in ``[*scenario values, *override values]``."""
+        ffi = self._nat.ffi
+        keys: dict[str, dict[str, int]] = {}
+        k = 0
+        for inst, spec in self.sc.fmus.items():
+            keys[inst] = {}
+            for name in spec.parameters:
+                keys[inst][name] = k
+                k += 1
+        for ref in self.extra:
+            inst, name = ref.split(".")
+            keys[inst][name] = k  # an override keeps the scenario's place, else comes last (dict order)
+            k += 1
+        starts = [(inst, name) for inst in self.order for name in keys[inst]]
+        where = [keys[inst][name] for inst, name in starts]
+        c_starts = ffi.new("fmx_var[]", max(1, len(starts)))
+        for i, (inst, name) in enumerate(starts):
+            v = self.slaves[inst].vars[name]
+            cv = c_starts[i]
+            cv.slave, cv.vr, cv.type = self._index[inst], v.vr, _TYPE_CODE[v.type]
+        first = [0]
         for inst in self.order:
-            self.slaves[inst].setup(t0, t_end, params[inst])
-        for inst in self.order:
-            self._propagate(self._links[inst], t0, in_init=True)
-            self.slaves[inst].exit_init()
+            first.append(first[-1] + len(keys[inst]))
+        return starts, c_starts, ffi.new("double[]", max(1, len(starts))), ffi.new("int[]", first), where
 
     def _error(self, err: Any, n_log: dict[str, int]) -> Exception:
         """The exception the fmpy master raises for the same failure."""
-        where, idx, value = int(err.where), int(err.index), float(err.value)
+        where, idx = int(err.where), int(err.index)
+        value: Any = float(err.value)
         if err.kind == _FMX_BAD_PLAN:
             missing = ""
             if where == _AT_DO_STEP and 0 <= idx < len(self._insts):
@@ -359,6 +438,18 @@ class NativeMaster(Master):
         elif where == _AT_RECORD:
             inst, name = self._names[idx].split(".")
             what = f"get {name}"
+        elif where == _AT_START:
+            starts, order, values = self._start_values
+            (inst, name), val = starts[idx], values[order[idx]]
+            what = f"set {name} = {val}"
+            if err.kind in (_FMX_NOT_FINITE, _FMX_NOT_INTEGER):
+                value = val  # as the caller wrote it
+        elif where == _AT_INIT_LINK:
+            inst, name = self._init_link_refs[idx][2].split(".")
+            what = f"set {name} = {value}"
+        elif where in _SLAVE_CALLS:
+            inst, name = self._insts[idx], ""
+            what = _SLAVE_CALLS[where]
         else:
             inst, name = self._insts[idx], ""
             what = f"doStep(t = {float(err.t):.9g}, h = {value:.3g})"

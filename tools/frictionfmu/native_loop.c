@@ -201,6 +201,75 @@ int64_t fmx_run(const fmx_plan *p, double *out, int64_t rows, fmx_error *err) {
     return row;
 }
 
+static int call1(fmx_instance_fn f, void *c) { return f == NULL ? -1 : f(c); }
+
+static int enter_init(const fmx_slave *s, const fmx_init_plan *ip, double t0, int *where) {
+    if (s->fmi_version == 2) {
+        *where = FMX_AT_SETUP;
+        if (s->setup2 == NULL) return -1;
+        const int st = s->setup2(s->component, 0, 0.0, t0, ip->has_stop ? 1 : 0, ip->has_stop ? ip->t_stop : 0.0);
+        if (st < 0 || st > FMX_WARNING) return st;
+        *where = FMX_AT_ENTER_INIT;
+        return call1(s->enter_init2, s->component);
+    }
+    *where = FMX_AT_ENTER_INIT;
+    if (s->enter_init3 == NULL) return -1;
+    return s->enter_init3(s->component, false, 0.0, t0, ip->has_stop != 0, ip->has_stop ? ip->t_stop : 0.0);
+}
+
+int fmx_initialise(const fmx_plan *p, const fmx_init_plan *ip, fmx_error *err) {
+    err->kind = FMX_OK;
+    const double t0 = p->t0;
+    for (int k = 0; k < ip->n_order; ++k)
+        if (ip->order[k] < 0 || ip->order[k] >= p->n_slaves)
+            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_RESET, k, 0, t0, 0.0);
+    for (int i = 0; i < ip->start_first[ip->n_order]; ++i)
+        if (!check_var(p, &ip->starts[i])) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_START, i, 0, t0, 0.0);
+    for (int i = 0; i < ip->link_first[ip->n_order]; ++i) {
+        const fmx_link *ln = &ip->links[i];
+        if (!check_var(p, &ln->dst) || (ln->signal < 0 && !check_var(p, &ln->src)) ||
+            (ln->signal >= 0 && (ln->signal >= p->n_signals || p->signals[ln->signal].n == 0)))
+            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_INIT_LINK, i, 0, t0, 0.0);
+    }
+    if (ip->do_reset)
+        for (int k = 0; k < ip->n_order; ++k) {
+            const int j = ip->order[k];
+            if (check_status(call1(p->slaves[j].reset, p->slaves[j].component), err, FMX_AT_RESET, j, 0, t0, 0.0))
+                return -1;
+        }
+    for (int k = 0; k < ip->n_order; ++k) {
+        const fmx_slave *s = &p->slaves[ip->order[k]];
+        for (int i = ip->start_first[k]; i < ip->start_first[k + 1]; ++i) {
+            const fmx_var *v = &ip->starts[i];
+            const double value = ip->start_values[i];
+            if (check_status(set_value(&p->slaves[v->slave], v, value), err, FMX_AT_START, i, 0, t0, value))
+                return -1;
+        }
+        int where = FMX_AT_SETUP;
+        const int st = enter_init(s, ip, t0, &where);
+        if (check_status(st, err, where, ip->order[k], 0, t0, 0.0)) return -1;
+    }
+    for (int k = 0; k < ip->n_order; ++k) {
+        const int j = ip->order[k];
+        for (int i = ip->link_first[k]; i < ip->link_first[k + 1]; ++i) {
+            const fmx_link *ln = &ip->links[i];
+            double val = 0.0;
+            if (ln->signal >= 0) {
+                val = signal_value(&p->signals[ln->signal], t0);
+            } else {
+                const int st = get_value(&p->slaves[ln->src.slave], &ln->src, &val);
+                if (st < 0 || st > FMX_WARNING) continue; /* not available yet: the input keeps its start value */
+            }
+            if (check_status(set_value(&p->slaves[ln->dst.slave], &ln->dst, val), err, FMX_AT_INIT_LINK, i, 0, t0,
+                             val))
+                return -1;
+        }
+        if (check_status(call1(p->slaves[j].exit_init, p->slaves[j].component), err, FMX_AT_EXIT_INIT, j, 0, t0, 0.0))
+            return -1;
+    }
+    return 0;
+}
+
 int fmx_step_only(const fmx_slave *s, double t0, double h, int64_t n_steps, fmx_error *err) {
     err->kind = FMX_OK;
     for (int64_t n = 0; n < n_steps; ++n) {

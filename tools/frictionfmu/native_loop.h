@@ -19,7 +19,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* Entry points of one argument, the same in FMI 2.0 and 3.0: reset, enter (FMI 2.0) / exit initialization mode. */
+typedef int (*fmx_instance_fn)(void *c);
+
 /* FMI 2.0 entry points (fmi2Status and fmi2Boolean are int, fmi2ValueReference is unsigned int). */
+typedef int (*fmx2_setup_fn)(void *c, int tolerance_defined, double tolerance, double start_time,
+                             int stop_time_defined, double stop_time);
 typedef int (*fmx2_do_step_fn)(void *c, double t, double h, int no_set_prior);
 typedef int (*fmx2_get_real_fn)(void *c, const unsigned int vr[], size_t nvr, double value[]);
 typedef int (*fmx2_set_real_fn)(void *c, const unsigned int vr[], size_t nvr, const double value[]);
@@ -27,6 +32,8 @@ typedef int (*fmx2_get_int_fn)(void *c, const unsigned int vr[], size_t nvr, int
 typedef int (*fmx2_set_int_fn)(void *c, const unsigned int vr[], size_t nvr, const int value[]);
 
 /* FMI 3.0 entry points (fmi3Status is int, fmi3Boolean is bool, fmi3ValueReference is uint32_t). */
+typedef int (*fmx3_enter_init_fn)(void *c, bool tolerance_defined, double tolerance, double start_time,
+                                  bool stop_time_defined, double stop_time);
 typedef int (*fmx3_do_step_fn)(void *c, double t, double h, bool no_set_prior, bool *event_handling_needed,
                                bool *terminate_simulation, bool *early_return, double *last_successful_time);
 typedef int (*fmx3_get_f64_fn)(void *c, const uint32_t vr[], size_t nvr, double values[], size_t nvalues);
@@ -39,8 +46,20 @@ typedef int (*fmx3_set_bool_fn)(void *c, const uint32_t vr[], size_t nvr, const 
 /* Variable types (the master's "Real", "Integer", "Boolean"). */
 enum { FMX_REAL = 0, FMX_INTEGER = 1, FMX_BOOLEAN = 2 };
 
-/* Where an error happened (fmx_error.where). */
-enum { FMX_AT_NONE = 0, FMX_AT_LINK_GET = 1, FMX_AT_LINK_SET = 2, FMX_AT_RECORD = 3, FMX_AT_DO_STEP = 4 };
+/* Where an error happened (fmx_error.where): in the loop, then in the initialisation. */
+enum {
+    FMX_AT_NONE = 0,
+    FMX_AT_LINK_GET = 1,
+    FMX_AT_LINK_SET = 2,
+    FMX_AT_RECORD = 3,
+    FMX_AT_DO_STEP = 4,
+    FMX_AT_RESET = 5,      /* index: slave */
+    FMX_AT_START = 6,      /* index: start value */
+    FMX_AT_SETUP = 7,      /* index: slave (fmi2SetupExperiment) */
+    FMX_AT_ENTER_INIT = 8, /* index: slave */
+    FMX_AT_INIT_LINK = 9,  /* index: initialisation link (its set; a failing get is skipped) */
+    FMX_AT_EXIT_INIT = 10  /* index: slave */
+};
 
 /* What went wrong (fmx_error.kind). */
 enum {
@@ -55,6 +74,11 @@ enum {
 typedef struct {
     int fmi_version; /* 2 or 3 */
     void *component;
+    fmx_instance_fn reset;
+    fmx_instance_fn exit_init;
+    fmx2_setup_fn setup2;
+    fmx_instance_fn enter_init2;
+    fmx3_enter_init_fn enter_init3;
     fmx2_do_step_fn do_step2;
     fmx2_get_real_fn get_real2;
     fmx2_set_real_fn set_real2;
@@ -109,6 +133,24 @@ typedef struct {
     int64_t every;                /* record every this many points (and the last), >= 1 */
 } fmx_plan;
 
+/* The initialisation, as frictionfmu.master.Master.run does it: optionally reset every slave (in order);
+ * then for each slave in order its start values (one set each) and fmi2SetupExperiment +
+ * fmi2EnterInitializationMode, or fmi3EnterInitializationMode (no tolerance, start t0, stop if has_stop);
+ * then for each slave in order its links (a source that cannot be read yet is skipped, keeping the input's
+ * start value) and exitInitializationMode. The slaves, signals and t0 come from the loop's plan. */
+typedef struct {
+    int do_reset;
+    int n_order;
+    const int *order;         /* slave indices, dependency order */
+    const int *start_first;   /* n_order + 1 offsets into starts, by order position */
+    const fmx_var *starts;    /* the variables given start values, in call order */
+    const double *start_values;
+    const int *link_first;    /* n_order + 1 offsets into links, by order position */
+    const fmx_link *links;
+    int has_stop;
+    double t_stop;
+} fmx_init_plan;
+
 /* Set on failure: the first error, where it happened and with which value. */
 typedef struct {
     int kind;
@@ -126,6 +168,9 @@ int64_t fmx_rows(int64_t n_steps, int64_t every);
 /* Run the loop. out holds rows x (1 + n_record) doubles, row-major (time first). Returns the number of
  * rows written, or -1 with *err filled in. */
 int64_t fmx_run(const fmx_plan *plan, double *out, int64_t rows, fmx_error *err);
+
+/* Initialise (see fmx_init_plan). Returns 0, or -1 with *err filled in. */
+int fmx_initialise(const fmx_plan *plan, const fmx_init_plan *init, fmx_error *err);
 
 /* n_steps doSteps of one slave from t0 with step h and nothing else (benchmarks of the FMU's own cost).
  * Returns 0, or -1 with *err filled in. */

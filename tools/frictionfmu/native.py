@@ -1,18 +1,21 @@
-"""The master's stepping loop in C: same FMUs, same FMI calls, same results, ~100x less overhead.
+"""The master's loop in C: same FMUs, same FMI calls, same results, ~100x less overhead per step.
 
-:class:`NativeMaster` is a :class:`~frictionfmu.master.Master` whose fixed-step loop runs in C
-(``native_loop.c``). fmpy still loads, instantiates and initialises the FMUs (through
-:class:`~frictionfmu.fmu.Slave`, so the loggers and the errors are the usual ones); the loop then calls
-the FMUs' own exported FMI functions -- ``fmi2DoStep``/``fmi2GetReal``/``fmi2SetReal`` (and the Integer
-and Boolean ones) or their FMI 3.0 counterparts -- through function pointers taken from the libraries
-fmpy loaded, on the instances fmpy created. The call sequence is that of :meth:`Master.run` (one
-variable per get/set, links in dependency order, record, then every doStep), so the results agree with
-the fmpy master to the last bit.
+:class:`NativeMaster` is a :class:`~frictionfmu.master.Master` whose initialisation and fixed-step loop
+run in C (``native_loop.c``). fmpy loads and instantiates the FMUs (through
+:class:`~frictionfmu.fmu.Slave`, so the loggers and the errors are the usual ones) and the Python master
+checks the scenario and orders the FMUs; then C calls the FMUs' own exported FMI functions --
+``fmi2DoStep``/``fmi2GetReal``/``fmi2SetReal`` (and the Integer and Boolean ones), ``fmi2Reset``,
+``fmi2SetupExperiment``, ``fmi2Enter/ExitInitializationMode``, or their FMI 3.0 counterparts -- through
+function pointers taken from the libraries fmpy loaded, on the instances fmpy created. The call sequence
+is that of :meth:`Master.run` (start values, initialisation links, then per communication point: one
+variable per get/set, links in dependency order with feedback links last, record, every doStep), so the
+results agree with the fmpy master to the last bit.
 
-Any FMI 2.0 or 3.0 co-simulation FMU works. Signals (piecewise-constant time tables) are evaluated in C
-with the rule of :meth:`frictionfmu.scenario.Signal.value`. A failing FMI call (status above Warning)
-stops the loop and raises the same :class:`~frictionfmu.fmu.FmuError` as the fmpy master, with what the
-FMU logged.
+Any FMI 2.0 or 3.0 co-simulation FMU works (Real/Float64, Integer/Int32 and Boolean variables, as the
+master). Signals (piecewise-constant time tables) are evaluated in C with the rule of
+:meth:`frictionfmu.scenario.Signal.value`. A failing FMI call (status above Warning) stops and raises
+the same :class:`~frictionfmu.fmu.FmuError` as the fmpy master, with what the FMU logged; a value the
+master would refuse (non-finite Real, non-integral Integer) raises the same ``ValueError``.
 
 The C source is compiled at first use with the system C compiler (``$CC`` or ``cc``) into
 ``build/native/<hash>/`` (or ``$FRICTIONFMU_NATIVE_CACHE``), keyed by a hash of the source and the
@@ -21,7 +24,7 @@ compiler command, and loaded with cffi (ABI mode: no Python headers needed).
 Reuse for sweeps: a :class:`NativeMaster` keeps its FMU instances; :meth:`NativeMaster.run` called again
 resets them (``fmi2Reset``/``fmi3Reset``) first, and :meth:`NativeMaster.rerun` does so with new
 parameter overrides (and optionally a new step and stop time), without extracting or instantiating
-anything again.
+anything again (about 10 us of FMI work per run besides the steps).
 """
 
 from __future__ import annotations
@@ -186,9 +189,10 @@ class NativeMaster(Master):
 
     Notes
     -----
-    Setup, ordering and initialisation are the fmpy master's (Python, through fmpy); only the loop over
-    the communication points runs in C. ``run()`` may be called repeatedly: from the second call on, the
-    FMUs are reset (FMI reset) before they are set up again.
+    Scenario checks and the dependency order are the fmpy master's; the initialisation and the loop over
+    the communication points run in C, making the same FMI calls in the same order. ``run()`` may be
+    called repeatedly: from the second call on, the FMUs are reset (FMI reset) before they are set up
+    again. Instances handed in through ``slaves`` are reset before the first run.
     """
 
     def __init__(self, scenario: Scenario, fmi_version: int | None = None,

@@ -204,7 +204,9 @@ def fig6(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     out = AnalysisResult()
     model, T = _model(sc, "ctrl"), _times(sc)
     n = int(_option(sc, "n_quick", 8) if ctx.quick else _option(sc, "n", 40))
-    d = np.geomspace(float(_option(sc, "d_min", 0.002)), float(_option(sc, "d_max", 0.32)), n)
+    d_lo, d_hi = float(_option(sc, "d_min", 0.002)), float(_option(sc, "d_max", 0.32))
+    n_log = max(2, n // 5)  # a fifth of the points log-spaced over the first decade, where the lower bound is
+    d = np.unique(np.r_[np.geomspace(d_lo, 10 * d_lo, n_log, endpoint=False), np.linspace(10 * d_lo, d_hi, n - n_log)])
     tasks = [{"scenario": str(sc.file), "fmi_version": ctx.fmi_version, "engine": ctx.engine,
               "parameters": {"ctrl.d": float(x)}} for x in d]
     rows = _sweep(tasks, ctx, int(_option(sc, "workers", 2)))
@@ -213,7 +215,7 @@ def fig6(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     A, refused = _amplitudes(rows)
     bounds = ks.displacement_bounds(model, T)
     inside = (d > bounds.d_min) & (d < bounds.d_max)
-    d_ref = np.geomspace(max(d[0], bounds.d_min * 0.6), min(d[-1], bounds.d_max * 1.05), 80)
+    d_ref = np.r_[np.geomspace(bounds.d_min, 10 * d_lo, 20, endpoint=False), np.linspace(10 * d_lo, bounds.d_max, 100)]
     ref = ks.displacement_map(model, T, d_ref)
     rel = []
     for i in np.flatnonzero(~refused):
@@ -275,6 +277,7 @@ def fig7(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     band = ks.iteration_failure_band(model, T, d, w_sing)
     in_band = (omega > band.omega_lo) & (omega < band.omega_hi)
     fmap = ks.frequency_map(model, T, d, np.linspace(omega.min(), omega.max(), 161))
+    py_feasible = ks.frequency_map(model, T, d, omega).feasible
     rel = []
     for i in np.flatnonzero(~refused):
         try:
@@ -290,6 +293,8 @@ def fig7(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
                             f"({band.omega_lo:.2f}, {band.omega_hi:.2f}) rad/s",
                             bool(np.all(refused[in_band])), "refused inside the band",
                             float(np.sum(~refused & in_band))))
+    out.checks.append(_check("outside the band the FMU accepts exactly where the Python least-Tc design is feasible",
+                             float(np.sum((~refused != py_feasible) & ~in_band)), 0.0, "mismatches"))
     out.checks.append(_check("amplitudes: FMU vs Python design", max(rel) if rel else math.nan, 1e-9,
                              "max relative difference"))
     rows_out = [{"omega": float(omega[i]), "k": float(omega[i] ** 2 * mu), **{f"A{j}": A[i, j] for j in range(4)},
@@ -567,14 +572,32 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
 # --------------------------------------------------------------------------------------------------
 # Successive application
 # --------------------------------------------------------------------------------------------------
-def _moves(res: np.ndarray) -> list[dict[str, float]]:
-    """Start time, error at the start and design of every move the sequencer made."""
+def _moves(res: np.ndarray, k: float, m2: float) -> list[dict[str, float]]:
+    """Every move the sequencer made: start time, error and design at the start, and the residual vibration
+    of mass 2 it starts with (``sqrt((x2 - x1)^2 + (v2/omega_s)^2)``, mass 1 at rest) [m]."""
     mv = res["ctrl.moves"]
+    ws = math.sqrt(k / m2)
     out = []
-    for k in np.unique(mv):
-        i = int(np.argmax(mv == k))
-        out.append({"move": float(k), "t_start": float(res["time"][i]), "error": float(res["ctrl.error"][i]),
-                    "Tf": float(res["ctrl.Tf"][i]), "A0": float(res["ctrl.A0"][i])})
+    for n in np.unique(mv):
+        i = int(np.argmax(mv == n))
+        x1, x2, v2 = (float(res[f"plant.{v}"][i]) for v in ("x1", "x2", "v2"))
+        out.append({"move": float(n), "t_start": float(res["time"][i]), "error": float(res["ctrl.error"][i]),
+                    "Tf": float(res["ctrl.Tf"][i]), "A0": float(res["ctrl.A0"][i]),
+                    "vibration_at_start": math.hypot(x2 - x1, v2 / ws)})
+    return out
+
+
+def _feasible_scales(model: ks.FloatingOscillator, d: float, T: tuple[float, ...], n: int = 5) -> list[float]:
+    """Scales ``2^-i`` (i < n) of the switch times at which a feasible three-pulse design exists for ``d``
+    (the independent Python design, global in Tf), i.e. where the sequencer could have made its next move."""
+    out = []
+    for i in range(n):
+        s = 0.5**i
+        try:
+            ks.design_three_pulse(model, d, [s * x for x in T], feasible_only=True)
+        except ks.DesignError:
+            continue
+        out.append(s)
     return out
 
 
@@ -598,7 +621,7 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         run = cosimulate(sc, ctx.fmi_version, ctx.engine, {"ctrl.fc": fc_true * (1.0 + e)})
         res = _need(run, f"successive application, fc error {e:+g}")
         target = _final(res, "ctrl.target")
-        mv = _moves(res)
+        mv = _moves(res, plant.k, plant.m2)
         # first move, exactly: the FMU's first-move amplitudes on the exact Python simulator
         A0, A1, A2 = mv[0]["A0"], float(res["ctrl.A1"][0]), float(res["ctrl.A2"][0])
         u = kss.PiecewiseConstantInput((0.0, *T), (A0, A0 - A1, A0 - A1 + A2, 0.0))
@@ -618,17 +641,29 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         warn = [m for m in run.messages.get("ctrl", []) if "no feasible move" in m]
         out.checks.append(_true(f"{label}: error within tol = {tol:g} m", abs(final_err) <= tol,
                                 "|target - x1| <= tol", abs(final_err)))
+        why = ""
+        if status != 0:
+            model = _model(sc, "ctrl", {"ctrl.fc": fc_true * (1.0 + e)})
+            scales = _feasible_scales(model, abs(final_err), T)
+            out.checks.append(_true(f"{label}: the sequencer stopped because no three-pulse move exists for the "
+                                    f"remaining {abs(final_err):.3g} m (Python design, switch times x 2^-n)",
+                                    not scales, "no feasible scale", scales[0] if scales else math.nan))
+            why = (f"; the Python design finds feasible moves for it at switch-time scales {scales}" if scales else
+                   "; no feasible three-pulse design exists for it at switch-time scales 1 .. 1/16 (Python)")
         for m in mv:
             rows.append({"fc_error": e, **m})
         rows.append({"fc_error": e, "move": math.nan, "t_start": sc.stop, "error": final_err, "Tf": math.nan,
-                     "A0": math.nan})
+                     "A0": math.nan, "vibration_at_start": settle(res, target, plant.k, plant.m2,
+                                                                  plant.fs).residual_vibration})
         out.plots.append(plots.moves(ctx.out_dir / f"successive_fc{100 * e:+.0f}.png",
                                      f"Successive application, {label}", res, target,
                                      [m["error"] for m in mv] + [final_err], tol))
         before = ", ".join(f"{m['error']:.3g}" for m in mv)
+        vib = ", ".join(f"{m['vibration_at_start']:.3g}" for m in mv[1:])
         out.notes.append(f"Successive application, {label}: {len(mv)} moves, errors before each {before} m, "
-                         f"final {final_err:.3g} m, status {status}"
-                         + (f"; stopped: {warn[-1][9:200]}" if warn else ""))
-    out.tables += _rows_table(rows, ["fc_error", "move", "t_start", "error", "Tf", "A0"],
+                         f"final {final_err:.3g} m, status {status}; residual vibration of mass 2 at the start of "
+                         f"moves 2.. = {vib or '-'} m (undamped, c = 0: it persists and the next design assumes "
+                         "rest)" + (f"; stopped: {warn[-1][9:220]}" if warn else "") + why)
+    out.tables += _rows_table(rows, ["fc_error", "move", "t_start", "error", "Tf", "A0", "vibration_at_start"],
                               ctx.out_dir / "successive_moves.csv")
     return out

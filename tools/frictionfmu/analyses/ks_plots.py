@@ -120,7 +120,7 @@ def amplitude_sweep(path: Path, title: str, x: np.ndarray, A: np.ndarray, refuse
     ax.set_xlabel(xlabel)
     ax.set_ylabel("pulse amplitude [N]")
     ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, ncol=2, loc="best", framealpha=0.6)
     return _save(fig, path)
 
 

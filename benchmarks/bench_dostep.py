@@ -15,18 +15,29 @@ from frictionfmu.native import step_only
 H = 1e-5
 
 
-def _per_step(slave: Slave, n: int) -> float:
+def _per_step(slave: Slave, window_s: float = 1e-3, repeat: int = 200) -> tuple[float, int]:
+    """Best time per doStep [s] over ``repeat`` windows of about ``window_s`` each, and the steps per window.
+
+    Equal short windows for both FMUs: on a busy machine a long window is more likely to be preempted
+    than a short one, which would bias the ratio.
+    """
     state = {"t": slave.time}
 
-    def go() -> None:
+    def go(n: int) -> None:
         step_only(slave, state["t"], H, n)
         state["t"] = slave.time
 
-    return best_time(go, repeat=7) / n
+    n = 1000
+    while True:  # calibrate the window
+        per = best_time(lambda n=n: go(n), repeat=3)
+        if per >= window_s or n >= 10_000_000:
+            break
+        n = int(n * min(10.0, 1.2 * window_s / max(per, 1e-9)))
+    return best_time(lambda: go(n), repeat=repeat) / n, n
 
 
 def run(fmi_version: int = 2, quick: bool = False) -> dict[str, Any]:
-    n = 50_000 if quick else 200_000
+    repeat = 50 if quick else 200
     plant = Slave(ROOT / "build" / "fmus" / f"fmi{fmi_version}" / "FrictionMass.fmu", "plant")
     # sliding forward under u > fc from v0 > 0: accelerates towards (u - fc)/b, never reaches v = 0
     plant.setup(0.0, None, {"m": 7.58e-5, "b": 1e-4, "fc": 1.05e-2, "x0": 0.0, "v0": 1.0, "u": 0.02})
@@ -35,8 +46,8 @@ def run(fmi_version: int = 2, quick: bool = False) -> dict[str, Any]:
     floor.setup(0.0, None, {"u": 1.0})
     floor.exit_init()
     try:
-        t_plant = _per_step(plant, n)
-        t_floor = _per_step(floor, n)
+        t_plant, n_plant = _per_step(plant, repeat=repeat)
+        t_floor, n_floor = _per_step(floor, repeat=repeat)
         events = plant.get("events")
         py_step = best_time(lambda: floor.do_step(floor.time, H), repeat=5, number=2000)
     finally:
@@ -48,5 +59,5 @@ def run(fmi_version: int = 2, quick: bool = False) -> dict[str, Any]:
     return {"name": "c. plant doStep: FrictionMass vs Integrator floor",
             "plant_ns": t_plant * 1e9, "integrator_ns": t_floor * 1e9, "fmpy_dostep_ns": py_step * 1e9,
             "ratio": t_plant / t_floor, "target": 5.0, "lower_is_better": True,
-            "detail": f"{n} doSteps of h = {H:g} s from C, FMI {fmi_version}; one doStep through fmpy costs "
-                      f"{py_step * 1e9:.0f} ns"}
+            "detail": f"best of {repeat} windows of ~1 ms ({n_plant} resp. {n_floor} doSteps of h = {H:g} s) "
+                      f"from C, FMI {fmi_version}; one doStep through fmpy costs {py_step * 1e9:.0f} ns"}

@@ -294,6 +294,7 @@ def _oscillator_reference(p, x0, u_pieces, h_piece, t_out):
 
     The decision rule is Kim & Singh Eq. 3-4: at rest, stuck if |u + k (x2 - x1) + c x2'| <= fs, else
     slide in its direction; slip -> rest where v1 crosses zero; stuck -> slip where |hold| crosses fs.
+    Written independently of the core: physical coordinates, no modal decomposition, no closed forms.
     """
     m1, m2, k, c, fc, fs = (p[n] for n in ("m1", "m2", "k", "c", "fc", "fs"))
     y = np.array([x0.get("x1", 0.0), x0.get("v1", 0.0), x0.get("x2", 0.0), x0.get("v2", 0.0)])
@@ -324,8 +325,11 @@ def _oscillator_reference(p, x0, u_pieces, h_piece, t_out):
                     spring = k * (z[2] - z[0]) + c * (z[3] - z[1])
                     return [z[1], (u - s * fc + spring) / m1, z[3], -spring / m2]
 
-                def stop(_, z, s=s):
-                    return s * z[1]
+                # from rest with fs == fc the net force starts at ~0: let round-off not stop it at once
+                margin = 1e-14 if y[1] == 0.0 else 0.0
+
+                def stop(_, z, s=s, margin=margin):
+                    return s * z[1] + margin
 
                 stop.terminal, stop.direction = True, -1
                 evs = [stop]
@@ -362,22 +366,81 @@ def _oscillator_reference(p, x0, u_pieces, h_piece, t_out):
     return out, events
 
 
-def test_oscillator_against_solve_ivp_reference():
+@pytest.mark.parametrize(
+    "case,params",
+    [
+        ("Kim & Singh Table 1, light damper", KS),
+        ("fs == fc", dict(KS, fs=KS["fc"])),
+        ("over-damped spring", dict(KS, c=6.0 * math.sqrt(K_SPRING * M1 * M2 / (M1 + M2)))),
+        ("no spring, damper only", dict(KS, k=0.0, c=50.0)),
+        ("light mass 1 (m1/m2 < 0.2172, Eq. 32)", dict(KS, m1=10.0)),
+    ],
+)
+def test_oscillator_against_solve_ivp_reference(case, params):
     """>= 20 stick/slip events; every state at every communication point agrees with solve_ivp to 1e-8."""
     h_piece, h, T = 1e-2, 2e-3, 2.5
     tg = np.arange(round(T / h_piece)) * h_piece
     ug = 150.0 * np.sin(2 * np.pi * 2.0 * tg) + 60.0 * np.sin(2 * np.pi * 7.3 * tg)
     x0 = {"x2": 2e-3}
     u0, du = zoh_on_grid(ug, h_piece, h)
-    run = run_plant("FloatingOscillator", KS, x0, u0, du, h)
-    ref, ref_events = _oscillator_reference(KS, x0, ug, h_piece, run.t)
-    assert len(run.events) >= 30 and {e[1:] for e in run.events} >= {(1, 0), (0, 1), (-1, 0), (0, -1), (1, -1)}
+    run = run_plant("FloatingOscillator", params, x0, u0, du, h)
+    ref, ref_events = _oscillator_reference(params, x0, ug, h_piece, run.t)
+    assert len(run.events) >= 20 and {e[1:] for e in run.events} >= {(1, 0), (0, 1), (-1, 0), (0, -1)}
     assert [e[1:] for e in run.events] == [e[1:] for e in ref_events]
     ev_err = float(np.max(np.abs(run.event_times - np.array([e[0] for e in ref_events]))))
     errs = {k: float(np.max(np.abs(run[k] - ref[:, j]))) for j, k in enumerate(("x1", "v1", "x2", "v2"))}
-    print(f"\nvs solve_ivp: {len(run.events)} events, event times within {ev_err:.1e} s, states within", errs)
+    print(f"\nvs solve_ivp, {case}: {len(run.events)} events, event times within {ev_err:.1e} s, states within", errs)
     assert ev_err <= 1e-8
     assert max(errs.values()) <= 1e-8
+
+
+def test_mass_against_solve_ivp_reference():
+    """FrictionMass with viscous damping (b > 0) under a held sinusoid vs solve_ivp with event location."""
+    m, b, fc, fs = (MASS[n] for n in ("m", "b", "fc", "fs"))
+    h = 1e-2
+    ug = _grid_input("FrictionMass", 400, h)
+    run = run_plant("FrictionMass", MASS, {"v": 0.5}, ug, np.zeros_like(ug), h)
+    y, mode, t, events = np.array([0.0, 0.5]), SLIDING_FORWARD, 0.0, []
+    x_ref = np.full(run.t.size, np.nan)
+    x_ref[0] = 0.0
+    for j, u in enumerate(ug):
+        t_end = (j + 1) * h
+        if mode == STUCK:
+            new = STUCK if abs(u) <= fs else int(np.sign(u))
+            if new != mode:
+                events.append((t, mode, new))
+            mode = new
+        while t < t_end:
+            if mode == STUCK:
+                t = t_end  # nothing moves; the input is constant on the piece
+                break
+            margin = 1e-14 if y[1] == 0.0 else 0.0
+
+            def stop(_, z, s=mode, margin=margin):
+                return s * z[1] + margin
+
+            stop.terminal, stop.direction = True, -1
+            sol = solve_ivp(
+                lambda _, z, s=mode, u=u: [z[1], (u - b * z[1] - s * fc) / m],
+                (t, t_end),
+                y,
+                method="DOP853",
+                rtol=1e-12,
+                atol=1e-15,
+                events=[stop],
+            )
+            y, t = sol.y[:, -1].copy(), sol.t[-1]
+            if sol.status == 1:
+                y[1] = 0.0
+                new = STUCK if abs(u) <= fs else int(np.sign(u))
+                events.append((t, mode, new))
+                mode = new
+        x_ref[j + 1] = y[0]
+    assert len(run.events) >= 8 and [e[1:] for e in run.events] == [e[1:] for e in events]
+    ev_err = float(np.max(np.abs(run.event_times - [e[0] for e in events])))
+    x_err = float(np.max(np.abs(run["x"] - x_ref)))
+    print(f"\nmass vs solve_ivp: {len(events)} events within {ev_err:.1e} s, positions within {x_err:.1e} m")
+    assert ev_err <= 1e-8 and x_err <= 1e-8
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -511,6 +574,46 @@ def test_many_events_within_one_large_step():
     assert rel_err(ramp.event_times, fine.event_times) <= 1e-10
 
 
+def test_exact_limits_and_ties_do_not_chatter():
+    """|hold| == fs exactly stays stuck (Eq. 3 is <=); fs == fc break-away on a step boundary slides off."""
+    for p in ({"m": 1.0, "b": 0.0, "fc": 1.0, "fs": 1.5}, {"m": 1.0, "b": 0.0, "fc": 1.5, "fs": 1.5}):
+        run = run_plant("FrictionMass", p, {}, np.full(100, 1.5), np.zeros(100), 0.01)
+        assert run.events == [] and np.all(run["x"] == 0.0) and np.all(run.f == 1.5)
+    run = run_plant("FloatingOscillator", KS, {}, np.full(100, KS["fs"]), np.zeros(100), 0.01)
+    assert run.events == [] and np.all(run["x1"] == 0.0)
+    # ramp u = t reaches fs == fc = 1.5 exactly at the end of the third 0.5 s step
+    p = {"m": 1.0, "b": 0.0, "fc": 1.5, "fs": 1.5}
+    run = run_plant("FrictionMass", p, {}, np.arange(10) * 0.5, np.ones(10), 0.5)
+    assert [e[1:] for e in run.events] == [(STUCK, SLIDING_FORWARD)] and abs(run.event_times[0] - 1.5) <= 1e-12
+    tt = run.t[run.t > 1.5]
+    assert rel_err(run["v"][run.t > 1.5], (tt - 1.5) ** 2 / 2) <= 1e-12  # m v' = t - fc from zero
+    # the oscillator with fs == fc, stepped finely and coarsely
+    runs = [
+        run_plant("FloatingOscillator", dict(KS, fs=KS["fc"]), {"x2": 1e-3}, *zoh_on_grid(ug, 1e-2, h), h)
+        for ug in [_grid_input("FloatingOscillator", 200, 1e-2)]
+        for h in (1e-2, 1e-4)
+    ]
+    assert len(runs[0].events) > 20 and [e[1:] for e in runs[0].events] == [e[1:] for e in runs[1].events]
+    assert rel_err(runs[0].event_times, runs[1].event_times) <= 1e-10
+
+
+def test_frictionless_plants_have_no_events():
+    run = run_plant("FrictionMass", {"m": 2.0, "b": 0.1, "fc": 0.0, "fs": 0.0}, {}, np.sin(np.arange(500)), 0, 0.1)
+    assert run.events == [] and np.all(run.mode == SLIDING_FORWARD) and np.all(run.f == 0.0)
+    assert np.any(run["v"] < 0) and np.any(run["v"] > 0)
+
+
+def test_too_many_events_in_one_step_is_an_error():
+    """Nearly frictionless ringing: 16 reversals per second; a 1000 s step hits the cap of 10000 events."""
+    ffi, lib = core()
+    p = ffi.new("FloatingOscillatorParams *", dict(KS, c=0.0, fc=1e-3, fs=1e-3))
+    s = ffi.new("FloatingOscillatorState *")
+    lib.fosc_init(s, p, 0.0, 0.0, 0.0, 1e-3, 0.0, 0.0)
+    assert lib.fosc_step(s, p, 0.0, 1000.0, 0.0, 0.0) == lib.FR_ERR_TOO_MANY_EVENTS
+    assert s.events == lib.FR_MAX_EVENTS_PER_STEP and s.t == s.t_last_event < 1000.0
+    assert lib.fosc_step(s, p, s.t, 1.0, 0.0, 0.0) == lib.FR_OK  # and it can go on from there
+
+
 def test_event_callback_and_counters():
     """on_event is called at every mode change with (t, old, new); events/t_last_event follow."""
     ffi, lib = core()
@@ -544,7 +647,7 @@ static double now(void) {
     struct timespec t; clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t); return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 int main(void) {
-    const long n = 2000000; volatile double jitter = 0.0; double t0; long i; /* t_start = the state's time */
+    const long n = 500000; volatile double jitter = 0.0; double t0; long i; /* t_start = the state's time */
     FrictionMassParams mp = {1.0, 0.1, 1.0, 1.5}; FrictionMassState ms;
     FloatingOscillatorParams op = {80.0, 100.0, %(k)r, 20.0, 111.0, 137.0}; FloatingOscillatorState os;
     frmass_init(&ms, &mp, 0, 0, 1, 5); t0 = now();

@@ -48,6 +48,13 @@ def chunk(points: list[tuple[float, float]], fmi_version: int = 2) -> list[float
     return [point(tau, kp, fmi_version) for tau, kp in points]
 
 
+def timed_chunk(points: list[tuple[float, float]], fmi_version: int = 2) -> tuple[list[float], float, float]:
+    """:func:`chunk` with the wall-clock and CPU time it took in its process [s]."""
+    t, c = time.perf_counter(), time.process_time()
+    out = chunk(points, fmi_version)
+    return out, time.perf_counter() - t, time.process_time() - c
+
+
 def grid() -> list[tuple[float, float]]:
     return [(float(t), float(k)) for t in TAUS for k in KPS]
 
@@ -63,9 +70,8 @@ def serial(fmi_version: int, budget_s: float = 45.0) -> dict[str, Any]:
     estimate = t_sub * len(pts) / len(sub)
     if estimate > budget_s:
         return {"seconds": estimate, "measured": False, "points_timed": len(sub)}
-    t = time.perf_counter()
-    ratios = chunk(pts, fmi_version)
-    return {"seconds": time.perf_counter() - t, "measured": True, "points_timed": len(pts),
+    ratios, wall, cpu = timed_chunk(pts, fmi_version)
+    return {"seconds": wall, "cpu_s": cpu, "measured": True, "points_timed": len(pts),
             "subset_estimate": estimate, "ratios": ratios}
 
 
@@ -76,16 +82,17 @@ def dask(fmi_version: int, n_workers: int = 2, n_chunks: int = 40) -> dict[str, 
     pts = grid()
     chunks = [pts[i::n_chunks] for i in range(n_chunks)]  # interleaved: every chunk has every tau
     t0 = time.perf_counter()
-    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None,
+    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=40) as cluster, Client(cluster) as client:
         t1 = time.perf_counter()
-        futures = client.map(chunk, chunks, fmi_version=fmi_version, pure=False)
+        futures = client.map(timed_chunk, chunks, fmi_version=fmi_version, pure=False)
         parts = client.gather(futures)
         t2 = time.perf_counter()
     ratios = [0.0] * len(pts)
-    for i, part in enumerate(parts):
+    for i, (part, _, _) in enumerate(parts):
         ratios[i::n_chunks] = part
     return {"seconds": t2 - t1, "cluster_start_s": t1 - t0, "workers": n_workers, "chunks": n_chunks,
+            "task_wall_s": sum(w for _, w, _ in parts), "task_cpu_s": sum(c for _, _, c in parts),
             "ratios": ratios}
 
 
@@ -138,7 +145,10 @@ def run(fmi_version: int = 2, quick: bool = False) -> dict[str, Any]:
     return {"name": "d. 100x100 stability-map sweep (2 s each)",
             "serial_s": ser["seconds"], "serial_measured": ser["measured"], "dask_s": dsk["seconds"],
             "dask_cluster_start_s": dsk["cluster_start_s"], "ratio": ser["seconds"] / dsk["seconds"],
-            "target_s": 60.0, "serial_equals_dask": same, "decayed_fraction": decayed, **mem,
+            "target_s": 60.0, "serial_equals_dask": same, "decayed_fraction": decayed,
+            "serial_cpu_s": ser.get("cpu_s"), "dask_task_cpu_s": dsk["task_cpu_s"],
+            "dask_task_wall_s": dsk["task_wall_s"], **mem,
             "detail": (f"serial {how} points; Dask {dsk['workers']} workers x 1 thread, "
                        f"{dsk['chunks']} chunks "
-                       f"(cluster start {dsk['cluster_start_s']:.1f} s not included); FMI {fmi_version}")}
+                       f"(cluster start {dsk['cluster_start_s']:.1f} s not included), CPU in the tasks "
+                       f"{dsk['task_cpu_s']:.1f} s over {dsk['task_wall_s']:.1f} s of task time; FMI {fmi_version}")}

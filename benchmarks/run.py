@@ -10,9 +10,12 @@ Prints a table and writes build/bench/results.json and build/bench/results.md.
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # no idle BLAS threads spinning beside the timed loops
+
 import argparse
 import json
-import os
 import platform
 import sys
 import time

@@ -30,8 +30,8 @@ typedef struct {
     Point pt;
 } Osc;
 
-static void osc_constants(Osc *c, const FloatingOscillatorState *s, const FloatingOscillatorParams *p)
-{
+/* Constants derived from the parameters, Kim & Singh (2005) Eq. 8: M = m1 + m2, omega^2 = k M/(m1 m2). */
+static void osc_constants(Osc *c, const FloatingOscillatorState *s, const FloatingOscillatorParams *p) {
     c->s = s;
     c->p = p;
     c->frictionless = !(p->fs > 0.0);
@@ -48,14 +48,13 @@ static void osc_constants(Osc *c, const FloatingOscillatorState *s, const Floati
     c->tau = NAN;
 }
 
-static double friction_sliding(const FloatingOscillatorState *s, const Osc *c)
-{
+/* Coulomb friction on mass 1 while sliding, Kim & Singh (2005) Eq. 3: fc sgn(v1) (0 if frictionless). */
+static double friction_sliding(const FloatingOscillatorState *s, const Osc *c) {
     return c->frictionless ? 0.0 : fr_coulomb(s->mode, c->p->fc);
 }
 
 /* The segment's constants (after the origin or the mode changed). */
-static void segment_constants(Osc *c)
-{
+static void segment_constants(Osc *c) {
     const FloatingOscillatorState *s = c->s;
     const FloatingOscillatorParams *p = c->p;
     c->e0 = s->seg_x2 - s->seg_x1;
@@ -78,21 +77,19 @@ static void segment_constants(Osc *c)
 }
 
 /* Holding force on mass 1 at rest, Kim & Singh (2005) Eq. 4 with the damper: u + k (x2 - x1) + c x2'. */
-static double holding_force(const FloatingOscillatorParams *p, double u, double x1, double x2, double v2)
-{
+static double holding_force(const FloatingOscillatorParams *p, double u, double x1, double x2, double v2) {
     return u + p->k * (x2 - x1) + p->c * v2;
 }
 
-static double band(const FloatingOscillatorParams *p, double u, double x1, double x2, double v2)
-{
+/* Round-off band of the stick/slip decision: FR_TOL_REL times the forces in Eq. 4. */
+static double band(const FloatingOscillatorParams *p, double u, double x1, double x2, double v2) {
     return FR_TOL_REL * (p->fs + fabs(u) + fabs(p->k * (x2 - x1)) + fabs(p->c * v2));
 }
 
 /* Slip phase from the segment origin, Kim & Singh (2005) Eq. 7-8 with the damper: rigid mode
  * theta'' = P/M and flexible mode q'' + (c/mu) q' + (k/mu) q = -P/M, P = u0 + du t - fc sgn(v1), mu = m1 m2/M;
  * x1 = theta - (m2/m1) q, x2 = theta + q, all as increments from the origin. */
-static void slip(const Osc *c, double tau, Point *o)
-{
+static void slip(const Osc *c, double tau, Point *o) {
     const FloatingOscillatorState *s = c->s;
     const FloatingOscillatorParams *p = c->p;
     const double dq0 = p->m1 * c->de0 * c->inv_M;
@@ -117,8 +114,7 @@ static void slip(const Osc *c, double tau, Point *o)
 
 /* Stuck phase from the segment origin, Kim & Singh (2005) Eq. 55 with the damper: x1 held,
  * m2 eta'' + c eta' + k eta = 0, hold = u + k eta + c eta' (Eq. 4). */
-static void stuck(const Osc *c, double tau, Point *o)
-{
+static void stuck(const Osc *c, double tau, Point *o) {
     const FloatingOscillatorState *s = c->s;
     const FloatingOscillatorParams *p = c->p;
     FrModalIncrement r;
@@ -133,8 +129,8 @@ static void stuck(const Osc *c, double tau, Point *o)
     o->dhold = c->P1 + p->k * o->v2 + p->c * o->a2;
 }
 
-static void point(const Osc *c, double tau, Point *o)
-{
+/* State at segment time tau in the current phase (slip: Eq. 7-8; stuck: Eq. 55). */
+static void point(const Osc *c, double tau, Point *o) {
     if (c->s->mode == FR_STUCK)
         stuck(c, tau, o);
     else
@@ -143,8 +139,7 @@ static void point(const Osc *c, double tau, Point *o)
 
 /* Slip -> rest: sgn(v1) v1 falls below zero. Stuck -> slip: fs + tol -/+ hold falls below zero. */
 static void indicators_at(const FloatingOscillatorState *s, const FloatingOscillatorParams *p, const Point *o,
-                          double *g, double *dg)
-{
+                          double *g, double *dg) {
     if (s->mode == FR_STUCK) {
         const double lim = p->fs + s->seg_tol;
         g[0] = lim - o->hold;
@@ -158,8 +153,8 @@ static void indicators_at(const FloatingOscillatorState *s, const FloatingOscill
     }
 }
 
-static void indicators(void *ctx, double tau, double *g, double *dg)
-{
+/* The event indicators at tau, caching the point evaluated (for fr_first_event). */
+static void indicators(void *ctx, double tau, double *g, double *dg) {
     Osc *c = ctx;
     point(c, tau, &c->pt);
     c->tau = tau;
@@ -168,8 +163,7 @@ static void indicators(void *ctx, double tau, double *g, double *dg)
 
 /* Mode of mass 1 at rest (Kim & Singh 2005, Eq. 3-4): hold = u + k eta + c eta', and its rate while held. */
 static FrictionMode at_rest(const FloatingOscillatorParams *p, double u, double du, double x1, double x2,
-                            double v2)
-{
+                            double v2) {
     const double e = x2 - x1;
     const double hold = holding_force(p, u, x1, x2, v2);
     const double a2 = -(p->k * e + p->c * v2) / p->m2;
@@ -177,8 +171,8 @@ static FrictionMode at_rest(const FloatingOscillatorParams *p, double u, double 
     return fr_mode_at_rest(hold, dhold, p->fs, band(p, u, x1, x2, v2));
 }
 
-static void set_mode(FloatingOscillatorState *s, double t, FrictionMode m)
-{
+/* Mode change at time t: count it and report it (old -> new) to the callback. */
+static void set_mode(FloatingOscillatorState *s, double t, FrictionMode m) {
     if (m == s->mode) return;
     const FrictionMode old = s->mode;
     s->mode = m;
@@ -188,8 +182,7 @@ static void set_mode(FloatingOscillatorState *s, double t, FrictionMode m)
 }
 
 /* New segment origin at time t: the current physical state and mode, input u0 + du (t' - t). */
-static void begin_segment(FloatingOscillatorState *s, Osc *c, double t, double u0, double du)
-{
+static void begin_segment(FloatingOscillatorState *s, Osc *c, double t, double u0, double du) {
     const FloatingOscillatorParams *p = c->p;
     if (s->mode == FR_STUCK) s->v1 = 0.0;
     s->seg_t = t;
@@ -215,8 +208,7 @@ static void begin_segment(FloatingOscillatorState *s, Osc *c, double t, double u
 }
 
 /* Next event in (ta, tb] of segment time, sampled at 1/8 of the period of the active mode. */
-static int next_event(const FloatingOscillatorState *s, Osc *c, double ta, double tb, double *tau)
-{
+static int next_event(const FloatingOscillatorState *s, Osc *c, double ta, double tb, double *tau) {
     if (c->frictionless || !(tb > ta)) return 0;
     const int stuck_phase = s->mode == FR_STUCK;
     const int cached = s->ind_tau == ta;
@@ -228,8 +220,7 @@ static int next_event(const FloatingOscillatorState *s, Osc *c, double ta, doubl
 }
 
 /* Outputs at time t of the current segment (from the last evaluated point if that is where it was). */
-static void evaluate(FloatingOscillatorState *s, const Osc *c, double t)
-{
+static void evaluate(FloatingOscillatorState *s, const Osc *c, double t) {
     const FloatingOscillatorParams *p = c->p;
     const double tau = t - s->seg_t;
     Point o;
@@ -254,8 +245,8 @@ static void evaluate(FloatingOscillatorState *s, const Osc *c, double t)
     s->dq = p->m1 * (o.v2 - o.v1) * c->inv_M;
 }
 
-int fosc_check_params(const FloatingOscillatorParams *p, char *msg, size_t msg_len)
-{
+/* Parameter ranges of Kim & Singh (2005) Eq. 1-3: m1, m2 > 0; k, c, fc >= 0; fs >= fc. */
+int fosc_check_params(const FloatingOscillatorParams *p, char *msg, size_t msg_len) {
     if (fr_check_lower_bound("m1", p->m1, 0.0, NULL, 1, "kg", msg, msg_len)) return 1;
     if (fr_check_lower_bound("m2", p->m2, 0.0, NULL, 1, "kg", msg, msg_len)) return 1;
     if (fr_check_lower_bound("k", p->k, 0.0, NULL, 0, "N/m", msg, msg_len)) return 1;
@@ -268,8 +259,7 @@ int fosc_check_params(const FloatingOscillatorParams *p, char *msg, size_t msg_l
 
 /* Initial mode from v1 and, at rest, from the holding force (Kim & Singh 2005, Eq. 3-4). */
 void fosc_init(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t0, double x1, double v1,
-               double x2, double v2, double u0)
-{
+               double x2, double v2, double u0) {
     s->t = t0;
     s->x1 = x1;
     s->v1 = v1;
@@ -295,8 +285,7 @@ void fosc_init(FloatingOscillatorState *s, const FloatingOscillatorParams *p, do
 
 /* One communication step of Kim & Singh (2005) Eq. 1 under an affine input, through all events. */
 int fosc_step(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t_start, double h, double u0,
-              double du)
-{
+              double du) {
     if (!isfinite(t_start) || !isfinite(h) || !(h > 0.0) || !isfinite(u0) || !isfinite(du)) return FR_ERR_INPUT;
     const double t_end = t_start + h;
     Osc c;

@@ -1,6 +1,7 @@
 /* Event location by sampling and bracketing (see fr_events.h). */
 #include "fr_events.h"
 
+#include <math.h>
 #include <stddef.h>
 
 #include "fr_roots.h"
@@ -12,8 +13,8 @@ typedef struct {
     int deriv; /* 1: its derivative */
 } Pick;
 
-static double pick(const void *vp, double t)
-{
+/* One indicator (or its rate) as a scalar function, for the root finder. */
+static double pick(const void *vp, double t) {
     const Pick *pk = vp;
     double g[FR_MAX_INDICATORS], dg[FR_MAX_INDICATORS];
     pk->fn(pk->ctx, t, g, dg);
@@ -22,17 +23,19 @@ static double pick(const void *vp, double t)
 
 /* First fall of one indicator below zero in (p, q], given g(p) >= 0. */
 static int fall_in(const Pick *pk, double p, double gp, double dgp, double q, double gq, double dgq, double xtol,
-                   double *t_root)
-{
+                   double *t_root) {
     double ok = p, ev = q;
     if (gq < 0.0) {
         fr_brent(pick, pk, &ok, gp, &ev, gq, xtol);
         *t_root = ev;
         return 1;
     }
-    /* a minimum inside (dg: - to +): does g dip below zero there? With dg rising monotonically through the
-     * sub-interval g falls by less than (q - p) |dg(p)| before it, so a larger g(p) rules the dip out. */
-    if (dgp < 0.0 && dgq > 0.0 && gp <= 2.0 * (q - p) * -dgp) {
+    /* a minimum inside (dg: - to +): does g dip below zero there? Not searched when both slopes are too
+     * small to take even a millionth of g(p) away over the sub-interval (a plateau whose dg is round-off,
+     * e.g. a terminal velocity or a settled spring), where a real dip would need dg to swing far from both
+     * end values within 1/8 of a period. */
+    const double slope = fabs(dgp) > fabs(dgq) ? fabs(dgp) : fabs(dgq);
+    if (dgp < 0.0 && dgq > 0.0 && (q - p) * slope > 1e-6 * gp) {
         Pick d = *pk;
         d.deriv = 1;
         double lo = q, hi = p; /* dg >= 0 at lo, dg < 0 at hi */
@@ -54,8 +57,7 @@ static int fall_in(const Pick *pk, double p, double gp, double dgp, double q, do
 
 /* First event in (ta, tb]: sample, bracket, refine. */
 int fr_first_event(FrIndicatorFn fn, void *ctx, int n, double ta, double tb, double dt_max, double xtol,
-                   const double *g_ta, const double *dg_ta, double *t_event, int *which)
-{
+                   const double *g_ta, const double *dg_ta, double *t_event, int *which) {
     double g[FR_MAX_INDICATORS], dg[FR_MAX_INDICATORS], gq[FR_MAX_INDICATORS], dgq[FR_MAX_INDICATORS];
     if (n < 1 || n > FR_MAX_INDICATORS || !(tb > ta)) return 0;
     if (g_ta != NULL && dg_ta != NULL)

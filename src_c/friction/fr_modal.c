@@ -70,8 +70,7 @@ typedef struct {
 /* Scalar phi1(z) = (e^z - 1)/z, phi2(z) = (e^z - 1 - z)/z^2, phi3(z) = (e^z - 1 - z - z^2/2)/z^3, real z <= 0:
  * a Horner series for |z| < 1 (then phi2 = 1/2 + z phi3, phi1 = 1 + z phi2, stable), else expm1 and the
  * recurrence phi_{j+1} = (phi_j - 1/j!)/z, which loses at most a few ulps for |z| >= 1. */
-static void phi_scalar(double z, double *p1, double *p2, double *p3)
-{
+static void phi_scalar(double z, double *p1, double *p2, double *p3) {
     const double az = fabs(z);
     if (az < 1.0) {
         const int top = az == 0.0 ? 3 : (az <= 0.05 ? 11 : 21); /* truncation < 1e-19 */
@@ -89,8 +88,7 @@ static void phi_scalar(double z, double *p1, double *p2, double *p3)
 
 /* Power series of the matrix phi functions, Cayley-Hamilton reduced: Z^j = p_j I + q_j Z with
  * Z^2 = T Z - D I (T = trace = -a, D = det = k). */
-static void phi_series(double tau, double a, double k, double kappa, Phi *f)
-{
+static void phi_series(double tau, double a, double k, double kappa, Phi *f) {
     const double T = -a, D = k;
     const double rho2 = a * a > k ? a * a : k; /* >= |eigenvalues|^2 of Z; <= 1 on this branch */
     int n = 2;
@@ -115,8 +113,7 @@ static void phi_series(double tau, double a, double k, double kappa, Phi *f)
 }
 
 /* Distinct real eigenvalues mu_s (slow) > mu_f (fast), well separated: phi(Z) = sum phi(mu_i) P_i. */
-static void phi_spectral(double tau, double a, double k, double kappa, double sd, Phi *f)
-{
+static void phi_spectral(double tau, double a, double k, double kappa, double sd, Phi *f) {
     const double mu_f = -0.5 * a - sd;
     const double mu_s = -k / (0.5 * a + sd); /* = -a/2 + sd without cancellation */
     const double dmu = mu_s - mu_f;
@@ -135,8 +132,7 @@ static void phi_spectral(double tau, double a, double k, double kappa, double sd
 
 /* Complex or close real eigenvalues (k > 3/16 here): e^Z = e^m (C I + S N), N = Z - m I, N^2 = disc I,
  * then phi1 = Z^-1 (e^Z - I), phi2 = Z^-1 (phi1 - I) with Z^-1 = [[-a, -tau], [kappa tau, 0]]/k. */
-static void phi_oscillatory(double tau, double a, double k, double disc, Phi *f)
-{
+static void phi_oscillatory(double tau, double a, double k, double disc, Phi *f) {
     /* eC = e^m C, eS = e^m S with m = -a/2 (combined exponentials, so no overflow for large a) */
     double eC, eS;
     const double em = exp(-0.5 * a);
@@ -173,8 +169,7 @@ static void phi_oscillatory(double tau, double a, double k, double disc, Phi *f)
 
 /* Exact solution of one mode (Kim & Singh 2005, Eq. 7; Budai & Kovacs 2017, Eq. 1 for kappa = 0). */
 void fr_modal_increment(double alpha, double kappa, double v0, double a0, double f1, double t,
-                        FrModalIncrement *r)
-{
+                        FrModalIncrement *r) {
     const double a = alpha * t, k = kappa * t * t;
     if (kappa == 0.0) { /* rigid mode or viscous mass: scalar phi functions of z = -alpha t */
         double p1, p2, p3;
@@ -207,7 +202,6 @@ void fr_modal_increment(double alpha, double kappa, double v0, double a0, double
 }
 
 /* Sampling interval for bracketing: 1/8 of the undamped period of the mode. */
-double fr_modal_sample_interval(double kappa)
-{
+double fr_modal_sample_interval(double kappa) {
     return kappa > 0.0 ? 0.7853981633974483 / sqrt(kappa) : INFINITY;
 }

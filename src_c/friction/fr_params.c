@@ -4,8 +4,8 @@
 #include <math.h>
 #include <stdio.h>
 
-static void format_value(char *buf, size_t len, double x)
-{
+/* A parameter value as text: %.16g, or nan / inf / -inf. */
+static void format_value(char *buf, size_t len, double x) {
     if (isnan(x))
         snprintf(buf, len, "nan");
     else if (isinf(x))
@@ -16,8 +16,7 @@ static void format_value(char *buf, size_t len, double x)
 
 /* Lower-bound check of one parameter, finite values only. */
 int fr_check_lower_bound(const char *name, double value, double bound, const char *bound_name, int strict,
-                         const char *unit, char *msg, size_t msg_len)
-{
+                         const char *unit, char *msg, size_t msg_len) {
     if (isfinite(value) && (strict ? value > bound : value >= bound)) return 0;
     if (msg != NULL && msg_len > 0) {
         char v[32], b[32], bn[64];
@@ -33,8 +32,8 @@ int fr_check_lower_bound(const char *name, double value, double bound, const cha
     return 1;
 }
 
-int fr_params_ok(char *msg, size_t msg_len)
-{
+/* The message of a valid parameter set: empty. */
+int fr_params_ok(char *msg, size_t msg_len) {
     if (msg != NULL && msg_len > 0) msg[0] = '\0';
     return 0;
 }

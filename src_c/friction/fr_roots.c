@@ -5,8 +5,7 @@
 #include <math.h>
 
 /* Boundary of {f < 0} in the bracket [x_ok, x_ev] by Brent's method (Brent 1973, ch. 4). */
-int fr_brent(FrScalarFn f, const void *ctx, double *x_ok, double f_ok, double *x_ev, double f_ev, double xtol)
-{
+int fr_brent(FrScalarFn f, const void *ctx, double *x_ok, double f_ok, double *x_ev, double f_ev, double xtol) {
     double a = *x_ok, fa = f_ok; /* previous iterate */
     double b = *x_ev, fb = f_ev; /* current best estimate */
     double c = a, fc = fa;       /* contrapoint: (fb < 0) != (fc < 0) */

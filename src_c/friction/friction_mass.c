@@ -15,17 +15,17 @@ typedef struct {
     double tau, x, v, a; /* the last point evaluated (tau = NaN: none) */
 } MassCtx;
 
+/* fs = fc = 0: no dry friction, no events. */
 static int frictionless(const FrictionMassParams *p) { return !(p->fs > 0.0); }
 
-static double friction_sliding(const FrictionMassState *s, const FrictionMassParams *p)
-{
+/* Coulomb friction while sliding, Budai & Kovacs (2017) Eq. 1: fc sgn(v) (0 if frictionless). */
+static double friction_sliding(const FrictionMassState *s, const FrictionMassParams *p) {
     return frictionless(p) ? 0.0 : fr_coulomb(s->mode, p->fc);
 }
 
 /* Sliding phase from the segment origin, Budai & Kovacs (2017) Eq. 1 with f = fc sgn(v) constant:
  * m x'' + b x' = u0 + du t - fc sgn(v), in closed form. */
-static void slide(const FrictionMassState *s, const MassCtx *c, double tau, double *x, double *v, double *a)
-{
+static void slide(const FrictionMassState *s, const MassCtx *c, double tau, double *x, double *v, double *a) {
     FrModalIncrement r;
     fr_modal_increment(c->alpha, 0.0, s->seg_v, s->seg_a0, s->seg_du * c->inv_m, tau, &r);
     *x = s->seg_x + r.dy;
@@ -34,8 +34,7 @@ static void slide(const FrictionMassState *s, const MassCtx *c, double tau, doub
 }
 
 /* Slip -> rest indicator: sgn(v0) v, negative once the velocity has fallen through zero. */
-static void slide_indicator(void *ctx, double tau, double *g, double *dg)
-{
+static void slide_indicator(void *ctx, double tau, double *g, double *dg) {
     MassCtx *c = ctx;
     slide(c->s, c, tau, &c->x, &c->v, &c->a);
     c->tau = tau;
@@ -44,13 +43,12 @@ static void slide_indicator(void *ctx, double tau, double *g, double *dg)
 }
 
 /* Mode of the mass at rest under input u, du (Budai & Kovacs 2017, Eq. 1 at v = 0: hold = u). */
-static FrictionMode at_rest(const FrictionMassParams *p, double u, double du)
-{
+static FrictionMode at_rest(const FrictionMassParams *p, double u, double du) {
     return fr_mode_at_rest(u, du, p->fs, FR_TOL_REL * (p->fs + fabs(u)));
 }
 
-static void set_mode(FrictionMassState *s, double t, FrictionMode m)
-{
+/* Mode change at time t: count it and report it (old -> new) to the callback. */
+static void set_mode(FrictionMassState *s, double t, FrictionMode m) {
     if (m == s->mode) return;
     const FrictionMode old = s->mode;
     s->mode = m;
@@ -60,8 +58,7 @@ static void set_mode(FrictionMassState *s, double t, FrictionMode m)
 }
 
 /* New segment origin at time t: the current (x, v) and mode, input u0 + du (t' - t). */
-static void begin_segment(FrictionMassState *s, const FrictionMassParams *p, double t, double u0, double du)
-{
+static void begin_segment(FrictionMassState *s, const FrictionMassParams *p, double t, double u0, double du) {
     s->seg_t = t;
     s->seg_x = s->x;
     s->seg_u = u0;
@@ -87,8 +84,7 @@ static void begin_segment(FrictionMassState *s, const FrictionMassParams *p, dou
 /* Next event in (ta, tb] of segment time: velocity zero while sliding (bracketed, Brent), or break-away
  * while stuck, where |u0 + du t| reaches fs (closed form). */
 static int next_event(const FrictionMassState *s, const FrictionMassParams *p, MassCtx *c, double ta, double tb,
-                      double *tau)
-{
+                      double *tau) {
     if (frictionless(p) || !(tb > ta)) return 0;
     if (s->mode == FR_STUCK) {
         if (s->seg_du == 0.0) return 0;
@@ -104,8 +100,7 @@ static int next_event(const FrictionMassState *s, const FrictionMassParams *p, M
 }
 
 /* Outputs at time t of the current segment (from the last evaluated point if that is where it was). */
-static void evaluate(FrictionMassState *s, const FrictionMassParams *p, const MassCtx *c, double t)
-{
+static void evaluate(FrictionMassState *s, const FrictionMassParams *p, const MassCtx *c, double t) {
     const double tau = t - s->seg_t;
     s->t = t;
     s->u = s->seg_u + s->seg_du * tau;
@@ -129,8 +124,8 @@ static void evaluate(FrictionMassState *s, const FrictionMassParams *p, const Ma
     s->ind_dg = (double)s->mode * s->a;
 }
 
-int frmass_check_params(const FrictionMassParams *p, char *msg, size_t msg_len)
-{
+/* Parameter ranges of Budai & Kovacs (2017) Eq. 1: m > 0; b, fc >= 0; fs >= fc. */
+int frmass_check_params(const FrictionMassParams *p, char *msg, size_t msg_len) {
     if (fr_check_lower_bound("m", p->m, 0.0, NULL, 1, "kg", msg, msg_len)) return 1;
     if (fr_check_lower_bound("b", p->b, 0.0, NULL, 0, "N s/m", msg, msg_len)) return 1;
     if (fr_check_lower_bound("fc", p->fc, 0.0, NULL, 0, "N", msg, msg_len)) return 1;
@@ -140,8 +135,7 @@ int frmass_check_params(const FrictionMassParams *p, char *msg, size_t msg_len)
 }
 
 /* Initial mode from v0 and, at rest, from u0 (Kim & Singh 2005, Eq. 3). */
-void frmass_init(FrictionMassState *s, const FrictionMassParams *p, double t0, double x0, double v0, double u0)
-{
+void frmass_init(FrictionMassState *s, const FrictionMassParams *p, double t0, double x0, double v0, double u0) {
     s->t = t0;
     s->x = x0;
     s->v = v0;
@@ -163,8 +157,7 @@ void frmass_init(FrictionMassState *s, const FrictionMassParams *p, double t0, d
 }
 
 /* One communication step of Budai & Kovacs (2017) Eq. 1 under an affine input, through all events. */
-int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h, double u0, double du)
-{
+int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h, double u0, double du) {
     if (!isfinite(t_start) || !isfinite(h) || !(h > 0.0) || !isfinite(u0) || !isfinite(du)) return FR_ERR_INPUT;
     const double t_end = t_start + h;
     if (du != 0.0 || s->seg_du != 0.0 || u0 != s->seg_u) { /* input changed: new segment, re-decide at rest */

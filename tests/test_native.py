@@ -334,3 +334,67 @@ def test_rerun_after_a_failed_initialisation(version: int) -> None:
     finally:
         nat.close()
         ref.close()
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_boolean_and_integer_conversions_in_c(version: int) -> None:
+    """The C loop on a stand-in FMU (cffi callbacks as its FMI functions): Real -> Boolean is value != 0,
+    Boolean -> Real is 0/1, Integer <- Real must be integral (none of our FMUs has a Boolean variable)."""
+    nat = native.native_library()
+    ffi, lib = nat.ffi, nat.lib
+    state = {1: 0.0, 2: 0.0, 3: 0.0, "n": 0}  # vr 1: Real output, vr 2: Boolean input, vr 3: Integer input
+
+    def getter(kind: type) -> Any:
+        def get(c: Any, vr: Any, nvr: int, out: Any, *rest: Any) -> int:
+            out[0] = kind(state[vr[0]])
+            return 0
+        return get
+
+    def setter(c: Any, vr: Any, nvr: int, val: Any, *rest: Any) -> int:
+        state[vr[0]] = float(val[0])
+        return 0
+
+    def step(c: Any, t: float, h: float, *rest: Any) -> int:
+        state["n"] += 1
+        state[1] = [0.0, 2.0, -1.0, 3.0, 0.25][state["n"] % 5]
+        return 0
+
+    keep: list[Any] = []
+    s = ffi.new("fmx_slave *")
+    s.fmi_version, s.component = version, ffi.cast("void *", 1)
+    if version == 2:
+        fields = {"get_real2": ("fmx2_get_real_fn", getter(float)), "set_real2": ("fmx2_set_real_fn", setter),
+                  "get_bool2": ("fmx2_get_int_fn", getter(int)), "set_bool2": ("fmx2_set_int_fn", setter),
+                  "get_int2": ("fmx2_get_int_fn", getter(int)), "set_int2": ("fmx2_set_int_fn", setter),
+                  "do_step2": ("fmx2_do_step_fn", step)}
+    else:
+        fields = {"get_f64": ("fmx3_get_f64_fn", getter(float)), "set_f64": ("fmx3_set_f64_fn", setter),
+                  "get_bool3": ("fmx3_get_bool_fn", getter(bool)), "set_bool3": ("fmx3_set_bool_fn", setter),
+                  "get_i32": ("fmx3_get_i32_fn", getter(int)), "set_i32": ("fmx3_set_i32_fn", setter),
+                  "do_step3": ("fmx3_do_step_fn", step)}
+    for name, (ctype, fn) in fields.items():
+        cb = ffi.callback(ctype, fn)
+        keep.append(cb)
+        setattr(s, name, cb)
+    links = ffi.new("fmx_link[]", 2)
+    for i, (dst, typ) in enumerate([(2, 2), (3, 1)]):
+        links[i].signal = -1
+        links[i].src.slave, links[i].src.vr, links[i].src.type = 0, 1, 0
+        links[i].dst.slave, links[i].dst.vr, links[i].dst.type = 0, dst, typ
+    rec = ffi.new("fmx_var[]", 2)
+    rec[0].slave, rec[0].vr, rec[0].type = 0, 2, 2
+    rec[1].slave, rec[1].vr, rec[1].type = 0, 1, 0
+    order = ffi.new("int[]", [0])
+    p = ffi.new("fmx_plan *")
+    p.n_slaves, p.slaves, p.n_links, p.links, p.n_record, p.record = 1, s, 1, links, 2, rec
+    p.n_step, p.step_order, p.t0, p.h, p.n_steps, p.every = 1, order, 0.0, 0.1, 4, 1
+    out = np.zeros((5, 3))
+    err = ffi.new("fmx_error *")
+    assert lib.fmx_run(p, ffi.from_buffer("double[]", out), 5, err) == 5
+    np.testing.assert_array_equal(out[:, 2], [0.0, 2.0, -1.0, 3.0, 0.25])
+    np.testing.assert_array_equal(out[:, 1], [0.0, 1.0, 1.0, 1.0, 1.0])  # bool(x), read back as 0/1
+    p.n_links = 2  # now also into the Integer input: 0.25 is refused at t = 0.4 before any call
+    state.update({1: 0.0, 2: 0.0, 3: 0.0, "n": 0})
+    assert lib.fmx_run(p, ffi.from_buffer("double[]", out), 5, err) == -1
+    assert (err.kind, err.where, err.index, err.n, err.value) == (3, 2, 1, 4, 0.25)
+    assert state[3] == 3.0

@@ -47,7 +47,7 @@ import cffi
 import numpy as np
 
 from .fmu import REPO, FmuError, Slave, VarRef
-from .master import Master, _Link
+from .master import Master
 from .scenario import Scenario, ScenarioError
 
 __all__ = ["NativeBuildError", "NativeMaster", "native_library", "run_scenario", "step_only"]
@@ -230,17 +230,11 @@ class NativeMaster(Master):
             cl.dst.slave, cl.dst.vr, cl.dst.type = di, dv.vr, _TYPE_CODE[dv.type]
 
         # links per destination: connections in scenario order, then signals (as Master.run builds them)
-        self._links: dict[str, list[_Link]] = {i: [] for i in self.slaves}
         per_dst: dict[str, list[tuple[str | None, int, str]]] = {i: [] for i in self.slaves}
         for c in sc.connections:
-            s, v = c.src.split(".")
-            d, w = c.dst.split(".")
-            self._links[d].append(_Link(self.slaves[s], v, self.slaves[d], w))
-            per_dst[d].append((c.src, -1, c.dst))
+            per_dst[c.dst.split(".")[0]].append((c.src, -1, c.dst))
         for k, sg in enumerate(sc.signals):
-            d, w = sg.dst.split(".")
-            self._links[d].append(_Link(None, "", self.slaves[d], w, signal=sg.value))
-            per_dst[d].append((None, k, sg.dst))
+            per_dst[sg.dst.split(".")[0]].append((None, k, sg.dst))
         pos = {inst: i for i, inst in enumerate(self.order)}  # feedback links last, as Master._split_links
 
         def late(dst: str, lk: tuple[str | None, int, str]) -> bool:

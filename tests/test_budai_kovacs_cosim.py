@@ -263,6 +263,7 @@ def test_quick_map_equals_reference_point_for_point(tmp_path: Path) -> None:
     print(f"Eq. 24 agrees with the co-simulated map at {n_agree} of {n_decided} decided points ({100 * frac:.2f} %)")
     assert any(f"Eq. 24 agrees with the co-simulation at {n_agree} of {n_decided}" in n for n in r.notes)
     assert all(c.passed for c in r.checks), [c.row() for c in r.checks if not c.passed]
+    assert sum(c.name.startswith("stability limit at tau") for c in r.checks) == 1  # quick: one bisection
     assert (tmp_path / "stability_map.png").stat().st_size > 10_000
 
 

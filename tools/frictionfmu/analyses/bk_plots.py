@@ -149,8 +149,8 @@ def fig3(theta_max: float, p_max: float, sigma_over_x0: float, n: int, path: Pat
     return _save(fig, path)
 
 
-def _boundaries(ax: Any, tau_ms: np.ndarray, plant: bk.PlantParameters, fill: bool, kp_max: float) -> None:
-    f4 = bk.fig4_boundaries(tau_ms, plant)
+def _boundaries(ax: Any, f4: bk.Fig4Boundaries, fill: bool, kp_max: float) -> None:
+    tau_ms = f4.tau_ms
     free = np.minimum(f4.frictionless, kp_max)
     fric = np.minimum(np.where(np.isfinite(f4.friction), f4.friction, f4.frictionless), kp_max)
     df = np.minimum(f4.describing_function, kp_max)
@@ -172,11 +172,10 @@ def _points(ax: Any) -> None:
         ax.annotate(name, (pt.tau * 1e3, pt.kp), xytext=(4, 3), textcoords="offset points", fontsize=8)
 
 
-def fig4(tau_max_ms: float, kp_max: float, n: int, path: Path) -> Path:
-    """Fig. 4: stability chart of Table 1 in (tau, kp), with the points of Table 2."""
-    tau_ms = np.linspace(tau_max_ms / n, tau_max_ms, n)
+def fig4(f4: bk.Fig4Boundaries, tau_max_ms: float, kp_max: float, path: Path) -> Path:
+    """Fig. 4: stability chart of Table 1 in (tau, kp) (boundaries ``f4``), with the points of Table 2."""
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    _boundaries(ax, tau_ms, bk.TABLE1, True, kp_max)
+    _boundaries(ax, f4, True, kp_max)
     _points(ax)
     ax.set_xlim(0, tau_max_ms)
     ax.set_ylim(0, kp_max)
@@ -188,8 +187,9 @@ def fig4(tau_max_ms: float, kp_max: float, n: int, path: Path) -> Path:
 
 
 def map_figure(rows: list[dict[str, Any]], taus: np.ndarray, kps: np.ndarray, lp: LoopParameters,
-               path: Path) -> Path:
-    """The co-simulated verdicts on the ``(tau, kp)`` grid over the boundaries of Fig. 4.
+               path: Path, n_curve: int = 300) -> Path:
+    """The co-simulated verdicts on the ``(tau, kp)`` grid over the boundaries of Fig. 4 (``n_curve`` points
+    per boundary curve).
 
     Rows are in the order ``tau`` slowest, ``kp`` fastest (as the study builds them).
     """
@@ -201,8 +201,8 @@ def map_figure(rows: list[dict[str, Any]], taus: np.ndarray, kps: np.ndarray, lp
     cmap = ListedColormap(["#9fd8a4", "0.8", "#f2a6a0"])
     ax.pcolormesh(taus * 1e3, kps, z, cmap=cmap, vmin=-0.5, vmax=2.5, shading="nearest")
     plant = bk.PlantParameters(m=lp.m, b=lp.b, fc=lp.fc, x0=lp.x0, v0=lp.v0)
-    tau_ms = np.linspace(taus[0] * 1e3 * 0.5, taus[-1] * 1e3, 300)
-    _boundaries(ax, tau_ms, plant, False, float(kps[-1]))
+    tau_ms = np.linspace(taus[0] * 1e3 * 0.5, taus[-1] * 1e3, n_curve)
+    _boundaries(ax, bk.fig4_boundaries(tau_ms, plant), False, float(kps[-1]))
     dis = [r for r in rows if r.get("sim_verdict") in ("stable", "unstable") and r.get("eq24") != r["sim_verdict"]]
     if dis:
         ax.plot([r["tau"] * 1e3 for r in dis], [r["kp"] for r in dis], "x", color="k", ms=4, mew=0.8,

@@ -260,11 +260,11 @@ def bk_charts(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         n = min(n, 60)
     out = AnalysisResult()
     d = ctx.out_dir
-    out.plots += [fig1(theta_max, p_max, n, d / "fig1_frictionless.png"),
-                  fig3(theta_max, p_max, s_x0, n, d / "fig3_dimensionless.png"),
-                  fig4(tau_max_ms, kp_max, n, d / "fig4_stability_chart.png")]
     tau_ms = np.linspace(tau_max_ms / n, tau_max_ms, n)
     f4 = bk.fig4_boundaries(tau_ms)
+    out.plots += [fig1(theta_max, p_max, n, d / "fig1_frictionless.png"),
+                  fig3(theta_max, p_max, s_x0, n, d / "fig3_dimensionless.png"),
+                  fig4(f4, tau_max_ms, kp_max, d / "fig4_stability_chart.png")]
     rows = [{"tau_ms": float(t), "kp_frictionless": float(a), "kp_eq24": float(b), "kp_describing_function": float(c)}
             for t, a, b, c in zip(f4.tau_ms, f4.frictionless, f4.friction, f4.describing_function, strict=True)]
     out.tables += write_rows(rows, list(rows[0]), d / "fig4_boundaries.csv")[:1]
@@ -311,7 +311,7 @@ def bk_charts(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
 def map_grid(sc: Scenario, quick: bool) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """The ``tau`` (s) and ``kp`` (N m/rad) axes of the map and the other options."""
     o = _Options(sc, ("tau_min", "tau_max", "n_tau", "kp_min", "kp_max", "n_kp", "horizon", "steps_per_sample",
-                      "quick_n", "verify", "engine"))
+                      "quick_n", "verify", "engine", "refine_taus", "refine_horizon", "refine_steps"))
     tau_min = o.get("tau_min", float, positive=True)
     tau_max = o.get("tau_max", float, positive=True)
     kp_min = o.get("kp_min", float, positive=True)
@@ -328,6 +328,15 @@ def map_grid(sc: Scenario, quick: bool) -> tuple[np.ndarray, np.ndarray, dict[st
             "steps_per_sample": o.get("steps_per_sample", int, 1),
             "verify": o.get("verify", int, 8),
             "engine": o.get("engine", str, "auto", allowed=("auto", "fmpy", "native"))}
+    refine = o.get("refine_taus", list, [])
+    if not all(isinstance(t, int | float) and not isinstance(t, bool) and t > 0 for t in refine):
+        raise sc.error("analysis.refine_taus", f"value {refine!r} is out of range: must be sampling times > 0 [s]")
+    opts["refine_taus"] = [float(t) for t in refine]
+    opts["refine_horizon"] = o.get("refine_horizon", float, 30.0, positive=True)
+    opts["refine_steps"] = o.get("refine_steps", int, 14)
+    if quick and opts["refine_taus"]:  # the cheapest sampling time (fewest samples), a coarser bisection
+        opts["refine_taus"] = [max(opts["refine_taus"])]
+        opts["refine_steps"] = min(opts["refine_steps"], 6)
     if opts["steps_per_sample"] < 1:
         raise sc.error("analysis.steps_per_sample", f"value {opts['steps_per_sample']} is out of range: must be >= 1")
     if quick:
@@ -349,6 +358,46 @@ def analytic_predictions(tau: float, kp: float, lp: LoopParameters) -> dict[str,
     return {"frictionless": word(bool(bk.is_stable_frictionless(p, theta))),
             "eq24": word(bk.is_stable_with_friction(p, theta, sigma / lp.x0)),
             "describing_function": word(bool(bk.is_stable_describing_function(tau, kp, lp.m, lp.b, b_c)))}
+
+
+def refine_limit(tau: float, lp: LoopParameters, verdict_at: Any, rel: float = 1e-3,
+                 steps: int = 14) -> tuple[float, float, float, str]:
+    """Bisect the stability limit in ``kp`` at one ``tau`` from Eq. 24's bracket ``kp_cr (1 -+ rel)``.
+
+    Parameters
+    ----------
+    tau : float
+        Sampling time, s.
+    lp : LoopParameters
+        The plant (from rest at ``x0``).
+    verdict_at : callable
+        ``kp -> "stable" | "unstable" | "undecided"`` (a co-simulation or the reference simulator).
+    rel : float
+        Half-width of the starting bracket, relative to ``kp_cr``.
+    steps : int
+        Bisection steps.
+
+    Returns
+    -------
+    kp_cr : float
+        Eq. 24, N m/rad.
+    lo, hi : float
+        Largest gain found stable and smallest found unstable, N m/rad.
+    status : str
+        ``"ok"``, or why the bisection stopped (an undecided run, or a bracket the verdicts do not confirm).
+    """
+    kp_cr = float(bk.friction_gain_limit(tau, lp.m, lp.b, lp.fc, lp.x0))
+    lo, hi = kp_cr * (1.0 - rel), kp_cr * (1.0 + rel)
+    v_lo, v_hi = verdict_at(lo), verdict_at(hi)
+    if (v_lo, v_hi) != ("stable", "unstable"):
+        return kp_cr, lo, hi, f"bracket not confirmed: {v_lo} at kp_cr (1 - {rel:g}), {v_hi} at kp_cr (1 + {rel:g})"
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        v = verdict_at(mid)
+        if v == "undecided":
+            return kp_cr, lo, hi, f"undecided at kp = {mid:.9g}"
+        lo, hi = (mid, hi) if v == "stable" else (lo, mid)
+    return kp_cr, lo, hi, "ok"
 
 
 def _run_points(points: list[dict[str, Any]], ctx: AnalysisContext) -> tuple[list[dict[str, Any]], str]:
@@ -459,9 +508,45 @@ def bk_stability_map(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         by_side = {"eq24 stable, sim unstable": sum(r["eq24"] == "stable" for r in dis),
                    "eq24 unstable, sim stable": sum(r["eq24"] == "unstable" for r in dis)}
         out.notes.append(f"Eq. 24 disagreements: {len(dis)} ({by_side})")
+    dis_df = [r for r in decided if r["describing_function"] != r["sim_verdict"]]
+    if dis_df:
+        n_opt = sum(r["describing_function"] == "stable" for r in dis_df)
+        out.notes.append(f"describing-function disagreements: {len(dis_df)}: {n_opt} predicted stable but unstable "
+                         f"(non-conservative, like point B), {len(dis_df) - n_opt} predicted unstable but stable "
+                         "(like point C); the co-simulation is confirmed by the reference at every one")
+    out.checks += _refinements(opts, lp, ctx, eng, scenario_file, out.notes)
     cols = ["tau", "kp", "sim_verdict", "sim_reason", "sim_extrema", "sim_growth", "sim_t_stuck", "sim_residual",
             "ref_verdict", "ref_extrema", "ref_growth", "frictionless", "eq24", "describing_function",
             "ref_long_verdict", "error"]
     out.tables += write_rows(rows, cols, ctx.out_dir / "stability_map.csv")[:1]
-    out.plots.append(map_figure(rows, taus, kps, lp, ctx.out_dir / "stability_map.png"))
+    out.plots.append(map_figure(rows, taus, kps, lp, ctx.out_dir / "stability_map.png",
+                                n_curve=60 if ctx.quick else 300))
     return out
+
+
+def _refinements(opts: dict[str, Any], lp: LoopParameters, ctx: AnalysisContext, eng: str, scenario_file: str,
+                 notes: list[str]) -> list[CheckResult]:
+    """The co-simulated stability limit bisected at ``refine_taus``, against Eq. 24 and the reference."""
+    from .bk_runs import classify_point
+
+    checks = []
+    h, steps = opts["refine_horizon"], opts["refine_steps"]
+    for tau in opts["refine_taus"]:
+        def cosim(kp: float, tau: float = tau) -> str:
+            return classify_point(tau, kp, ctx.fmi_version, eng, scenario=scenario_file, horizon=h).verdict
+
+        def ref(kp: float, tau: float = tau) -> str:
+            return reference_point(tau, kp, lp, h).verdict
+
+        kp_cr, lo, hi, status = refine_limit(tau, lp, cosim, steps=steps)
+        _, rlo, rhi, rstatus = refine_limit(tau, lp, ref, steps=steps)
+        mid = 0.5 * (lo + hi)
+        notes.append(f"limit at tau = {tau * 1e3:g} ms ({h:g} s runs, {steps} bisections): co-simulation "
+                     f"kp in [{lo:.9f}, {hi:.9f}] ({status}), reference [{rlo:.9f}, {rhi:.9f}], Eq. 24 kp_cr = "
+                     f"{kp_cr:.9f}: the simulated limit is {mid / kp_cr - 1:+.2e} relative to Eq. 24")
+        checks.append(CheckResult(
+            f"stability limit at tau = {tau * 1e3:g} ms: bisected by co-simulation from Eq. 24's kp_cr (1 -+ 1e-3), "
+            "the same bracket as the reference simulator's", "bk_map", f"Eq. 24 kp_cr = {kp_cr:.9g} N m/rad", mid,
+            f"bracket [{lo:.9g}, {hi:.9g}] ({status}); reference [{rlo:.9g}, {rhi:.9g}] ({rstatus})",
+            status == rstatus == "ok" and (lo, hi) == (rlo, rhi)))
+    return checks

@@ -266,8 +266,9 @@ def _bits(x: float) -> bytes:
 class Fuzzer:
     """Runs sequences against one loaded FMU; counts calls, values and sequences."""
 
-    def __init__(self, m: Model, seed: int, trace: bool = False) -> None:
+    def __init__(self, m: Model, seed: int, trace: bool = False, tame: float = math.inf) -> None:
         self.m, self.seed, self.trace = m, seed, trace
+        self.tame = tame  # finite nonzero values set are clipped to [1/tame, tame] in magnitude, step sizes to tame
         self.sequences = self.calls = self.values = 0
         self.captured: list[tuple[int, str, str]] = []
         self.history: list[str] = []
@@ -586,6 +587,8 @@ class Fuzzer:
         else:
             h = self.rng.choice((0.0, -0.0, -h0, math.nan, math.inf, -math.inf, 5e-324, 1e-300, 1e300,
                                  1.7976931348623157e308, 1e6))
+        if self.tame < math.inf and math.isfinite(h):
+            h = min(h, self.tame)
         r = self.rng.random()
         tol = 1e-9 * max(1.0, abs(sh.time))
         if r < 0.85:
@@ -760,6 +763,9 @@ class Fuzzer:
             vrs[i] = self.rand_vr()
             wrong = vrs[i] not in self.m.by_vr or self.m.by_vr[vrs[i]].type != vtype
         values: list[Any] = [self.real_for(v) if vtype == "Real" else self.int_for(v) for v in chosen]
+        if vtype == "Real" and self.tame < math.inf:
+            values = [math.copysign(min(max(abs(x), 1.0 / self.tame), self.tame), x) if x and math.isfinite(x) else x
+                      for x in values]
         self.values += n
         verdicts = []
         for vr, x in zip(vrs, values, strict=True):
@@ -1051,11 +1057,11 @@ def _watchdog(fz: Fuzzer, started: list[float], hang_seconds: float) -> None:
 
 def run_campaign(fmu: Path, seed: int, seconds: float, max_sequences: int | None = None,
                  first: int = 0, trace: bool = False, progress: Callable[[int], None] | None = None,
-                 hang_seconds: float = 30.0) -> dict[str, Any]:
+                 hang_seconds: float = 30.0, tame: float = math.inf) -> dict[str, Any]:
     """Run sequences ``first, first+1, ...`` until ``seconds`` pass or ``max_sequences`` are done."""
     with tempfile.TemporaryDirectory(prefix="fuzz_fmi_") as d:
         m = load_model(fmu, Path(d))
-        fz = Fuzzer(m, seed, trace)
+        fz = Fuzzer(m, seed, trace, tame)
         started: list[float] = []
         threading.Thread(target=_watchdog, args=(fz, started, hang_seconds), daemon=True).start()
         t0 = time.monotonic()
@@ -1076,9 +1082,21 @@ def run_campaign(fmu: Path, seed: int, seconds: float, max_sequences: int | None
                 "crashes": 0, "violations": 0}
 
 
+def summary(folder: Path) -> int:
+    """Print one line per campaign and the totals (sequences, calls, values, crashes, violations)."""
+    rows = [json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))]
+    keys = ("sequences", "calls", "values", "crashes", "violations")
+    for r in rows:
+        print(f"{r['model']:>20} FMI {r['fmi_version']}: " + ", ".join(f"{r[k]} {k}" for k in keys)
+              + f" in {r['seconds']:.1f} s (seed {r['seed']})")
+    tot = {k: sum(r[k] for r in rows) for k in keys}
+    print(f"{'total':>20} {len(rows)} campaigns: " + ", ".join(f"{tot[k]} {k}" for k in keys))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("fmu", type=Path)
+    ap.add_argument("fmu", type=Path, nargs="?")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--sequence", type=int, default=None, help="replay this one sequence")
@@ -1086,7 +1104,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trace", action="store_true", help="print every call before making it")
     ap.add_argument("--json", type=Path, default=None, help="write the counts here")
     ap.add_argument("--hang-seconds", type=float, default=30.0, help="a sequence longer than this is a hang")
+    ap.add_argument("--tame", type=float, default=math.inf,
+                    help="clip finite nonzero values set to [1/T, T] in magnitude and step sizes to T (to explore past "
+                         "a known bug)")
+    ap.add_argument("--summary", type=Path, default=None, help="print the totals of the JSON counts in this folder")
     a = ap.parse_args(argv)
+    if a.summary is not None:
+        return summary(a.summary)
+    if a.fmu is None:
+        ap.error("an FMU is required")
 
     def progress(k: int) -> None:
         print(f"SEQ {k}", flush=True)
@@ -1094,10 +1120,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if a.sequence is not None:
             stats = run_campaign(a.fmu, a.seed, math.inf, 1, first=a.sequence, trace=a.trace,
-                                 hang_seconds=a.hang_seconds)
+                                 hang_seconds=a.hang_seconds, tame=a.tame)
         else:
             stats = run_campaign(a.fmu, a.seed, a.seconds, a.sequences, trace=a.trace,
-                                 progress=None if a.trace else progress, hang_seconds=a.hang_seconds)
+                                 progress=None if a.trace else progress, hang_seconds=a.hang_seconds, tame=a.tame)
     except InvariantError as exc:
         print(f"VIOLATION in {a.fmu}: {exc}", flush=True)
         return 1

@@ -219,3 +219,14 @@ def test_report_and_demo(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     shutil.rmtree(out_dir / "demo_fail")
     assert cli.main(["report", "--out", str(out_dir)]) == 0
     assert 'id="scenario-demo_fail"' not in (out_dir / "index.html").read_text()
+
+
+def test_checked_variables_are_recorded_without_a_record_table(tmp_path: Path) -> None:
+    f = _loop(tmp_path)
+    text = f.read_text()
+    f.write_text(text.replace('[record]\nvariables = ["plant.x", "plant.v", "ctrl.u", "ctrl.samples"]\n', ""))
+    assert cli.main(["run", str(f), "--out", str(tmp_path / "res")]) == 0
+    res = read_array_csv(tmp_path / "res" / "cli_loop" / "results.csv")
+    names = set(res.dtype.names or ())
+    assert "ctrl.samples" in names  # an Integer output: recorded because a check names it
+    assert {"plant.x", "plant.v", "plant.a", "ctrl.u", "ctrl.x_sampled"} <= names  # the default: Real outputs

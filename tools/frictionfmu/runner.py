@@ -8,8 +8,9 @@ scenario's ``[analysis]`` study, and write ``checks.json``, the record the repor
 ``"scenario"`` for ``[[checks]]`` and ``"analysis"`` for a study's), ``plots``, ``tables`` (paths relative
 to the scenario's folder), ``notes`` and ``elapsed_s``.
 
-A scenario whose ``[analysis]`` does all the work (it has no ``[[checks]]`` and no ``[record]``) gets no
-time run of its own: the study's checks, plots and tables are the result.
+Every variable a check names is recorded, besides the scenario's ``[record]`` (or the master's default:
+every Real output). A scenario whose ``[analysis]`` does all the work (it has no ``[[checks]]`` and no
+``[record]``) gets no time run of its own: the study's checks, plots and tables are the result.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import math
 import os
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -119,6 +120,37 @@ def resolve_engine(name: str) -> tuple[Engine, str, str]:
     return native_engine, "native", ""
 
 
+def default_record(sc: Scenario, fmi_version: int) -> list[str]:
+    """What the master records without a ``[record]`` table: every Real output of every instance."""
+    from fmpy import read_model_description
+
+    from .fmu import fmu_path
+
+    names = []
+    for inst, spec in sc.fmus.items():
+        p = fmu_path(spec.fmu, fmi_version)
+        if not p.exists():
+            raise ScenarioError(sc.file, f"fmus.{inst}.fmu", f"{p} does not exist (build ours with 'make fmus')")
+        names += [f"{inst}.{v.name}" for v in read_model_description(str(p)).modelVariables
+                  if v.causality == "output" and v.type in ("Real", "Float64")]
+    return names
+
+
+def with_checked_variables(sc: Scenario, fmi_version: int) -> Scenario:
+    """``sc`` recording, besides its ``[record]`` (or the default), every variable its checks name.
+
+    (A check on an Integer output such as ``ctrl.samples`` needs it recorded; the default records Real
+    outputs only.)
+    """
+    needed = []
+    for c in sc.checks:
+        needed.append(c.variable)
+        needed += [v for v in c.options.values() if isinstance(v, str)]
+    record = list(sc.record) or default_record(sc, fmi_version)
+    missing = [r for r in dict.fromkeys(needed) if r not in record]
+    return replace(sc, record=[*record, *missing]) if missing else sc
+
+
 def simulates(sc: Scenario) -> bool:
     """Whether a scenario has a time run of its own (see the module docstring)."""
     return not (sc.analysis and not sc.checks and not sc.record)
@@ -149,7 +181,7 @@ def run_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None, eng
             from .plots import time_series
             from .tables import write_array_csv
 
-            res = eng(sc, v, None)
+            res = eng(with_checked_variables(sc, v), v, None)
             oc.tables.append(_rel(write_array_csv(res, out / "results.csv"), out))
             oc.plots += [_rel(p, out) for p in time_series(sc, res, out)]
             oc.checks += [check_dict(c, "scenario") for c in evaluate_all(sc, res)]

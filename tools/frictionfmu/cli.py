@@ -82,8 +82,13 @@ def cmd_sweep(a: argparse.Namespace) -> int:
     if sc.sweep_spec is None:
         raise ScenarioError(sc.file, "sweep",
                             "the scenario has no [sweep] table (see 'frictionfmu sweep --help')")
+    from .runner import resolve_engine
+
+    _, engine, msg = resolve_engine(a.engine)
+    if msg:
+        print(msg)
     so, rows = sweep_to_dir(sc, Path(a.out), fmi_version=a.fmi, scheduler=a.scheduler, workers=a.workers,
-                            progress=not a.no_progress)
+                            progress=not a.no_progress, engine=engine)
     for line in summary_lines(so, rows):
         print(line)
     print(f"  -> {Path(a.out) / sc.name}/")
@@ -204,7 +209,8 @@ def cmd_demo(a: argparse.Namespace) -> int:
             detail += f"; {oc.error.splitlines()[0][:160]}"
         if sc.sweep_spec is not None and not a.no_sweeps:
             try:
-                so, _ = sweep_to_dir(sc, out, fmi_version=a.fmi, workers=a.workers, progress=False)
+                so, _ = sweep_to_dir(sc, out, fmi_version=a.fmi, workers=a.workers, progress=False,
+                                     engine=oc.engine)
                 detail += f"; sweep {so.points - so.failed}/{so.points} runs"
                 if so.failed and status == "PASS":
                     status = "FAIL"
@@ -280,6 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fmi", type=int, choices=(2, 3), default=None,
                    help="FMI version (default: the scenario's)")
     p.add_argument("--out", default="results", help="results root (default: results)")
+    p.add_argument("--engine", choices=("fmpy", "native"), default="fmpy", help="as for 'run'")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(fn=cmd_sweep)
 

@@ -78,6 +78,22 @@ def time_series(sc: Scenario, res: np.ndarray, out_dir: Path) -> list[Path]:
     return files
 
 
+def _norm(values: np.ndarray) -> Any:
+    """A colour norm: logarithmic when the finite values span more than four decades, else linear."""
+    from matplotlib.colors import LogNorm, SymLogNorm
+
+    v = values[np.isfinite(values)]
+    if v.size == 0:
+        return None
+    a = np.abs(v)
+    nz = a[a > 0]
+    if nz.size == 0 or a.max() / nz.min() < 1e4:
+        return None
+    if v.min() > 0:
+        return LogNorm(vmin=v.min(), vmax=v.max())
+    return SymLogNorm(linthresh=float(np.percentile(nz, 10)), vmin=v.min(), vmax=v.max())
+
+
 def sweep_map(rows: list[dict[str, Any]], params: list[str], metrics: list[str], title: str,
               path: Path, grid_shape: tuple[int, ...] | None = None) -> Path:
     """One axis per metric (at most 4) over the swept parameters; failed runs marked with a cross."""
@@ -92,6 +108,8 @@ def sweep_map(rows: list[dict[str, Any]], params: list[str], metrics: list[str],
             y = np.array([r[m] for r in ok], dtype=float)
             order = np.argsort(x)
             ax.plot(x[order], y[order], ".-")
+            if _norm(y) is not None:
+                ax.set_yscale("log" if np.nanmin(y) > 0 else "symlog")
             for r in failed:
                 ax.axvline(r[params[0]], color="C3", lw=0.8, ls=":")
             ax.set_xlabel(params[0])
@@ -101,7 +119,8 @@ def sweep_map(rows: list[dict[str, Any]], params: list[str], metrics: list[str],
                          dtype=float).reshape(grid_shape)
             xs = np.array([r[params[0]] for r in rows]).reshape(grid_shape)[:, 0]
             ys = np.array([r[params[1]] for r in rows]).reshape(grid_shape)[0, :]
-            im = ax.pcolormesh(np.arange(len(ys)), np.arange(len(xs)), z, shading="nearest", cmap="viridis")
+            im = ax.pcolormesh(np.arange(len(ys)), np.arange(len(xs)), z, shading="nearest", cmap="viridis",
+                               norm=_norm(z))
             fig.colorbar(im, ax=ax, label=m)
             for setter, labels, vals in ((ax.set_xticks, ax.set_xticklabels, ys),
                                          (ax.set_yticks, ax.set_yticklabels, xs)):
@@ -112,8 +131,9 @@ def sweep_map(rows: list[dict[str, Any]], params: list[str], metrics: list[str],
             ax.set_ylabel(params[0])
         else:
             xa, ya = (params[0], params[1]) if len(params) > 1 else (params[0], m)
-            sc_ = ax.scatter([r[xa] for r in ok], [r[ya] for r in ok],
-                             c=[r[m] for r in ok], cmap="viridis", s=14)
+            cvals = np.array([r[m] for r in ok], dtype=float)
+            sc_ = ax.scatter([r[xa] for r in ok], [r[ya] for r in ok], c=cvals, cmap="viridis", s=14,
+                             norm=_norm(cvals))
             fig.colorbar(sc_, ax=ax, label=m)
             ax.set_xlabel(xa)
             ax.set_ylabel(ya)

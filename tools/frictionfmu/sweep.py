@@ -232,7 +232,8 @@ def _with_metric_variables(sc: Scenario, metrics: tuple[Metric, ...]) -> Scenari
 def scenario_point(task: Point) -> Result:
     """Run one point of a scenario sweep in this process and return its metrics.
 
-    ``task`` holds ``scenario`` (the file), ``fmi_version`` and ``parameters`` (``{"inst.var": value}``);
+    ``task`` holds ``scenario`` (the file), ``fmi_version``, ``parameters`` (``{"inst.var": value}``) and
+    optionally ``engine`` (``"fmpy"``, the default, or ``"native"``: the C stepping loop);
     with ``cache_info = True`` the result also reports this worker's cache (``worker_pid``,
     ``worker_extracted``: FMU files unpacked, ``worker_instances``: instances held).
     """
@@ -246,7 +247,12 @@ def scenario_point(task: Point) -> Result:
     v = int(task.get("fmi_version") or sc.fmi_version)
     run_sc = _with_metric_variables(sc, spec.metrics)
     slaves = {inst: _slave(fmu_path(f.fmu, v), inst) for inst, f in sc.fmus.items()}
-    res = Master(run_sc, fmi_version=v, parameters=task["parameters"], slaves=slaves).run()
+    master_cls: Any = Master
+    if task.get("engine", "fmpy") == "native":
+        from .native import NativeMaster
+
+        master_cls = NativeMaster
+    res = master_cls(run_sc, fmi_version=v, parameters=task["parameters"], slaves=slaves).run()
     out: Result = {m.name: metric_value(m, res, sc) for m in spec.metrics}
     if task.get("cache_info"):
         out.update({f"worker_{k}": val for k, val in cache_info().items()})
@@ -277,14 +283,19 @@ def check_parameter_names(sc: Scenario, fmi_version: int) -> None:
 
 
 def scenario_sweep(sc: Scenario, fmi_version: int | None = None, scheduler: str | None = None,
-                   workers: int | None = None, progress: bool = True) -> list[Result]:
-    """Run a scenario's ``[sweep]``: one row per point with its parameters, metrics and ``error``."""
+                   workers: int | None = None, progress: bool = True, engine: str = "fmpy") -> list[Result]:
+    """Run a scenario's ``[sweep]``: one row per point with its parameters, metrics and ``error``.
+
+    ``engine = "native"`` runs each point's stepping loop in C (:mod:`frictionfmu.native`); use
+    :func:`frictionfmu.runner.resolve_engine` first to fall back when it is not available.
+    """
     if sc.sweep_spec is None:
         raise ScenarioError(sc.file, "sweep", "the scenario has no [sweep] table")
     v = int(fmi_version or sc.fmi_version)
     check_parameter_names(sc, v)
     points = sweep_points(sc.sweep_spec)
-    tasks = [{"scenario": str(Path(sc.file).resolve()), "fmi_version": v, "parameters": p} for p in points]
+    tasks = [{"scenario": str(Path(sc.file).resolve()), "fmi_version": v, "parameters": p, "engine": engine}
+             for p in points]
     rows = run_sweep(tasks, scenario_point, scheduler=scheduler, workers=workers, progress=progress)
     out = []
     for p, r in zip(points, rows, strict=True):

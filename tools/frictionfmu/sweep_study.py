@@ -18,6 +18,8 @@ from .scenario import Scenario, ScenarioError
 
 @dataclass
 class SweepOutcome:
+    """The summary of one sweep (the content of its ``sweep.json``)."""
+
     scenario: str
     mode: str
     points: int
@@ -27,11 +29,12 @@ class SweepOutcome:
     files: list[str] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)  # the first few distinct error texts
     elapsed_s: float = 0.0
+    engine: str = "fmpy"
 
 
 def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
                  scheduler: str | None = None, workers: int | None = None,
-                 progress: bool = True) -> tuple[SweepOutcome, list[dict[str, Any]]]:
+                 progress: bool = True, engine: str = "fmpy") -> tuple[SweepOutcome, list[dict[str, Any]]]:
     """Run ``sc``'s sweep and write its files; returns the summary and the rows."""
     from .plots import sweep_map
     from .sweep import scenario_sweep
@@ -44,7 +47,7 @@ def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
     out = Path(out_root) / sc.name
     out.mkdir(parents=True, exist_ok=True)
     rows = scenario_sweep(sc, fmi_version=fmi_version, scheduler=scheduler, workers=workers,
-                          progress=progress)
+                          progress=progress, engine=engine)
     params = [p.ref for p in spec.parameters]
     metrics = [m.name for m in spec.metrics]
     files = write_rows(rows, [*params, *metrics, "error"], out / "sweep.csv")
@@ -55,7 +58,7 @@ def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
     so = SweepOutcome(scenario=sc.name, mode=spec.mode, points=len(rows), failed=len(failed),
                       parameters=params, metrics=metrics, files=[f.name for f in files],
                       errors=list(dict.fromkeys(r["error"] for r in failed))[:5],
-                      elapsed_s=round(time.perf_counter() - t0, 3))
+                      elapsed_s=round(time.perf_counter() - t0, 3), engine=engine)
     (out / "sweep.json").write_text(json.dumps(asdict(so), indent=2) + "\n")
     return so, rows
 

@@ -201,11 +201,13 @@ def test_chart_draws_three_figures(tmp_path: Path) -> None:
 def test_report_and_demo(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     scen = tmp_path / "scenarios" / "cli_test"
     scen.mkdir(parents=True)
-    _loop(scen, "demo_ok")
+    ok = _loop(scen, "demo_ok")
+    ok.write_text(ok.read_text() + '[sweep]\nmode = "grid"\nmetrics = ["final(plant.x)"]\n'
+                  '[sweep.parameters."ctrl.kp"]\nvalues = [0.2, 0.4]\n')
     _loop(scen, "demo_fail", samples=7)
     (scen / "demo_broken.toml").write_text("[scenario]\nname = 'x'\nstpo = 1\n")
     out_dir = tmp_path / "results"
-    rc = cli.main(["demo", "--scenarios", str(tmp_path / "scenarios"), "--out", str(out_dir)])
+    rc = cli.main(["demo", "--scenarios", str(tmp_path / "scenarios"), "--out", str(out_dir), "--workers", "0"])
     out = capsys.readouterr().out
     assert rc == cli.EXIT_FAIL
     assert "summary: 1 of 3 scenarios pass" in out
@@ -216,6 +218,8 @@ def test_report_and_demo(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     assert 'data-status="FAIL"' in page and "scenario.stpo: unknown key" in page
     assert "http://" not in page and "https://" not in page
     assert 'src="demo_ok/plant.png"' in page and 'src="charts/budai_kovacs_fig4.png"' in page
+    assert "Sweep (grid): 2 runs" in page and 'src="demo_ok/sweep_map.png"' in page
+    assert "sweep 2/2 runs" in out
     shutil.rmtree(out_dir / "demo_fail")
     assert cli.main(["report", "--out", str(out_dir)]) == 0
     assert 'id="scenario-demo_fail"' not in (out_dir / "index.html").read_text()

@@ -53,6 +53,7 @@ class Binary:
     input_vr: int  # first Real input, 0 if none
     amp: float  # input amplitude that moves the model (3 x the friction force where there is one)
     outputs: tuple[int, ...]  # Real outputs
+    param: str  # "vr:value" of a positive Real parameter the driver varies per job, or "0"
 
 
 def unpack(name: str, version: int, into: Path) -> Binary:
@@ -67,9 +68,16 @@ def unpack(name: str, version: int, into: Path) -> Binary:
     forces = [float(v.start) for v in reals if v.causality == "parameter" and v.name in ("fs", "fc") and v.start]
     amp = 3.0 * max(forces) if forces and max(forces) > 0 else 1.0
     step = float(md.defaultExperiment.stepSize) if md.defaultExperiment and md.defaultExperiment.stepSize else 1e-3
+    positive = [v for v in reals if v.causality == "parameter" and v.start and float(v.start) > 0]
+    preferred = sorted(positive, key=lambda v: PREFERRED_PARAMS.index(v.name) if v.name in PREFERRED_PARAMS else 99)
+    param = f"{preferred[0].valueReference}:{float(preferred[0].start)!r}" if preferred else "0"
     return Binary(name, version, fmu, d / "binaries" / plat / f"{md.coSimulation.modelIdentifier}.so", md.guid,
                   step, int(inputs[0].valueReference) if inputs else 0, amp,
-                  tuple(int(v.valueReference) for v in reals if v.causality == "output"))
+                  tuple(int(v.valueReference) for v in reals if v.causality == "output"), param)
+
+
+# parameters whose small change moves every output (varied per thread job so that jobs differ)
+PREFERRED_PARAMS = ("d", "x0", "v0", "kp", "m1", "m")
 
 
 @functools.cache

@@ -44,7 +44,7 @@ bound = 0.4000001
 [sweep]
 mode = "grid"
 metrics = ["final(plant.x)", "max_abs(plant.v)", "at(plant.x, 0.1)", "mean(ctrl.u)", "rms(plant.x)",
-           "checks_failed"]
+           "checks_failed", "final(ctrl.samples)"]
 [sweep.parameters."ctrl.kp"]
 values = [-1.0, 0.1, 0.5, 1.5]
 [sweep.parameters."ctrl.tau"]
@@ -137,6 +137,8 @@ def test_dask_sweep_equals_serial_point_for_point(scenario_file: Path, cluster: 
     assert all("kp" in r["error"] and math.isnan(r["final(plant.x)"]) for r in failed)
     ok = [r for r in serial if not r["error"]]
     assert len(ok) == 6 and all(math.isfinite(r["rms(plant.x)"]) for r in ok)
+    # an unrecorded Integer output is recorded for its metric: samples at t_j = j tau over 0.2 s
+    assert [r["final(ctrl.samples)"] for r in ok] == [201.0, 101.0] * 3
     # the metrics measure something: the gain changes the trajectory
     assert len({round(r["at(plant.x, 0.1)"], 12) for r in ok}) == 6
 

@@ -222,11 +222,23 @@ def cache_info() -> dict[str, int]:
     return {"extracted": len(_UNZIPPED), "instances": len(_SLAVES), "pid": os.getpid()}
 
 
-def _with_metric_variables(sc: Scenario, metrics: tuple[Metric, ...]) -> Scenario:
-    if not sc.record:
-        return sc
-    extra = [m.variable for m in metrics if m.variable and m.variable not in sc.record]
-    return replace(sc, record=[*sc.record, *dict.fromkeys(extra)]) if extra else sc
+_RUN_SCENARIOS: dict[tuple[str, float, int], Scenario] = {}
+
+
+def _run_scenario_for(path: str, sc: Scenario, fmi_version: int) -> Scenario:
+    """``sc`` recording what its metrics (and, for ``checks_failed``, its checks) need; cached."""
+    from .runner import default_record, with_checked_variables
+
+    key = (path, os.path.getmtime(path), fmi_version)
+    if key not in _RUN_SCENARIOS:
+        spec = sc.sweep_spec
+        assert spec is not None
+        run_sc = with_checked_variables(sc, fmi_version) if any(
+            m.kind == "checks_failed" for m in spec.metrics) else sc
+        record = list(run_sc.record) or default_record(run_sc, fmi_version)
+        extra = [m.variable for m in spec.metrics if m.variable and m.variable not in record]
+        _RUN_SCENARIOS[key] = replace(run_sc, record=[*record, *dict.fromkeys(extra)]) if extra else run_sc
+    return _RUN_SCENARIOS[key]
 
 
 def scenario_point(task: Point) -> Result:
@@ -245,7 +257,7 @@ def scenario_point(task: Point) -> Result:
     if spec is None:
         raise ScenarioError(sc.file, "sweep", "the scenario has no [sweep] table")
     v = int(task.get("fmi_version") or sc.fmi_version)
-    run_sc = _with_metric_variables(sc, spec.metrics)
+    run_sc = _run_scenario_for(task["scenario"], sc, v)
     slaves = {inst: _slave(fmu_path(f.fmu, v), inst) for inst, f in sc.fmus.items()}
     master_cls: Any = Master
     if task.get("engine", "fmpy") == "native":

@@ -216,8 +216,6 @@ def test_sec8_d1mm_sticks_near_half_and_needs_no_compensation() -> None:
 @pytest.mark.parametrize("name", ["sec8_d10mm", "sec8_d1mm"])
 def test_sec8_study_checks_pass(name: str, tmp_path: Path) -> None:
     sc = load(SCEN / f"{name}.toml")
-    if ENGINE != "native":  # the onset study at 1e-6 s needs the C loop to be quick
-        sc = replace(sc, analysis={**sc.analysis, "steps": [1e-4]})
     out = study.sec8(sc, AnalysisContext(out_dir=tmp_path, engine=ENGINE))
     _all_pass(out)
     expected = ({"fig13_input.png", "fig14_input_compensated.png", "fig15_response.png",

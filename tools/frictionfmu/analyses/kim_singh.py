@@ -36,7 +36,7 @@ from ..checks import CheckResult
 from ..scenario import Scenario, parse
 from . import AnalysisContext, AnalysisResult, register
 from . import ks_plots as plots
-from .ks_runs import Run, cosim_point, cosimulate, parameter, settle
+from .ks_runs import Run, cosim_point, cosimulate, parameter, resolve_engine, settle
 
 __all__ = ["fig3_5", "fig6", "fig7", "fig8_9", "map_grid", "sec8", "successive", "uncompensated_scenario"]
 
@@ -462,10 +462,10 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     refuses ``compensation = 0`` there, naming Eq. 44, which is checked) and bounds the backward slip that
     the communication grid causes: the compensation starts at the first communication point after tau,
     so for ``delay`` seconds mass 1 slides back under at most ``a = (|k psi(tau)| - fc) / m1``:
-    ``|v1| <= a delay`` and the stuck position moves by at most ``a delay^2 / 2``. Option ``steps`` (list
-    of communication steps [s], skipped in quick mode) repeats the compensated run to show the artefact
-    vanish with the step; option ``halfway = true`` checks the paper's remark that mass 1 sticks very
-    close to d/2 (within 5% of d).
+    ``|v1| <= a delay``. Options ``steps`` and, with the native engine, ``steps_native`` (communication
+    steps [s], skipped in quick mode) repeat the compensated run to show the artefact vanish with the step
+    (the final error goes as ``delay^2``); option ``halfway = true`` checks the paper's remark that mass 1
+    sticks very close to d/2 (within 5% of d).
     """
     out = AnalysisResult()
     model, plant = _model(sc, "ctrl"), _model(sc, "plant")
@@ -504,8 +504,12 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         out.checks.append(_check("compensated: backward sliding seen at one communication point at most",
                                  main["backward_samples"], 1.0, "samples with mode = -1"))
         runs = [main]
-        for hs in ([] if ctx.quick else [float(x) for x in _option(sc, "steps", [])]):
-            rs = _need(cosimulate(sc, ctx.fmi_version, ctx.engine, step=hs), f"Sec. 8, step {hs}")
+        steps = [float(x) for x in _option(sc, "steps", [])]
+        if resolve_engine(ctx.engine) == "native":
+            steps += [float(x) for x in _option(sc, "steps_native", [])]
+        for hs in ([] if ctx.quick else steps):
+            stop = hs * math.ceil((tf + 0.01) / hs)  # at rest for good shortly after Tf
+            rs = _need(cosimulate(sc, ctx.fmi_version, ctx.engine, step=hs, stop=stop), f"Sec. 8, step {hs}")
             c = _sec8_case(f"co-simulation, compensation = {comp}, step {hs:g} s", rs, d, plant, tau, T[2])
             c["onset_delay"] = math.ceil((tau - 1e-12) / hs) * hs - tau
             cases.append(c)
@@ -639,7 +643,8 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
                                 "|final error| < |error after move 1|", abs(final_err)))
         status = int(_final(res, "ctrl.status"))
         warn = [m for m in run.messages.get("ctrl", []) if "no feasible move" in m]
-        out.checks.append(_true(f"{label}: error within tol = {tol:g} m", abs(final_err) <= tol,
+        out.checks.append(_true(f"{label}: paper (Sec. 6): successive application removes the error, |error| <= tol = "
+                                f"{tol:g} m", abs(final_err) <= tol,
                                 "|target - x1| <= tol", abs(final_err)))
         why = ""
         if status != 0:

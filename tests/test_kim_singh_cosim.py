@@ -277,7 +277,7 @@ def _has_design(model: ks.FloatingOscillator, d: float, scale: float) -> bool:
 @pytest.mark.xfail(strict=True, reason=(
     "not reproduced: the successive application stalls at 0.68 mm (+10%) and 2.6 mm (-10%). (1) Below about "
     "0.8 mm no feasible three-pulse design (A0 > fs, v1 > 0) exists at the sequencer's switch times (Sec. 6 "
-    "times x 2^-n), and for d <= 0.1 mm none at any switch times between 2 ms and 0.2 s (Python design), so a "
+    "times x 2^-n), and for d = 0.1 mm none on a 9^3 grid of pulse widths 2 ms .. 0.2 s (Python design), so a "
     "sub-millimetre error cannot be removed by another move; (2) each move leaves 0.2-1 mm of residual "
     "vibration of mass 2 (c = 0: it never decays) that the next design, which assumes rest, ignores; (3) at "
     "2.6 mm (-10%) the FMU's Sec. 4 fixed-point iteration fails where the Python design finds a move."))

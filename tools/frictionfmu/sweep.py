@@ -65,12 +65,13 @@ def run_serial(points: list[Point], fn: Callable[[Point], Result], progress: boo
 def local_cluster(workers: int | None = None) -> Any:
     """An in-process ``LocalCluster``: ``workers`` processes (default: the machine's cores), 1 thread each.
 
-    One thread per worker because FMU instances in a worker's cache are not thread-safe.
+    One thread per worker because FMU instances in a worker's cache are not thread-safe; the dashboard
+    (if any) listens on a free port, so several clusters on one machine do not collide.
     """
     from distributed import LocalCluster
 
     n = workers or os.cpu_count() or 1
-    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                         silence_logs=40)
 
 

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-BUILD = ROOT / "build"
+BUILD = ROOT / os.environ.get("FRICTIONFMU_BUILD", "build")  # make sanitize: build-asan
 MODELS = sorted(p.parent.name for p in (ROOT / "fmus").glob("*/model.toml"))
 VERSIONS = (2, 3)
 

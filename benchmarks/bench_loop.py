@@ -46,7 +46,6 @@ def run(fmi_version: int = 2, quick: bool = False) -> dict[str, Any]:
         "name": "a. coupled macro step: native vs fmpy master",
         "fmpy_us_per_step": fmpy_step * 1e6,
         "native_us_per_step": native_step * 1e6,
-        "native_setup_ms": (t_n1 - nn1 * native_step) * 1e3,
         "ratio": fmpy_step / native_step,
         "target": 50.0,
         "detail": f"FrictionMass+SampledPController, point A, h = {H:g} s, 3 recorded variables, "

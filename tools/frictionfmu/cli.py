@@ -181,11 +181,15 @@ def cmd_export_ssp(a: argparse.Namespace) -> int:
 def cmd_demo(a: argparse.Namespace) -> int:
     from .charts import all_charts
     from .report import write_report
-    from .runner import Outcome, run_to_dir, write_outcome
+    from .runner import Outcome, resolve_engine, run_to_dir, write_outcome
     from .sweep_study import sweep_to_dir
 
     t0 = time.perf_counter()
     out = Path(a.out)
+    _, a.engine, msg = resolve_engine(a.engine)
+    if msg:
+        print(msg)
+    print(f"engine: {a.engine}")
     files = discover(Path(a.scenarios))
     if not files:
         _err(f"no scenario files under {a.scenarios}")
@@ -355,7 +359,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenarios", default=str(SCENARIOS), help="where the scenario files are")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=None,
                    help="FMI version (default: each scenario's)")
-    p.add_argument("--engine", choices=("fmpy", "native"), default="fmpy", help="as for 'run'")
+    p.add_argument("--engine", choices=("fmpy", "native"), default="native",
+                   help="as for 'run'; default native (the C loop, which agrees with the fmpy master row for "
+                        "row), falling back to fmpy with a message when it cannot be built")
     p.add_argument("--workers", type=int, default=None, help="Dask workers for sweeps (default: cores)")
     p.add_argument("--quick", action="store_true", help="smaller grids in [analysis] studies")
     p.add_argument("--no-sweeps", action="store_true", help="skip the [sweep] tables")

@@ -206,12 +206,14 @@ def test_report_and_demo(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
                   '[sweep.parameters."ctrl.kp"]\nvalues = [0.2, 0.4]\n')
     _loop(scen, "demo_fail", samples=7)
     (scen / "demo_broken.toml").write_text("[scenario]\nname = 'x'\nstpo = 1\n")
+    (scen / "zz_same_name.toml").write_text(ok.read_text())  # a second file named demo_ok: not run over it
     out_dir = tmp_path / "results"
     rc = cli.main(["demo", "--scenarios", str(tmp_path / "scenarios"), "--out", str(out_dir), "--workers", "0"])
     out = capsys.readouterr().out
     assert rc == cli.EXIT_FAIL
-    assert "summary: 1 of 3 scenarios pass" in out
-    assert "FAIL: demo_fail" in out and "ERROR: demo_broken" in out
+    assert "summary: 1 of 4 scenarios pass" in out
+    assert "FAIL: demo_fail" in out and "ERROR: demo_broken" in out and "ERROR: zz_same_name" in out
+    assert "'demo_ok' is already the name of" in out
     page = (out_dir / "index.html").read_text()
     for name in ("demo_ok", "demo_fail", "demo_broken"):
         assert f'id="scenario-{name}"' in page

@@ -1,8 +1,8 @@
 """``frictionfmu``: the command line of the project (``frictionfmu <command> --help`` explains each).
 
 Exit codes: 0 success (every check passed); 1 a check or a sweep run failed; 2 the input is invalid (a
-scenario file with an error, a bad option: the message names the file, the key and the problem);
-3 a simulation or tool failed (an FMU error, a missing build).
+scenario file with an error or naming an FMU that is not built, a bad option: the message names the
+file, the key and the problem); 3 a simulation or tool failed (an FMU error).
 """
 
 from __future__ import annotations
@@ -195,6 +195,7 @@ def cmd_demo(a: argparse.Namespace) -> int:
         _err(f"no scenario files under {a.scenarios}")
         return EXIT_INVALID
     rows: list[tuple[str, str, str, float]] = []
+    seen: dict[str, Path] = {}
     for f in files:
         t1 = time.perf_counter()
         try:
@@ -207,6 +208,12 @@ def cmd_demo(a: argparse.Namespace) -> int:
             rows.append((name, "ERROR", str(exc), 0.0))
             print(f"[ERROR] {name}: {exc}")
             continue
+        if sc.name in seen:
+            msg = f"{f}: scenario.name: {sc.name!r} is already the name of {seen[sc.name]}"
+            rows.append((f.stem, "ERROR", msg, 0.0))
+            print(f"[ERROR] {f.stem}: {msg}")
+            continue
+        seen[sc.name] = f
         oc = run_to_dir(sc, out, fmi_version=a.fmi, engine=a.engine, quick=a.quick, say=lambda m: None)
         status, detail = oc.status, f"{len(oc.checks) - len(oc.failed)}/{len(oc.checks)} checks"
         if oc.error:

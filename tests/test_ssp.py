@@ -151,8 +151,9 @@ def test_fmucontainer_turns_the_ssp_into_a_container_fmu_that_runs_in_fmpy(
     """fmu-manipulation-toolbox 2.0 reads an SSP's components and connections (its SSD reader handles System,
     Component and Connection elements only): the ParameterBindings are not applied, so the container runs
     its FMUs with their default start values and is compared with our master on the same system with the
-    defaults. It schedules the two FMUs in order at each container step, which for this open chain gives
-    our master's results to round-off, in parallel (Jacobi) as well as in -sequential mode."""
+    defaults. Unlike fmpy's SSP simulator, the container hands the sequencer's initial output to the plant
+    before the first step, so for this open chain its results are our master's to round-off (measured:
+    identical, in the default mode as with -sequential)."""
     import fmpy
 
     exe = _fmucontainer()

@@ -210,6 +210,9 @@ class _Reader:
         ts = t if isinstance(t, tuple) else (t,)
         ok = isinstance(v, ts) and not (isinstance(v, bool) and bool not in ts)
         if float in ts and isinstance(v, int) and not isinstance(v, bool):
+            if not _finite_number(v):  # TOML integers are unbounded in tomllib
+                raise ScenarioError(self.file, self.key(k),
+                                    f"must be finite, got an integer of {v.bit_length()} bits")
             v, ok = float(v), True
         if not ok:
             raise ScenarioError(self.file, self.key(k),
@@ -231,6 +234,16 @@ class _Reader:
                 hints.append(f"{u!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
             raise ScenarioError(self.file, self.key(unknown[0]),
                                 f"unknown key {', '.join(hints)}; allowed: {', '.join(keys)}")
+
+
+def _finite_number(x: Any) -> bool:
+    """A finite int or float, not a bool, and for an int, one that converts to a float."""
+    if isinstance(x, bool) or not isinstance(x, int | float):
+        return False
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
 
 
 def _ref(file: Path, key: str, s: str, instances: set[str]) -> str:
@@ -298,7 +311,7 @@ def parse(data: dict[str, Any], file: Path) -> Scenario:
             raise ScenarioError(file, r.key("values"),
                                 "times and values must be non-empty and of equal length")
         for j, x in enumerate([*times, *values]):
-            if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+            if not _finite_number(x):
                 raise ScenarioError(file, r.key("times" if j < len(times) else "values"),
                                     f"entries must be finite numbers, got {x!r}")
         if any(b <= a for a, b in itertools.pairwise(times)):
@@ -385,7 +398,7 @@ def _parse_sweep_parameter(file: Path, key: str, table: Any, ref: str, mode: str
             r.only("values")
             vals = r.get("values", list, check=lambda v: len(v) > 0, allowed="must not be empty")
             for j, x in enumerate(vals):
-                if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+                if not _finite_number(x):
                     raise ScenarioError(file, f"{key}.values[{j}]", f"must be a finite number, got {x!r}")
             return SweepParameter(ref, tuple(float(x) for x in vals))
         if "distribution" in r.table:
@@ -399,7 +412,8 @@ def _parse_sweep_parameter(file: Path, key: str, table: Any, ref: str, mode: str
                       allowed="must be > 0 for scale = 'log'")
         stop = r.get("stop", float, check=(lambda v: v > 0) if scale == "log" else None,
                      allowed="must be > 0 for scale = 'log'")
-        num = r.get("num", int, check=lambda v: v >= 1, allowed="must be >= 1")
+        num = r.get("num", int, check=lambda v: 1 <= v <= MAX_SWEEP_POINTS,
+                    allowed=f"must satisfy 1 <= num <= {MAX_SWEEP_POINTS}")
         if num == 1:
             values: list[float] = [start]
         elif scale == "log":
@@ -470,13 +484,19 @@ def load(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     p = Path(path)
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioError(p, "(file)", f"cannot be read: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(p, "(file)", f"is not UTF-8 text: byte {exc.start} is {exc.object[exc.start]:#04x}") \
+            from None
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+    except ValueError as exc:  # TOMLDecodeError, or an integer literal of more than 4300 digits
         raise ScenarioError(p, "(syntax)", f"not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(p, "(syntax)", "not valid TOML here: arrays or inline tables nested too deeply") \
+            from None
     return parse(data, p)
 
 

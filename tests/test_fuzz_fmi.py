@@ -86,8 +86,9 @@ def test_replay_is_deterministic() -> None:
     fmu = fmu_file(name, version)
     runs = [run_fuzzer(fmu, "--seed", "7", "--sequence", "3", "--trace", timeout=120) for _ in range(2)]
     assert runs[0].returncode == 0, runs[0].stdout[-3000:]
-    assert runs[0].stdout == runs[1].stdout
-    assert runs[0].stdout.count("\n") > 10
+    calls = [[line for line in r.stdout.splitlines() if not line.startswith("STATS")] for r in runs]
+    assert calls[0] == calls[1]
+    assert len(calls[0]) > 10
 
 
 def test_a_crash_is_reported_with_its_call_sequence(tmp_path: Path) -> None:
@@ -97,4 +98,4 @@ def test_a_crash_is_reported_with_its_call_sequence(tmp_path: Path) -> None:
     fake = subprocess.CompletedProcess(args=[], returncode=-11, stdout="SEQ 0\nSEQ 1\nSEQ 2\n", stderr="Segfault")
     msg = explain_failure(fmu, 7, fake)
     assert "sequence 2" in msg and "--seed 7 --sequence 2 --trace" in msg
-    assert "Instantiate" in msg  # the replayed calls are in the report
+    assert re.search(r"^i\d+: fmi[23]\w+\(.*expect", msg, re.M), msg  # the replayed calls are in the report

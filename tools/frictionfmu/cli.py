@@ -288,7 +288,7 @@ def build_parser() -> argparse.ArgumentParser:
              "on a Dask cluster: an in-process LocalCluster with one worker per core, or --scheduler ADDR.\n"
              "Writes results/<name>/sweep.csv (and sweep.parquet when pyarrow is installed),\n"
              "sweep_map.png and sweep.json. A failed run keeps its row with its error; exit code 1 then.",
-             "frictionfmu sweep scenarios/budai_kovacs_2017/point_A.toml --workers 2")
+             "frictionfmu sweep scenarios/budai_kovacs_2017/kp_tau_sweep.toml --workers 2")
     p.add_argument("scenario", metavar="SCENARIO")
     p.add_argument("--scheduler", default=None, metavar="ADDR",
                    help="existing Dask scheduler, tcp://host:8786")

@@ -86,8 +86,45 @@ Instance *fmu_instantiate(const char *name, const char *token, FmuLogFn log, voi
     return in;
 }
 
+/* An FMU state as allocated: the snapshot the importer's FMUstate points to, in a list of its instance's live
+ * states, so that freeing the instance frees those the importer did not (FMI: freeInstance releases all memory
+ * the FMU allocated). */
+typedef struct StateNode {
+    struct StateNode *prev, *next;
+    Instance *owner;
+    FmuSnapshot snap;
+} StateNode;
+
+static StateNode *node_of(void *state) { return (StateNode *)(void *)((char *)state - offsetof(StateNode, snap)); }
+
+static FmuSnapshot *state_new(Instance *in) {
+    StateNode *n =
+        (StateNode *)(in->alloc ? in->alloc(in->mem_env, sizeof(StateNode)) : calloc(1, sizeof(StateNode)));
+    if (n == NULL) return NULL;
+    n->owner = in;
+    n->prev = NULL;
+    n->next = (StateNode *)in->states;
+    if (n->next) n->next->prev = n;
+    in->states = n;
+    return &n->snap;
+}
+
+static void state_release(StateNode *n) {
+    Instance *o = n->owner;
+    if (n->prev)
+        n->prev->next = n->next;
+    else
+        o->states = n->next;
+    if (n->next) n->next->prev = n->prev;
+    if (o->dealloc)
+        o->dealloc(o->mem_env, n);
+    else
+        free(n);
+}
+
 void fmu_free(Instance *in) {
     if (in == NULL) return;
+    while (in->states) state_release((StateNode *)in->states);
     free(in->name);
     free(in);
 }
@@ -416,7 +453,7 @@ FmuStatus fmu_get_state(Instance *in, void **state) {
     }
     FmuSnapshot *s = (FmuSnapshot *)*state;
     if (s == NULL) {
-        s = (FmuSnapshot *)(in->alloc ? in->alloc(in->mem_env, sizeof *s) : calloc(1, sizeof *s));
+        s = state_new(in);
         if (s == NULL) {
             fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "getFMUState: out of memory");
             return FMU_ERROR;
@@ -452,11 +489,9 @@ FmuStatus fmu_set_state(Instance *in, const void *state) {
 }
 
 FmuStatus fmu_free_state(Instance *in, void **state) {
+    (void)in;
     if (state == NULL || *state == NULL) return FMU_OK;
-    if (in->dealloc)
-        in->dealloc(in->mem_env, *state);
-    else
-        free(*state);
+    state_release(node_of(*state));
     *state = NULL;
     return FMU_OK;
 }
@@ -487,7 +522,7 @@ FmuStatus fmu_deserialize(Instance *in, const unsigned char *buf, size_t size, v
     if (!snapshot_valid(in, &tmp, "deserializeFMUState")) return FMU_ERROR;
     FmuSnapshot *s = (FmuSnapshot *)*state;
     if (s == NULL) {
-        s = (FmuSnapshot *)(in->alloc ? in->alloc(in->mem_env, sizeof *s) : calloc(1, sizeof *s));
+        s = state_new(in);
         if (s == NULL) {
             fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "deserializeFMUState: out of memory");
             return FMU_ERROR;

@@ -50,6 +50,7 @@ typedef struct Instance {
     int dirty;                        /* inputs changed since outputs were last evaluated */
     double v[N_VARS];                 /* every variable, indexed by IX_<name> */
     ModelState s;                     /* the model's internal state */
+    void *states;                     /* FMU states this instance allocated and nobody freed yet (freed with it) */
 } Instance;
 
 /* A saved FMU state (FMI getFMUState / serialize): plain data, relocatable. `checksum` (FNV-1a over every

@@ -257,6 +257,7 @@ class State:
     ptr: ctypes.c_void_p
     shadow: Shadow
     blob: bytes  # its serialized bytes (the in-memory state is the same bytes)
+    owner: int = 0  # the instance that allocated it: freeing that instance frees the state
 
 
 def _bits(x: float) -> bytes:
@@ -493,10 +494,13 @@ class Fuzzer:
         self.calls += 1
 
     def free_states(self, inst: Inst, states: list[State]) -> None:
-        for s in list(states):
-            self.call(inst, self.fn("FreeFMUstate"), inst.ptr, ctypes.byref(s.ptr), expect="ok")
-            if s.ptr.value:
-                self.fail("FreeFMUstate did not set the state pointer to NULL")
+        """Before freeing ``inst``: free its states, or (half the time) leave them to FreeInstance."""
+        explicit = self.rng.random() < 0.5
+        for s in [s for s in states if s.owner == inst.ptr]:
+            if explicit:
+                self.call(inst, self.fn("FreeFMUstate"), inst.ptr, ctypes.byref(s.ptr), expect="ok")
+                if s.ptr.value:
+                    self.fail("FreeFMUstate did not set the state pointer to NULL")
             states.remove(s)
 
     def fn(self, base: str) -> str:
@@ -850,7 +854,7 @@ class Fuzzer:
                 self.call(inst, self.fn("GetFMUstate"), inst.ptr, None, expect="fail", desc="NULL")
                 return
             reuse = states and self.rng.random() < 0.3
-            s = self.rng.choice(states) if reuse else State(P(None), sh, b"")
+            s = self.rng.choice(states) if reuse else State(P(None), sh, b"", inst.ptr)
             expect = "any" if sh.state == ERRORED else "ok"
             st = self.call(inst, self.fn("GetFMUstate"), inst.ptr, ctypes.byref(s.ptr), expect=expect,
                            desc="reuse" if reuse else "new")
@@ -909,7 +913,7 @@ class Fuzzer:
             size = len(mutated)
             buf = ctypes.create_string_buffer(mutated, max(size, 1))
             reuse = states and self.rng.random() < 0.3
-            s = self.rng.choice(states) if reuse else State(P(None), bshadow, b"")
+            s = self.rng.choice(states) if reuse else State(P(None), bshadow, b"", inst.ptr)
             st = self.call(inst, self.fn("DeSerializeFMUstate"), inst.ptr, buf, size, ctypes.byref(s.ptr),
                            expect="ok" if valid else "fail", desc=f"valid={valid} size={size}")
             if st <= WARNING:

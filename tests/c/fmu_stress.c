@@ -2,7 +2,8 @@
  * co-simulation) and
  *
  *   cycles N     run N instantiate / initialise / step / save-restore state / terminate / free cycles in this
- *                process; print the resident set size after a warm-up and at the end (kB)
+ *                process (every 4th leaves an FMU state for freeInstance to release); print the resident set
+ *                size after a warm-up and at the end (kB)
  *   threads T N  T threads, each with its own two instances, N steps each, against the same jobs run
  *                serially first: every output of every step must agree bit for bit (3 threaded rounds)
  *   drift N      N steps of h: after step n the FMU's time (FMI 2 fmi2LastSuccessfulTime, FMI 3
@@ -281,6 +282,11 @@ static int run_cycles(const Setup *su, long n) {
             if (k == 10) inst_state_round_trip(su, &in);
         }
         inst_get(su, &in, su->outs, su->n_outs, out);
+        if (i % 4 == 3) { /* an FMU state left for freeInstance to release */
+            void *kept = NULL;
+            int st = su->api->ver == 2 ? (int)su->api->get_state2(in.c, &kept) : (int)su->api->get_state3(in.c, &kept);
+            if (st != 0 || kept == NULL) die(&in, "getFMUState");
+        }
         if (i % 2 == 0) inst_terminate(su, &in);
         inst_free(su, &in);
         if (i + 1 == warm) rss_warm = rss_kb();

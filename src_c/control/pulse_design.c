@@ -127,8 +127,9 @@ static PulseStatus pd_validate(const PulsePlant *p, double d, double T1, double 
         return pd_fail(out, PD_BAD_INPUT, "%smax_iter = %d, allowed max_iter >= 1", bad, o->max_iter);
     if (!(pd_positive_finite(o->rel_tol) && o->rel_tol < 1.0))
         return pd_fail(out, PD_BAD_INPUT, "%srel_tol = %g, allowed 0 < rel_tol < 1", bad, o->rel_tol);
-    if (o->method != PD_ITER_PAPER && o->method != PD_ITER_SECANT)
-        return pd_fail(out, PD_BAD_INPUT, "%smethod = %d, allowed PD_ITER_PAPER (0) or PD_ITER_SECANT (1)", bad,
+    if (o->method != PD_ITER_PAPER && o->method != PD_ITER_SECANT && o->method != PD_ITER_SCAN)
+        return pd_fail(out, PD_BAD_INPUT,
+                    "%smethod = %d, allowed PD_ITER_PAPER (0), PD_ITER_SECANT (1) or PD_ITER_SCAN (2)", bad,
                     (int)o->method);
     return PD_OK;
 }
@@ -214,12 +215,59 @@ static int pd_solve3(const double A_in[9], const double b_in[3], double x[3])
     return 1;
 }
 
+/* Initial state of a move that does not start at rest (pulse_design_three_from), in modal coordinates
+ * relative to x1(0): mass 1 at rest, psi0 = x2(0) - x1(0), v20 = v2(0), so
+ * theta(0) = m2 psi0/M, theta'(0) = m2 v20/M, q(0) = m1 psi0/M, q'(0) = m1 v20/M. */
+typedef struct {
+    double psi0, v20;
+    double th0, dth0, q0, dq0;
+} PdInitial;
+
 /* Constants of the Sec. 4 iteration for one plant, move and set of switching times. */
 typedef struct {
     double w, M, fc, d, T1, T2, T3;
     double E[9];    /* Eq. 26 left-hand side, row-major */
     double a[3];    /* E^-1 [-1, -cos w T3, -sin w T3]: A1..A3 per unit A0 */
+    const PdInitial *x0; /* NULL: the paper's rest start */
+    double qf3, dqf3;    /* free flexible response of x0 at T3: q0 cos wT3 + dq0 sin(wT3)/w and its rate */
 } PdSec4;
+
+/* The linear part of one pass of Sec. 4 for a trial coast time Tc: the flexible state at T3 demanded by
+ * Eq. 25 (q3, dq3), A1..A3 = a A0 + b from Eq. 26, and theta(T3) = al A0 + be, dtheta(T3) = ga A0 + de
+ * (Eq. 17-18, with the free response of the initial state if there is one). Returns 0 on a zero pivot. */
+static int pd_sec4_linear(const PdSec4 *s, double Tc_old, double b[3], double *al, double *be, double *ga,
+                          double *de, double *q3, double *dq3)
+{
+    const double w = s->w, M = s->M, fc = s->fc;
+    const double L1 = s->T3 - s->T1, L2 = s->T3 - s->T2, T3 = s->T3;
+    double rhs[3];
+
+    /* Eq. 25 */
+    *q3 = fc * pd_one_minus_cos(w * Tc_old) / (w * w * M);
+    *dq3 = -fc * sin(w * Tc_old) / (w * M);
+    /* Eq. 26 right-hand side without the A0 column:
+     * [0, fc cos wT3 - fc + w^2 M q3, fc sin wT3 - w M dq3] */
+    rhs[0] = 0.0;
+    rhs[1] = fc * (pd_one_minus_cos(w * Tc_old) - pd_one_minus_cos(w * T3));
+    rhs[2] = fc * (sin(w * T3) + sin(w * Tc_old));
+    if (s->x0) {
+        /* not at rest: the forced response must supply Eq. 25's state minus the free one at T3 */
+        rhs[1] -= w * w * M * s->qf3;
+        rhs[2] += w * M * s->dqf3;
+    }
+    if (!pd_solve3(s->E, rhs, b)) return 0;
+
+    /* Eq. 17-18 with A_i = a_i A0 + b_i */
+    *al = (T3 * T3 - s->a[0] * L1 * L1 + s->a[1] * L2 * L2) / (2.0 * M);
+    *be = (-b[0] * L1 * L1 + b[1] * L2 * L2 - fc * T3 * T3) / (2.0 * M);
+    *ga = (T3 - s->a[0] * L1 + s->a[1] * L2) / M;
+    *de = (-b[0] * L1 + b[1] * L2 - fc * T3) / M;
+    if (s->x0) { /* free rigid motion theta(0) + theta'(0) t */
+        *be += s->x0->th0 + s->x0->dth0 * T3;
+        *de += s->x0->dth0;
+    }
+    return 1;
+}
 
 /* One pass of the paper's iteration (Sec. 4) from the current coast time Tc_old:
  * flexible state at T3 demanded by Eq. 25, A1..A3 = a A0 + b from Eq. 26, A0 from the quadratic
@@ -230,26 +278,11 @@ typedef struct {
  * Returns 0 if Eq. 16 has no admissible root. */
 static int pd_sec4_step(const PdSec4 *s, double Tc_old, double A[4], double *Tc_new, double *q3, double *dq3)
 {
-    const double w = s->w, M = s->M, fc = s->fc;
-    const double L1 = s->T3 - s->T1, L2 = s->T3 - s->T2, T3 = s->T3;
-    double rhs[3], b[3], al, be, ga, de, qa, qb, qc, A0 = 0.0, best_v = INFINITY;
+    const double M = s->M, fc = s->fc;
+    double b[3], al, be, ga, de, qa, qb, qc, A0 = 0.0, best_v = INFINITY;
     int found = 0;
 
-    /* Eq. 25 */
-    *q3 = fc * pd_one_minus_cos(w * Tc_old) / (w * w * M);
-    *dq3 = -fc * sin(w * Tc_old) / (w * M);
-    /* Eq. 26 right-hand side without the A0 column:
-     * [0, fc cos wT3 - fc + w^2 M q3, fc sin wT3 - w M dq3] */
-    rhs[0] = 0.0;
-    rhs[1] = fc * (pd_one_minus_cos(w * Tc_old) - pd_one_minus_cos(w * T3));
-    rhs[2] = fc * (sin(w * T3) + sin(w * Tc_old));
-    if (!pd_solve3(s->E, rhs, b)) return 0;
-
-    /* Eq. 17-18 with A_i = a_i A0 + b_i: theta(T3) = al A0 + be, dtheta(T3) = ga A0 + de */
-    al = (T3 * T3 - s->a[0] * L1 * L1 + s->a[1] * L2 * L2) / (2.0 * M);
-    be = (-b[0] * L1 * L1 + b[1] * L2 * L2 - fc * T3 * T3) / (2.0 * M);
-    ga = (T3 - s->a[0] * L1 + s->a[1] * L2) / M;
-    de = (-b[0] * L1 + b[1] * L2 - fc * T3) / M;
+    if (!pd_sec4_linear(s, Tc_old, b, &al, &be, &ga, &de, q3, dq3)) return 0;
 
     /* Eq. 16: al A0 + be + M (ga A0 + de)^2 / (2 fc) = d */
     qa = M * ga * ga / (2.0 * fc);
@@ -282,9 +315,28 @@ static int pd_sec4_step(const PdSec4 *s, double Tc_old, double A[4], double *Tc_
     A[1] = s->a[0] * A0 + b[0];
     A[2] = s->a[1] * A0 + b[1];
     A[3] = s->a[2] * A0 + b[2];
-    /* Eq. 19: Tf = T3 + M dtheta(T3)/fc (= (A1 T1 - A2 T2 + A3 T3)/fc by Eq. 13) */
+    /* Eq. 19: Tf = T3 + M dtheta(T3)/fc (= (A1 T1 - A2 T2 + A3 T3)/fc by Eq. 13 from rest; plus
+     * M theta'(0)/fc from an initial state) */
     *Tc_new = M * best_v / fc;
     return 1;
+}
+
+/* Direct form of the same equations for a trial coast time Tc (PD_ITER_SCAN): Eq. 19 read as
+ * dtheta(T3) = fc Tc/M is linear in A0, A0 = (fc Tc/M - de)/ga, and Eq. 16 leaves the scalar residual
+ * R(Tc) = theta(T3) + fc Tc^2/(2M) - d, continuous in Tc; its roots are the fixed points of the paper's
+ * map (Phi(Tc) = Tc). Returns 0 where the linear solve fails or ga = 0. */
+static int pd_sec4_residual(const PdSec4 *s, double Tc, double A[4], double *R, double *q3, double *dq3)
+{
+    const double M = s->M, fc = s->fc;
+    double b[3], al, be, ga, de, A0;
+    if (!pd_sec4_linear(s, Tc, b, &al, &be, &ga, &de, q3, dq3) || ga == 0.0) return 0;
+    A0 = (fc * Tc / M - de) / ga;
+    *R = al * A0 + be + fc * Tc * Tc / (2.0 * M) - s->d;
+    A[0] = A0;
+    A[1] = s->a[0] * A0 + b[0];
+    A[2] = s->a[1] * A0 + b[1];
+    A[3] = s->a[2] * A0 + b[2];
+    return isfinite(*R);
 }
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -292,10 +344,15 @@ static int pd_sec4_step(const PdSec4 *s, double Tc_old, double A[4], double *Tc_
 
 typedef struct {
     double a[5], tau[5]; /* steps of the friction-biased input, Eq. 11 */
+    int free;            /* the move starts from an initial state: add its free response */
+    double vf_c, vf_s;   /* free mass-1 velocity vf_c (1 - cos w t) + vf_s sin w t [m/s] with
+                            vf_c = m2 v2(0)/M, vf_s = m2 omega psi0/M (mass 1 at rest at 0) */
 } PdSteps;
 
 static void pd_make_steps(const double A[4], double fc, double T1, double T2, double T3, double Tf, PdSteps *s)
 {
+    s->free = 0;
+    s->vf_c = s->vf_s = 0.0;
     s->a[0] = A[0] - fc; s->tau[0] = 0.0;
     s->a[1] = -A[1];     s->tau[1] = T1;
     s->a[2] = A[2];      s->tau[2] = T2;
@@ -303,7 +360,8 @@ static void pd_make_steps(const double A[4], double fc, double T1, double T2, do
     s->a[4] = fc;        s->tau[4] = Tf;
 }
 
-/* Mass-1 velocity, Eq. 28: v1 = (1/M) sum_j a_j g(t - tau_j), g(t) = t + r sin(w t)/w (Eq. 29). */
+/* Mass-1 velocity, Eq. 28: v1 = (1/M) sum_j a_j g(t - tau_j), g(t) = t + r sin(w t)/w (Eq. 29),
+ * plus the free response of the initial state, v1f = theta'(0) - r q_free'(t). */
 static double pd_velocity1(const PdSteps *s, double M, double r, double w, double t)
 {
     double v = 0.0;
@@ -313,6 +371,7 @@ static double pd_velocity1(const PdSteps *s, double M, double r, double w, doubl
         if (dt <= 0.0) break;
         v += s->a[j] * (dt + r * sin(w * dt) / w);
     }
+    if (s->free && t > 0.0) return v / M + s->vf_c * pd_one_minus_cos(w * t) + s->vf_s * sin(w * t);
     return v / M;
 }
 
@@ -321,7 +380,11 @@ static double pd_velocity1(const PdSteps *s, double M, double r, double w, doubl
  * M x1'' = P + r sum_j a_j cos w(t - tau_j) = P + r R cos(w s + psi), s = t - ta (generalises Eq. 36),
  * zero at w s = +-acos(-P/(r R)) - psi + 2 n pi (both families; cf. Eq. 37).
  * Between consecutive candidates v1 is monotone and v1(0+) > 0 iff A0 > fc, v1(Tf-) > 0 always, so
- * v1 > 0 on (0, Tf) iff A0 > fc and the returned minimum is > 0. */
+ * v1 > 0 on (0, Tf) iff A0 > fc and the returned minimum is > 0.
+ * From an initial state the free acceleration M v1f' = M w [vf_s cos w t + vf_c sin w t] is one more
+ * sinusoid of frequency w (no constant part: the free momentum is constant), folded into R and psi, so the
+ * extrema stay exact; v1(0+) > 0 iff A0 + k (x2 - x1)(0) > fc, and the coast (hence v1(Tf-) > 0) is the
+ * same as from rest because the state at T3 is Eq. 25's. */
 static void pd_velocity_minimum(const PdSteps *s, double M, double r, double w, double *vmin, double *tmin)
 {
     int iv, j;
@@ -340,6 +403,11 @@ static void pd_velocity_minimum(const PdSteps *s, double M, double r, double w, 
             P += s->a[j];
             Cc += s->a[j] * cos(w * (ta - s->tau[j]));
             Cs += s->a[j] * sin(w * (ta - s->tau[j]));
+        }
+        if (s->free) {
+            const double f = M * w / r;
+            Cc += f * (s->vf_s * cos(w * ta) + s->vf_c * sin(w * ta));
+            Cs += f * (s->vf_s * sin(w * ta) - s->vf_c * cos(w * ta));
         }
         R = hypot(Cc, Cs);
         if (!(r * R > 0.0)) continue;
@@ -382,6 +450,27 @@ void pulse_response(const PulsePlant *p, const PulseDesign *dsg, double T1, doub
     x[3] = dth + dq;
 }
 
+void pulse_response_from(const PulsePlant *p, const PulseDesign *dsg, double T1, double T2, double T3,
+                         const double x0[4], double t, double x[4])
+{
+    const double M = p->m1 + p->m2, w = pulse_omega(p);
+    const double psi0 = x0[2] - x0[0], v20 = x0[3];
+    double th, dth, q, dq, c, sn;
+    pulse_response(p, dsg, T1, T2, T3, t, x); /* forced part, from rest */
+    if (!(t > 0.0)) t = 0.0;
+    /* free part of the initial state, in modal coordinates relative to x1(0) (Eq. 7-8) */
+    c = cos(w * t);
+    sn = sin(w * t);
+    th = (p->m2 * psi0 + p->m2 * v20 * t) / M;
+    dth = p->m2 * v20 / M;
+    q = p->m1 * (psi0 * c + v20 * sn / w) / M;
+    dq = p->m1 * (-psi0 * w * sn + v20 * c) / M;
+    x[0] += x0[0] + th - p->m2 / p->m1 * q;
+    x[1] += dth - p->m2 / p->m1 * dq;
+    x[2] += x0[0] + th + q;
+    x[3] += dth + dq;
+}
+
 double pulse_profile_u(const PulseDesign *dsg, double T1, double T2, double T3, double t)
 {
     if (t < 0.0 || t >= T3) return 0.0;
@@ -404,6 +493,140 @@ static void pd_clear_design(PulseDesign *out)
     out->message[0] = '\0';
 }
 
+/* Sec. 5 bounds of a converged design (out->A, Tc, Tf filled): Eq. 27 (breakaway at t = 0, peak
+ * input) and Eq. 28-41 (v1 > 0 on (0, Tf), exact minimum); sets out->status and out->message. */
+static PulseStatus pd_bounds(const PulsePlant *p, const PdSec4 *sc, PulseDesign *out)
+{
+    const PdInitial *x0 = sc->x0;
+    const double *A = out->A;
+    const double M = sc->M, r = p->m2 / p->m1;
+    const double lev[3] = {A[0], A[0] - A[1], A[0] - A[1] + A[2]};
+    const char *span[3] = {"[0,T1)", "[T1,T2)", "[T2,T3)"};
+    /* spring force on mass 1 at the start: 0 from rest, k (x2 - x1)(0) from an initial state */
+    const double f0 = x0 ? p->k * x0->psi0 : 0.0;
+    PdSteps stp;
+    int i, imax = 0;
+    pd_make_steps(A, p->fc, sc->T1, sc->T2, sc->T3, out->Tf, &stp);
+    if (x0) {
+        stp.free = 1;
+        stp.vf_c = p->m2 * x0->v20 / M;
+        stp.vf_s = p->m2 * sc->w * x0->psi0 / M;
+    }
+    pd_velocity_minimum(&stp, M, r, sc->w, &out->v1_min, &out->t_v1_min);
+    for (i = 1; i < 3; ++i)
+        if (fabs(lev[i]) > fabs(lev[imax])) imax = i;
+    out->status = PD_OK;
+    out->message[0] = '\0';
+    if (!x0 && !(A[0] > p->fs)) {
+        out->status = PD_A0_BELOW_STATIC;
+        pd_msg_append(out->message, sizeof out->message, "Eq. 27: A0 = %.6g N <= fs = %.6g N; ", A[0], p->fs);
+    }
+    if (x0 && !(A[0] + f0 > p->fs)) { /* Eq. 3-4 at t = 0: u_s = A0 + k (x2 - x1) must exceed fs */
+        out->status = PD_A0_BELOW_STATIC;
+        pd_msg_append(out->message, sizeof out->message,
+                      "Eq. 27 (breakaway at t = 0, Eq. 3-4): A0 + k (x2 - x1) = %.6g N + %.6g N <= fs = %.6g N; ",
+                      A[0], f0, p->fs);
+    }
+    if (!(fabs(lev[imax]) <= p->u_max)) {
+        if (out->status == PD_OK) out->status = PD_AMPLITUDE_ABOVE_MAX;
+        pd_msg_append(out->message, sizeof out->message, "Eq. 27: |u| = %.6g N on %s > u_max = %.6g N; ",
+                   fabs(lev[imax]), span[imax], p->u_max);
+    }
+    if (!(out->v1_min > 0.0) || !(A[0] + f0 > p->fc)) {
+        if (out->status == PD_OK) out->status = PD_VELOCITY_NOT_POSITIVE;
+        if (!x0)
+            pd_msg_append(out->message, sizeof out->message,
+                          "Eq. 28-41: mass-1 velocity v1 = %.4g m/s <= 0 at t = %.6g s (A0 = %.6g N, fc = %.6g N); ",
+                          out->v1_min, out->t_v1_min, A[0], p->fc);
+        else
+            pd_msg_append(out->message, sizeof out->message,
+                          "Eq. 28-41: mass-1 velocity v1 = %.4g m/s <= 0 at t = %.6g s (A0 + k (x2 - x1)(0) = "
+                          "%.6g N, fc = %.6g N); ", out->v1_min, out->t_v1_min, A[0] + f0, p->fc);
+    }
+    if (out->status == PD_OK)
+        pd_msg_append(out->message, sizeof out->message, "ok: %d iterations, Tf = %.9g s, v1_min = %.4g m/s",
+                   out->iterations, out->Tf, out->v1_min);
+    return out->status;
+}
+
+/* PD_ITER_SCAN: every root of R(Tc) (pd_sec4_residual) with 0 < Tc <= Tc_max, least Tc first, the first
+ * that satisfies Sec. 5 taken (the paper's objective, Sec. 4: least coast time). Tc_max covers every
+ * design within u_max, M dtheta(T3) <= M theta'(0) + (u_max - fc) T3, and twice the pure-coast time.
+ * Grid: 48 geometric points up to h, then steps h = min(pi/(8 omega), Tc_max/64) (16 per flexible
+ * period); each sign change is refined by bisection to adjacent doubles. Roots closer together than the
+ * grid step may be missed. out->iterations counts the residual evaluations. */
+static PulseStatus pd_scan(const PulsePlant *p, const PdSec4 *sc, const PulseIterOptions *o, PulseDesign *out)
+{
+    const double M = sc->M, fc = sc->fc, w = sc->w, T3 = sc->T3;
+    const double th0 = sc->x0 ? sc->x0->th0 : 0.0, dth0 = sc->x0 ? sc->x0->dth0 : 0.0;
+    const double tc_amp = (M * dth0 + (p->u_max - fc) * T3) / fc;
+    const double tc_coast = 2.0 * sqrt(2.0 * M * (sc->d + fabs(th0)) / fc);
+    const double tc_max = (tc_amp > tc_coast ? tc_amp : tc_coast) + 2.0 * PD_TWO_PI / w;
+    const double h = fmin(PD_TWO_PI / (16.0 * w), tc_max / 64.0);
+    const int n_geo = 48, n_lin = (int)ceil(tc_max / h);
+    PulseDesign first, trial;
+    double A[4], q3, dq3, t_prev = 0.0, R_prev = NAN;
+    int i, evals = 0, roots = 0, have_first = 0;
+    (void)o;
+    for (i = 0; i <= n_geo + n_lin; ++i) {
+        double t = i < n_geo ? h * pow(1e-9 * T3 / h, (double)(n_geo - i) / n_geo) : h * (i - n_geo + 1);
+        double R;
+        ++evals;
+        if (!pd_sec4_residual(sc, t, A, &R, &q3, &dq3)) { R_prev = NAN; t_prev = t; continue; }
+        if (isfinite(R_prev) && (R_prev < 0.0) != (R < 0.0)) {
+            /* bisection on [t_prev, t] to adjacent doubles */
+            double lo = t_prev, hi = t, Rlo = R_prev, Rr, tr;
+            int k;
+            for (k = 0; k < 200; ++k) {
+                double mid = 0.5 * (lo + hi), Rm;
+                if (!(mid > lo && mid < hi)) break;
+                ++evals;
+                if (!pd_sec4_residual(sc, mid, A, &Rm, &q3, &dq3)) break;
+                if ((Rm < 0.0) == (Rlo < 0.0)) { lo = mid; Rlo = Rm; } else hi = mid;
+            }
+            tr = fabs(Rlo) <= fabs(R) ? lo : hi;
+            if (pd_sec4_residual(sc, tr, A, &Rr, &q3, &dq3)) {
+                ++roots;
+                trial = *out;
+                memcpy(trial.A, A, sizeof A);
+                trial.Tc = tr;
+                trial.Tf = T3 + tr;
+                trial.q_T3 = q3;
+                trial.dq_T3 = dq3;
+                trial.iterations = evals;
+                if (pd_bounds(p, sc, &trial) == PD_OK) {
+                    *out = trial;
+                    out->message[0] = '\0';
+                    pd_msg_append(out->message, sizeof out->message,
+                                  "ok: scan, root %d in Tc, %d residual evaluations, Tf = %.9g s, v1_min = %.4g m/s",
+                                  roots, evals, out->Tf, out->v1_min);
+                    return PD_OK;
+                }
+                if (!have_first) { first = trial; have_first = 1; }
+            }
+        }
+        t_prev = t;
+        R_prev = R;
+    }
+    if (!have_first)
+        return pd_fail(out, PD_NO_COAST_SOLUTION,
+                       "Eq. 16: no coast time 0 < Tc <= %.4g s solves the direct Sec. 4 equations (scan, %d residual "
+                       "evaluations, d = %g m); Eq. 26 cond = %.4g", tc_max, evals, sc->d, out->cond);
+    *out = first;
+    out->iterations = evals;
+    {
+        char why[256];
+        memcpy(why, first.message, sizeof why);
+        out->message[0] = '\0';
+        pd_msg_append(out->message, sizeof out->message, "scan: none of %d designs with Tc <= %.3g s is feasible; "
+                      "least Tc = %.6g s: %s", roots, tc_max, first.Tc, why);
+    }
+    return out->status;
+}
+
+static PulseStatus pd_design(const PulsePlant *p, double d, double T1, double T2, double T3, double cond_max,
+                             const PdInitial *x0, const PulseIterOptions *opt, PulseDesign *out);
+
 PulseStatus pulse_design_three(const PulsePlant *p, double d, double T1, double T2, double T3,
                                double cond_max, PulseDesign *out)
 {
@@ -412,6 +635,40 @@ PulseStatus pulse_design_three(const PulsePlant *p, double d, double T1, double 
 
 PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, double T2, double T3,
                                     double cond_max, const PulseIterOptions *opt, PulseDesign *out)
+{
+    return pd_design(p, d, T1, T2, T3, cond_max, NULL, opt, out);
+}
+
+PulseStatus pulse_design_three_from(const PulsePlant *p, double d, double T1, double T2, double T3,
+                                    double cond_max, const double x0[4], const PulseIterOptions *opt,
+                                    PulseDesign *out)
+{
+    PdInitial ini;
+    if (!out) return PD_BAD_INPUT;
+    if (!x0) return pd_design(p, d, T1, T2, T3, cond_max, NULL, opt, out);
+    if (!(isfinite(x0[0]) && isfinite(x0[1]) && isfinite(x0[2]) && isfinite(x0[3]) && x0[1] == 0.0)) {
+        pd_clear_design(out);
+        return pd_fail(out, PD_BAD_INPUT,
+                       "bad input: initial state x1 = %g m, v1 = %g m/s, x2 = %g m, v2 = %g m/s; allowed finite "
+                       "with mass 1 at rest (v1 = 0)", x0[0], x0[1], x0[2], x0[3]);
+    }
+    if (!p) return pd_design(p, d, T1, T2, T3, cond_max, NULL, opt, out); /* reports the NULL plant */
+    ini.psi0 = x0[2] - x0[0];
+    ini.v20 = x0[3];
+    {
+        const double M = p->m1 + p->m2;
+        ini.th0 = p->m2 * ini.psi0 / M;
+        ini.dth0 = p->m2 * ini.v20 / M;
+        ini.q0 = p->m1 * ini.psi0 / M;
+        ini.dq0 = p->m1 * ini.v20 / M;
+    }
+    return pd_design(p, d, T1, T2, T3, cond_max, &ini, opt, out);
+}
+
+/* The design of pulse_design_three_opts (x0 = NULL: the paper's rest start) and of
+ * pulse_design_three_from (x0: mass 1 at rest, mass 2 displaced and moving). */
+static PulseStatus pd_design(const PulsePlant *p, double d, double T1, double T2, double T3, double cond_max,
+                             const PdInitial *x0, const PulseIterOptions *opt, PulseDesign *out)
 {
     PulseIterOptions o = opt ? *opt : pulse_default_options();
     PdSec4 s;
@@ -433,6 +690,13 @@ PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, do
     s.T1 = T1;
     s.T2 = T2;
     s.T3 = T3;
+    s.x0 = x0;
+    s.qf3 = s.dqf3 = 0.0;
+    if (x0) {
+        const double c3 = cos(s.w * T3), s3 = sin(s.w * T3);
+        s.qf3 = x0->q0 * c3 + x0->dq0 * s3 / s.w;
+        s.dqf3 = -x0->q0 * s.w * s3 + x0->dq0 * c3;
+    }
     a1 = s.w * (T3 - T1);
     a2 = s.w * (T3 - T2);
     s.E[0] = -1.0;     s.E[1] = 1.0;     s.E[2] = -1.0;
@@ -459,6 +723,7 @@ PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, do
      * Converged when |Tc_new - Tc_old| <= rel_tol Tf, or when the corrections have stopped shrinking
      * at the round-off floor of the map (|dTc| <= floor_tol Tf; Eq. 26 solves lose about cond eps). */
     floor_tol = 1e3 * DBL_EPSILON * (out->cond > 1.0 ? out->cond : 1.0);
+    if (o.method == PD_ITER_SCAN) return pd_scan(p, &s, &o, out);
     if (o.method == PD_ITER_PAPER) {
         /* the paper's fixed point: Tc <- Phi(Tc) */
         for (it = 1; it <= o.max_iter; ++it) {
@@ -521,37 +786,5 @@ PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, do
     out->q_T3 = q3;
     out->dq_T3 = dq3;
 
-    /* Sec. 5 bounds */
-    {
-        const double M = s.M, r = p->m2 / p->m1;
-        const double lev[3] = {A[0], A[0] - A[1], A[0] - A[1] + A[2]};
-        const char *span[3] = {"[0,T1)", "[T1,T2)", "[T2,T3)"};
-        PdSteps stp;
-        int i, imax = 0;
-        pd_make_steps(A, p->fc, T1, T2, T3, out->Tf, &stp);
-        pd_velocity_minimum(&stp, M, r, s.w, &out->v1_min, &out->t_v1_min);
-        for (i = 1; i < 3; ++i)
-            if (fabs(lev[i]) > fabs(lev[imax])) imax = i;
-        out->status = PD_OK;
-        out->message[0] = '\0';
-        if (!(A[0] > p->fs)) {
-            out->status = PD_A0_BELOW_STATIC;
-            pd_msg_append(out->message, sizeof out->message, "Eq. 27: A0 = %.6g N <= fs = %.6g N; ", A[0], p->fs);
-        }
-        if (!(fabs(lev[imax]) <= p->u_max)) {
-            if (out->status == PD_OK) out->status = PD_AMPLITUDE_ABOVE_MAX;
-            pd_msg_append(out->message, sizeof out->message, "Eq. 27: |u| = %.6g N on %s > u_max = %.6g N; ",
-                       fabs(lev[imax]), span[imax], p->u_max);
-        }
-        if (!(out->v1_min > 0.0) || !(A[0] > p->fc)) {
-            if (out->status == PD_OK) out->status = PD_VELOCITY_NOT_POSITIVE;
-            pd_msg_append(out->message, sizeof out->message,
-                       "Eq. 28-41: mass-1 velocity v1 = %.4g m/s <= 0 at t = %.6g s (A0 = %.6g N, fc = %.6g N); ",
-                       out->v1_min, out->t_v1_min, A[0], p->fc);
-        }
-        if (out->status == PD_OK)
-            pd_msg_append(out->message, sizeof out->message, "ok: %d iterations, Tf = %.9g s, v1_min = %.4g m/s",
-                       out->iterations, out->Tf, out->v1_min);
-        return out->status;
-    }
+    return pd_bounds(p, &s, out);
 }

@@ -47,8 +47,12 @@ typedef enum {
 /* Outer update of the Sec. 4 iteration on the coast time Tc. */
 typedef enum {
     PD_ITER_PAPER = 0,  /* plain fixed-point iteration, exactly as in the paper */
-    PD_ITER_SECANT = 1  /* secant steps on Phi(Tc) - Tc over the same map (converges where the
+    PD_ITER_SECANT = 1, /* secant steps on Phi(Tc) - Tc over the same map (converges where the
                            paper's map is repelling, |Phi'| >= 1, e.g. in the Fig. 7 band) */
+    PD_ITER_SCAN = 2    /* no iteration: the direct form of the same equations (Eq. 19 fixes A0 for a
+                           trial Tc, Eq. 16 leaves a scalar residual), every root bracketed on a grid
+                           in Tc and bisected; the least-Tc root satisfying Sec. 5 is returned (global,
+                           finds designs the iterations miss; max_iter and rel_tol unused) */
 } PulseIteration;
 
 typedef struct {
@@ -92,6 +96,22 @@ PulseStatus pulse_design_three(const PulsePlant *p, double d, double T1, double 
 PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, double T2, double T3,
                                     double cond_max, const PulseIterOptions *opt, PulseDesign *out);
 
+/* Three-pulse design for a move that does not start at rest, as in successive application (Sec. 6) after
+ * a move with mis-estimated friction: mass 1 at rest (stuck) at x0[0], mass 2 at x0[2] with velocity
+ * x0[3]; x0 = {x1 [m], v1 [m/s] (must be 0), x2 [m], v2 [m/s]}; only x2 - x1 and v2 matter. The move
+ * brings both masses to rest at x1(0) + d with zero residual vibration, mass 1 sliding forward on (0, Tf).
+ * By linearity (mass 1 slides with friction fc throughout) the free response of the initial state adds
+ * to the forced one: the forced flexible state required at T3 is Eq. 25's minus the free q, q' at T3
+ * (Eq. 26 right-hand side), and the rigid mode gains theta(0) + theta'(0) t, theta(0) = m2 (x2 - x1)/M,
+ * theta'(0) = m2 v2/M (Eq. 16-19). Checked as pulse_design_three_opts, with Eq. 27's breakaway in its
+ * general form A0 + k (x2 - x1)(0) > fs (Eq. 3-4) and the exact least v1 over (0, Tf) including the free
+ * response. x0 = NULL, or an x0 with x2 = x1 and v2 = 0, gives the rest design (same amplitudes, bit for
+ * bit). Necessary for a feasible design (any input, v1 >= 0): d >= hypot(x2 - x1, v2/omega_s),
+ * omega_s = sqrt(k/m2) (see pulse_design.c). */
+PulseStatus pulse_design_three_from(const PulsePlant *p, double d, double T1, double T2, double T3,
+                                    double cond_max, const double x0[4], const PulseIterOptions *opt,
+                                    PulseDesign *out);
+
 /* Input u(t) of the designed profile [N] (Fig. 2(a)); 0 for t < 0 and t >= T3. */
 double pulse_profile_u(const PulseDesign *dsg, double T1, double T2, double T3, double t);
 
@@ -100,6 +120,10 @@ double pulse_profile_u(const PulseDesign *dsg, double T1, double T2, double T3, 
  * x = {x1 [m], v1 [m/s], x2 [m], v2 [m/s]}. */
 void pulse_response(const PulsePlant *p, const PulseDesign *dsg, double T1, double T2, double T3,
                     double t, double x[4]);
+
+/* As pulse_response for a design of pulse_design_three_from started in x0 (same layout), t >= 0. */
+void pulse_response_from(const PulsePlant *p, const PulseDesign *dsg, double T1, double T2, double T3,
+                         const double x0[4], double t, double x[4]);
 
 /* Short name of a status, e.g. "PD_OK". */
 const char *pulse_status_name(PulseStatus s);

@@ -9,6 +9,7 @@ speed matters). Run with ``-s`` to see the numbers the report quotes.
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 import re
 from dataclasses import replace
@@ -142,21 +143,29 @@ def test_refuses_amplitude_above_u_max_naming_the_condition(version: int) -> Non
 # (c) Sec. 8: stiction-aware profile, Figs. 13-19
 # --------------------------------------------------------------------------------------------------
 def test_sec8_d10mm_without_compensation_reverses_and_leaves_vibration() -> None:
+    """compensation = 0 although Eq. 44 fails: the FMU plays the design with a warning (the paper's Fig. 13/15
+    case), and its input is the compensated run's input with zero on [tau, T3) (the signal table)."""
     sc = load(SCEN / "sec8_d10mm.toml")
     comp = cosimulate(sc, 2, ENGINE)
     assert not comp.refused
-    refused = cosimulate(sc, 2, ENGINE, {"ctrl.compensation": 0.0}, stop=2 * sc.step).refused
-    assert "Eq. 44" in refused and "fs = 137 N" in refused
-    unc = cosimulate(study.uncompensated_scenario(sc, comp.res), 2, ENGINE)
-    st = settle(unc.res, 0.01, PLANT.k, PLANT.m2, PLANT.fs)
-    back = unc.res["time"][unc.res["plant.mode"] < 0]
+    run = cosimulate(sc, 2, ENGINE, {"ctrl.compensation": 0.0})
+    assert not run.refused, run.refused
+    warn = [m for m in run.messages["ctrl"] if "Eq. 44" in m]
+    assert len(warn) == 1 and warn[0].startswith("WARNING") and "fs = 137 N" in warn[0]
+    assert "will not stay stuck" in warn[0]
+    assert np.all(run.res["ctrl.status"] == 7.0)  # SD_EQ44_VIOLATED, played
+    table = cosimulate(study.uncompensated_scenario(sc, comp.res), 2, ENGINE)
+    same = max(float(np.max(np.abs(run.res[f"plant.{n}"] - table.res[f"plant.{n}"]))) for n in ("x1", "v1", "x2", "v2"))
+    assert same == 0.0
+    st = settle(run.res, 0.01, PLANT.k, PLANT.m2, PLANT.fs)
+    back = run.res["time"][run.res["plant.mode"] < 0]
     des = kss.design_stiction_profile(PLANT, 0.01, 0.01, 0.02, 0.06, 0.08)
     ref = kss.evaluate_profile(des, kss.stiction_profile(des, "none"))
     print(f"\nSec. 8, d = 0.01 m, no compensation (Figs. 13, 15): mass 1 slides backward from {back[0]:.3f} to "
           f"{back[-1]:.3f} s (sampled), least v1 = {st.v1_min:.4g} m/s (exact {ref.v1_min:.4g}); final x1 - d = "
           f"{st.error1:.4g} m, residual vibration of mass 2 = {st.residual_vibration:.4g} m "
           f"(Python exact: {ref.x1_error:.4g} m, {ref.residual_vibration:.4g} m); FMU on compensation = 0: "
-          f"{_reason(refused)[:160]}")
+          f"{warn[0][:160]}")
     assert st.v1_min < 0.0 and ref.velocity_reversal
     assert abs(st.error1 - ref.x1_error) <= 1e-12 and abs(st.residual_vibration - ref.residual_vibration) <= 1e-12
     assert st.residual_vibration > 1e-6 and abs(st.error1) > 1e-6  # the paper: "small residual vibration"
@@ -225,8 +234,55 @@ def test_sec8_study_checks_pass(name: str, tmp_path: Path) -> None:
 
 
 # --------------------------------------------------------------------------------------------------
-# (d) successive application with fc mis-estimated by 10%
+# (d) successive application: each later move designed from the measured state of both masses
 # --------------------------------------------------------------------------------------------------
+def _move_starts(res: np.ndarray) -> list[int]:
+    mv = res["ctrl.moves"]
+    return [int(np.argmax(mv == k)) for k in np.unique(mv)]
+
+
+def _replay(res: np.ndarray, i0: int, i1: int, plant: kss.FloatingOscillator, t_end: float) -> tuple:
+    """The recorded input of samples i0..i1 - 1 (each held over its step; zero from sample i1 on) from the
+    recorded state at i0, on the exact Python stick/slip simulator: the state t_end after the move start."""
+    t = np.r_[res["time"][i0:i1 + 1] - res["time"][i0]]
+    u = np.r_[res["ctrl.u"][i0:i1], 0.0]
+    keep = np.r_[True, np.diff(u) != 0.0]
+    x0 = tuple(float(res[f"plant.{n}"][i0]) for n in ("x1", "v1", "x2", "v2"))
+    prof = kss.PiecewiseConstantInput(tuple(float(x) for x in t[keep]), tuple(float(x) for x in u[keep]))
+    return kss.simulate(plant, prof, t_end, x0).state(t_end)
+
+
+def _vibration(x1: float, x2: float, v2: float) -> float:
+    return math.hypot(x2 - x1, v2 / PLANT.omega_s)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_successive_move_from_a_vibrating_state_is_exact(version: int) -> None:
+    """Plant started with mass 2 displaced and moving, controller model exact: move 1 (designed from rest)
+    misses; move 2, designed from the measured x1, x2, v2, lands on the target with no residual vibration,
+    whichever way it has to go (a negative error is mirrored)."""
+    sc = load(SCEN / "successive.toml")
+    signs = set()
+    for x20, v20 in ((2e-4, 0.02), (2e-4, -0.02)):
+        run = cosimulate(sc, version, "fmpy", {"ctrl.fc": PLANT.fc, "plant.x2_0": x20, "plant.v2_0": v20}, stop=2.0)
+        assert not run.refused, run.refused
+        res = run.res
+        starts = _move_starts(res)
+        e2 = float(res["ctrl.error"][starts[1]])
+        st = settle(res, 0.1, PLANT.k, PLANT.m2, PLANT.fs)
+        vib2 = _vibration(*(float(res[f"plant.{n}"][starts[1]]) for n in ("x1", "x2", "v2")))
+        print(f"\nFMI {version}, x2(0) = {x20} m, v2(0) = {v20} m/s: error after move 1 {e2:.6g} m with vibration "
+              f"{vib2:.3g} m; after move 2: x1 - target = {st.error1:.2e} m, residual vibration "
+              f"{st.residual_vibration:.2e} m")
+        assert len(starts) == 2 and float(res["plant.v1"][starts[1]]) == 0.0
+        assert abs(e2) > 1e-3 and vib2 > 1e-4  # move 1 misses: it assumed rest
+        assert abs(st.error1) <= 1e-12 and st.residual_vibration <= 1e-12
+        assert float(res["ctrl.done"][-1]) == 1.0 and float(res["ctrl.status"][-1]) == 0.0
+        assert not [m for m in run.messages["ctrl"] if m.startswith("WARNING")]
+        signs.add(np.sign(e2))
+    assert signs == {-1.0, 1.0}
+
+
 @functools.cache
 def _successive(e: float) -> tuple[np.ndarray, list[str]]:
     sc = load(SCEN / "successive.toml")
@@ -238,49 +294,56 @@ def _successive(e: float) -> tuple[np.ndarray, list[str]]:
 @pytest.mark.parametrize("e", [-0.1, 0.1])
 def test_successive_application_reduces_the_error_until_no_move_is_feasible(e: float) -> None:
     res, log = _successive(e)
-    mv = res["ctrl.moves"]
-    starts = [int(np.argmax(mv == k)) for k in np.unique(mv)]
+    starts = _move_starts(res)
     errors = [float(res["ctrl.error"][i]) for i in starts]
     final = 0.1 - float(res["plant.x1"][-1])
     tol = 1e-6
+    model = replace(PLANT, fc=PLANT.fc * (1.0 + e))  # the controller's plant model
     # move 1 exactly: the FMU's amplitudes on the exact Python simulator, up to the start of move 2
     A0, A1, A2 = (float(res[f"ctrl.A{j}"][0]) for j in range(3))
     u = kss.PiecewiseConstantInput((0.0, 0.1, 0.2, 0.3), (A0, A0 - A1, A0 - A1 + A2, 0.0))
     t2 = float(res["time"][starts[1]])
     e_ref = 0.1 - kss.simulate(PLANT, u, t2).state(t2)[0]
-    ws = PLANT.omega_s
-    vib = [math.hypot(float(res["plant.x2"][i] - res["plant.x1"][i]), float(res["plant.v2"][i]) / ws)
-           for i in starts[1:]]
-    model = ks.FloatingOscillator(PLANT.m1, PLANT.m2, PLANT.k, PLANT.fc * (1 + e), PLANT.fs, PLANT.u_max)
-    feasible = [s for s in (1.0, 0.5, 0.25, 0.125, 0.0625) if _has_design(model, abs(final), s)]
+    vib = [_vibration(*(float(res[f"plant.{n}"][i]) for n in ("x1", "x2", "v2"))) for i in starts[1:]]
+    # each later move, replayed exactly from its measured start state: on the controller's model it ends
+    # at the target with no vibration (the move was designed from that state), on the plant it gives the
+    # state the co-simulation measured at the next move
+    ends = [*starts[1:], len(res) - 1]
+    model_miss, plant_dev = [], []
+    for i0, i1 in zip(starts[1:], ends[1:], strict=True):
+        span = float(res["time"][i1] - res["time"][i0])
+        xm = _replay(res, i0, i1, model, span + 1.0)
+        model_miss.append(max(abs(xm[0] - 0.1), abs(xm[2] - 0.1), abs(xm[1]), abs(xm[3])))
+        xp = _replay(res, i0, i1, PLANT, span)
+        plant_dev.append(max(abs(xp[j] - float(res[f"plant.{n}"][i1])) for j, n in enumerate(("x1", "v1", "x2", "v2"))))
     stop = [m for m in log if "no feasible move" in m]
     print(f"\nsuccessive, fc estimate {100 * e:+.0f}%: {len(starts)} moves, error before each "
           f"{[f'{x:.3g}' for x in errors]} m, final {final:.3g} m; residual vibration of mass 2 at the start of "
-          f"moves 2.. {[f'{x:.2g}' for x in vib]} m; Python finds three-pulse designs for the final error at "
-          f"switch-time scales {feasible}; FMU: {stop[-1][:170] if stop else '-'}")
+          f"moves 2.. {[f'{x:.2g}' for x in vib]} m; moves 2.. replayed on the controller's model miss the "
+          f"target by {[f'{x:.1e}' for x in model_miss]}, on the plant reproduce the co-simulation to "
+          f"{max(plant_dev):.1e}; FMU: {stop[-1][:260] if stop else '-'}")
     assert abs(errors[1] - e_ref) <= 1e-12
     assert all(float(res["plant.v1"][i]) == 0.0 for i in starts[1:])  # every later move starts at rest
-    assert all(abs(b) < abs(a) for a, b in zip([*errors, final], [*errors, final][1:], strict=False))
+    assert max(model_miss) <= 1e-9 and max(plant_dev) <= 1e-12
+    assert all(abs(b) < abs(a) for a, b in itertools.pairwise([*errors, final]))
     # what we get: the sequencer stops above tol, with a logged reason, before max_moves
     assert abs(final) > tol and stop and float(res["ctrl.done"][-1]) == 1.0 and float(res["ctrl.status"][-1]) != 0
+    assert "no feasible move" in stop[-1] and ("PD_" in stop[-1] or "necessary condition" in stop[-1])
     assert len(starts) < 10
 
 
-def _has_design(model: ks.FloatingOscillator, d: float, scale: float) -> bool:
-    try:
-        ks.design_three_pulse(model, d, [scale * x for x in ks.MAIN_TIMES], feasible_only=True)
-    except ks.DesignError:
-        return False
-    return True
-
-
 @pytest.mark.xfail(strict=True, reason=(
-    "not reproduced: the successive application stalls at 0.68 mm (+10%) and 2.6 mm (-10%). (1) Below about "
-    "0.8 mm no feasible three-pulse design (A0 > fs, v1 > 0) exists at the sequencer's switch times (Sec. 6 "
-    "times x 2^-n), and for d = 0.1 mm none on a 9^3 grid of pulse widths 2 ms .. 0.2 s (Python design), so a "
-    "sub-millimetre error cannot be removed by another move; (2) each move leaves 0.2-1 mm of residual "
-    "vibration of mass 2 (c = 0: it never decays) that the next design, which assumes rest, ignores; (3) at "
-    "2.6 mm (-10%) the FMU's Sec. 4 fixed-point iteration fails where the Python design finds a move."))
+    "not reproduced: successive three-pulse moves, each designed from the measured state of both masses (the "
+    "residual vibration of mass 2 included), stall near 1 mm (fc -10% and +10%, 3 moves each), where no feasible "
+    "three-pulse move exists at the sequencer's switch times (Sec. 6 times x 2^-n, paper iteration, secant and "
+    "global scan). Physics, not the design: a three-pulse move keeps mass 1 sliding for all of Tf, and from rest "
+    "Tf > pi/omega_s (mass 1 moving one way must cancel the swing of mass 2: a positive input shaper spans half a "
+    "period), so a friction error D acts for at least that long: with fc 10% high every move overshoots by at "
+    "least D pi^2 m2/(2 M k) = 0.27 mm whatever its switch times, and with fc 10% low a move of d < ~0.5 mm has "
+    "less net force than D and stops short by most of d (tests/test_pulse_design_initial_state.py). A move from "
+    "a vibrating state must also travel at least hypot(x2 - x1, v2/omega_s). Removing the error to 1e-6 m needs "
+    "moves with stick phases (the Sec. 7 profile designed from the measured state; stiction_design assumes "
+    "rest) or an adapted fc (Sec. 6: 'enhanced if the uncertain parameters are adapted')."))
 @pytest.mark.parametrize("e", [-0.1, 0.1])
 def test_successive_application_reaches_one_micrometre(e: float) -> None:
     res, _ = _successive(e)

@@ -13,6 +13,7 @@ import itertools
 import math
 import subprocess
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -332,18 +333,12 @@ def test_no_move_with_mass1_sliding_one_way_travels_less_than_the_vibration(core
     assert above_ok > 0
 
 
-def test_overestimated_friction_overshoot_floor(core) -> None:
-    """With fc over-estimated by D, mass 1 slides at least as long as designed (v1 gains D g(t)/M > 0), so the
-    plant is linear until Tf and x1 ends at least D Tf^2/(2M) beyond the target; from rest Tf > pi/omega_s
-    (x1' >= 0 must cancel the oscillation of mass 2: a positive input shaper spans half a period). Hence
-    no such move ends closer than D pi^2 m2/(2 M k) = 0.27 mm (Table 1, D = 11.1 N), whatever the switch
-    times: checked on the exact stick/slip simulation of every feasible design on a grid of pulse widths."""
-    model = kss.FloatingOscillator(PLANT.m1, PLANT.m2, PLANT.k, 1.1 * PLANT.fc, PLANT.fs, PLANT.u_max)
-    D = model.fc - PLANT.fc
-    floor = D * math.pi**2 * PLANT.m2 / (2.0 * M * PLANT.k)
+def _grid_outcomes(core, model: kss.FloatingOscillator, ds) -> list[tuple[float, float, float]]:
+    """(d, Tf, x1 - d at rest) of every feasible rest-to-rest design for ``model`` on an 8^3 grid of pulse
+    widths 2 ms .. 0.3 s, played on the true plant (Table 1) by the exact stick/slip simulation."""
     widths = np.geomspace(2e-3, 0.3, 8)
     rows = []
-    for d in (3e-3, 1e-3, 3e-4):
+    for d in ds:
         for a, b, c in itertools.product(widths, widths, widths):
             times = (float(a), float(a + b), float(a + b + c))
             out = design_from(core, d, times, (0.0, 0.0, 0.0, 0.0), SCAN, model)
@@ -351,13 +346,40 @@ def test_overestimated_friction_overshoot_floor(core) -> None:
                 continue
             u = kss.PiecewiseConstantInput((0.0, *times), tuple(levels(out)))
             t_end = out.Tf + 2.0
-            x1 = kss.simulate(PLANT, u, t_end).state(t_end)[0]
-            rows.append((d, out.Tf, x1 - d))
-            assert out.Tf > math.pi / WS
-            assert x1 - d >= D * out.Tf**2 / (2.0 * M)
+            rows.append((d, out.Tf, kss.simulate(PLANT, u, t_end).state(t_end)[0] - d))
+    return rows
+
+
+def test_overestimated_friction_overshoot_floor(core) -> None:
+    """With fc over-estimated by D, mass 1 slides at least as long as designed (v1 gains D g(t)/M > 0), so the
+    plant is linear until Tf and x1 ends at least D Tf^2/(2M) beyond the target; from rest Tf > pi/omega_s
+    (x1' >= 0 must cancel the oscillation of mass 2: a positive input shaper spans half a period). Hence
+    no such move ends closer than D pi^2 m2/(2 M k) = 0.27 mm (Table 1, D = 11.1 N), whatever the switch
+    times: checked on the exact stick/slip simulation of every feasible design on a grid of pulse widths."""
+    model = replace(PLANT, fc=1.1 * PLANT.fc)
+    D = model.fc - PLANT.fc
+    floor = D * math.pi**2 * PLANT.m2 / (2.0 * M * PLANT.k)
+    rows = _grid_outcomes(core, model, (3e-3, 1e-3, 3e-4))
+    for _, tf, over in rows:
+        assert tf > math.pi / WS
+        assert over >= D * tf**2 / (2.0 * M)
     least = min(r[2] for r in rows)
     print(f"\n{len(rows)} feasible rest-to-rest designs (d = 3, 1, 0.3 mm) with fc 10% high: least overshoot "
           f"{least * 1e3:.4f} mm >= floor D pi^2 m2/(2 M k) = {floor * 1e3:.4f} mm; least Tf "
           f"{min(r[1] for r in rows):.4f} s > pi/omega_s = {math.pi / WS:.4f} s")
     assert len(rows) >= 10
     assert least >= floor
+
+
+def test_underestimated_friction_small_moves_stop_short(core) -> None:
+    """With fc under-estimated by D = 11.1 N the designed net force of a small move, about M d/Tf^2 with
+    Tf > pi/omega_s, is below D once d < D pi^2 m2/(M k) = 0.55 mm: mass 1 stops early and a move removes
+    little of the error (measured on the exact simulation of every feasible design on the grid)."""
+    model = replace(PLANT, fc=0.9 * PLANT.fc)
+    rows = _grid_outcomes(core, model, (3e-3, 3e-4, 1e-4))
+    best = {d: min(-e / d for dd, _, e in rows if dd == d) for d in {r[0] for r in rows}}
+    print("\nfc 10% low, least remaining error / d over the feasible designs: "
+          + ", ".join(f"d = {d * 1e3:g} mm: {best[d]:.3f}" for d in sorted(best)))
+    assert all(e < 0.0 for _, _, e in rows)  # every move stops short
+    assert best[3e-4] > 0.5 and best[1e-4] > best[3e-4]
+    assert best[3e-3] < best[3e-4]

@@ -1,11 +1,14 @@
 /* PulseSequencer glue: designs the pulse profile (pulse_design.h, stiction_design.h) at the end of
- * initialization and plays it; optional successive application (Kim & Singh 2005, Sec. 6). */
+ * initialization and plays it; optional successive application (Kim & Singh 2005, Sec. 6), each later
+ * move designed from the measured state (pulse_design_three_from). */
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "fmu_model.h"
 
 #define EDGE_EPS 1e-9 /* [s] a switch time within 1 ns of a communication point is on it */
+#define N_SCALES 16   /* successive moves: switch times x 1, 1/2, ..., 2^-15 */
 
 static void read_plant(Instance *in) {
     PulsePlant *p = &in->s.plant;
@@ -67,8 +70,13 @@ static void publish(Instance *in, double t) {
     if (!isfinite(in->v[IX_u])) in->v[IX_u] = 0.0;
 }
 
-/* Design a move of size dist > 0 with switch times scale * (T1..T4). Returns 0 on success, else the
- * design status and the reason in msg. */
+/* Eq. 44 violated with compensation = 0: the stiction design is complete and is played, with a warning. */
+static int eq44_accepted(const Instance *in, int st) {
+    return in->s.profile == 1 && st == SD_EQ44_VIOLATED && (int)in->v[IX_compensation] == SC_NONE;
+}
+
+/* Design a move of size dist > 0 from rest with switch times scale * (T1..T4). Returns 0 on success, else
+ * the design status and the reason in msg (also for SD_EQ44_VIOLATED accepted by eq44_accepted). */
 static int design(Instance *in, double dist, double scale, char *msg, size_t n) {
     ModelState *s = &in->s;
     for (int i = 0; i < 4; ++i) s->T[i] = scale * in->v[IX_T1 + i];
@@ -84,6 +92,65 @@ static int design(Instance *in, double dist, double scale, char *msg, size_t n) 
         if (st != SD_OK) snprintf(msg, n, "stiction design status %d: %s", st, s->sd.message);
         return st;
     }
+    return 0;
+}
+
+/* The next three-pulse move of successive application, from the measured state: mass 1 at rest at x1,
+ * mass 2 at x2 with v2; a negative error is mirrored (x -> -x). At every switch-time scale 1, 1/2, ...,
+ * 2^-15 the paper's iteration, then its secant variant, then the global scan (PD_ITER_SCAN) are tried;
+ * of the feasible designs the one with the least Tf is kept: the mis-estimated friction acts while mass 1
+ * slides, so the shortest move leaves the least error. Returns 0 and the design in s->pd, s->T, *scale_out,
+ * or the status of the most informative failure and its reason in msg: the necessary condition
+ * |error| >= hypot(x2 - x1, v2/omega_s) if it is violated (no move with mass 1 sliding one way can remove
+ * more vibration of mass 2 than it travels, pulse_design.c), else the scan's verdict at the user's
+ * switch times. */
+static int design_next(Instance *in, double err, double *scale_out, char *msg, size_t n) {
+    ModelState *s = &in->s;
+    const double sg = err > 0.0 ? 1.0 : -1.0, dist = fabs(err);
+    const double psi = in->v[IX_x2] - in->v[IX_x1], ws = sqrt(s->plant.k / s->plant.m2);
+    const double vib = hypot(psi, in->v[IX_v2] / ws);
+    const double x0[4] = {0.0, 0.0, sg * psi, sg * in->v[IX_v2]};
+    const PulseIteration methods[3] = {PD_ITER_PAPER, PD_ITER_SECANT, PD_ITER_SCAN};
+    PulseIterOptions opt = pulse_default_options();
+    PulseDesign trial, best;
+    double T_best[3] = {0.0, 0.0, 0.0}, scale = 1.0, best_scale = 0.0;
+    int found = 0, first_st = 0;
+    char first_msg[300] = "";
+    for (int i = 0; i < N_SCALES; ++i, scale *= 0.5) {
+        double T[3];
+        for (int j = 0; j < 3; ++j) T[j] = scale * in->v[IX_T1 + j];
+        for (int m = 0; m < 3; ++m) {
+            opt.method = methods[m];
+            int st = (int)pulse_design_three_from(&s->plant, dist, T[0], T[1], T[2], in->v[IX_cond_max], x0, &opt,
+                                                  &trial);
+            if (st == PD_OK) {
+                if (!found || trial.Tf < best.Tf) {
+                    best = trial;
+                    best_scale = scale;
+                    memcpy(T_best, T, sizeof T_best);
+                }
+                found = 1;
+                break;
+            }
+            if (i == 0 && methods[m] == PD_ITER_SCAN) {
+                first_st = st;
+                snprintf(first_msg, sizeof first_msg, "%s: %s", pulse_status_name((PulseStatus)st), trial.message);
+            }
+        }
+    }
+    if (!found) {
+        if (dist < vib)
+            snprintf(msg, n, "necessary condition violated: |error| = %.4g m < hypot(x2 - x1, v2/omega_s) = %.4g m "
+                     "(x2 - x1 = %.4g m, v2 = %.4g m/s): mass 1 sliding one way cannot remove more vibration of mass 2 "
+                     "than it travels; at the given switch times %s", dist, vib, psi, in->v[IX_v2], first_msg);
+        else
+            snprintf(msg, n, "at the given switch times (and none at x 2^-1 .. 2^-%d) %s", N_SCALES - 1, first_msg);
+        return first_st != 0 ? first_st : (int)PD_NO_COAST_SOLUTION;
+    }
+    s->pd = best;
+    for (int j = 0; j < 3; ++j) s->T[j] = T_best[j];
+    s->T[3] = best_scale * in->v[IX_T4];
+    *scale_out = best_scale;
     return 0;
 }
 
@@ -113,7 +180,12 @@ FmuStatus model_exit_init(Instance *in) {
     s->warned_grid = 0;
     char msg[300];
     s->status = design(in, in->v[IX_d], 1.0, msg, sizeof msg);
-    if (s->status != 0) {
+    if (eq44_accepted(in, s->status)) {
+        fmu_log(in, FMU_WARNING, LOG_STATUS_WARNING,
+                "exitInitializationMode: compensation = 0 although Eq. 44 fails: mass 1 will not stay stuck on "
+                "[tau, T3] and the move ends with an error and residual vibration (Kim & Singh Fig. 13, 15): %s",
+                s->sd.message);
+    } else if (s->status != 0) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "exitInitializationMode: no feasible design for d = %g m: %s",
                 in->v[IX_d], msg);
         return FMU_ERROR;
@@ -145,15 +217,27 @@ static void maybe_next_move(Instance *in) {
                 s->moves);
         return;
     }
-    char msg[300] = "";
+    char msg[600] = "";
     double scale = 1.0;
     int st = 1;
     const PulseDesign last_pd = s->pd; /* the last valid move stays published if no new one is feasible */
     const StictionDesign last_sd = s->sd;
     double last_T[4];
     for (int i = 0; i < 4; ++i) last_T[i] = s->T[i];
-    for (int i = 0; i < 16 && st != 0; ++i, scale *= 0.5) st = design(in, fabs(err), scale, msg, sizeof msg);
-    if (st != 0) {
+    if (s->profile == 0) {
+        st = design_next(in, err, &scale, msg, sizeof msg);
+    } else {
+        /* the stiction-aware design (and the manual profile) assume a start at rest: the measured
+         * vibration of mass 2 is not accounted for (documented) */
+        char first[300] = "";
+        for (int i = 0; i < N_SCALES && st != 0 && !eq44_accepted(in, st); ++i, scale *= 0.5) {
+            st = design(in, fabs(err), scale, msg, sizeof msg);
+            if (i == 0) snprintf(first, sizeof first, "%s", msg);
+        }
+        scale *= 2.0;
+        if (st != 0 && !eq44_accepted(in, st)) snprintf(msg, sizeof msg, "at the given switch times %s", first);
+    }
+    if (st != 0 && !eq44_accepted(in, st)) {
         s->pd = last_pd;
         s->sd = last_sd;
         for (int i = 0; i < 4; ++i) s->T[i] = last_T[i];
@@ -165,13 +249,16 @@ static void maybe_next_move(Instance *in) {
                 t, err, msg);
         return;
     }
-    s->status = 0;
+    if (eq44_accepted(in, st))
+        fmu_log(in, FMU_WARNING, LOG_STATUS_WARNING,
+                "t = %.9g s: compensation = 0 although Eq. 44 fails: mass 1 will not stay stuck: %s", t, s->sd.message);
+    s->status = st;
     s->moves += 1;
     s->t_move = t;
     s->sign = err > 0.0 ? 1.0 : -1.0;
     s->active = 1;
     fmu_log(in, FMU_OK, LOG_EVENTS, "t = %.9g s: move %d for error %.6g m (switch times x %g), Tf = %.6g s", t,
-            s->moves, err, scale * 2.0, move_tf(s));
+            s->moves, err, scale, move_tf(s));
 }
 
 FmuStatus model_eval_outputs(Instance *in) {

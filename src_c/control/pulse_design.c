@@ -23,6 +23,15 @@
  *    m1/m2 >= 1 (Eq. 34), not "if m1/m2 < 1".
  *  - Sec. 5 claims A2 > 0 guarantees v1 > 0 on (T2, T3); that is not true in general for the flexible
  *    plant, so we check the true minimum of the closed form on every interval instead.
+ *
+ * Moves from an initial state (pulse_design_three_from, for successive application): mass 1 at rest,
+ * psi0 = x2 - x1 and v2 given. Mass 1 slides forward throughout, so the plant stays linear and the free
+ * response of the initial state superposes on Eq. 11's forced one (see PdInitial). A necessary condition
+ * for any such move, whatever the input: while m2 x2'' = k (x1 - x2), the complex amplitude of mass 2 about
+ * mass 1, z = (x2 - x1) + i x2'/omega_s with omega_s^2 = k/m2, obeys z' = -i omega_s z - x1', so
+ * d|z|/dt >= -|x1'|: |z| falls at most as fast as mass 1 travels. Rest at Tf (z = 0) with v1 >= 0 thus
+ * needs d >= |z(0)| = hypot(psi0, v2/omega_s). The design does not test this itself (its checks imply it);
+ * the PulseSequencer quotes it when no move is feasible.
  */
 #include "pulse_design.h"
 

@@ -420,8 +420,8 @@ def uncompensated_scenario(sc: Scenario, res: np.ndarray) -> Scenario:
     """The plant alone, driven by the co-simulated input of ``res`` with the spring-force compensation on
     ``[tau, T3)`` replaced by zero: the profile of Fig. 10 / Fig. 13 as a signal table.
 
-    The PulseSequencer refuses ``compensation = 0`` when Eq. 44 fails (mass 1 would not stay stuck), so
-    the uncompensated case of Figs. 13 and 15 is played this way, from the FMU's own design.
+    The PulseSequencer plays ``compensation = 0`` itself when Eq. 44 fails (with a warning that mass 1 will
+    not stay stuck); this signal table is the independent way to the uncompensated case of Figs. 13 and 15.
     """
     t, u = res["time"], res["ctrl.u"].copy()
     tau, T3 = _final(res, "ctrl.tau"), parameter(sc, "ctrl.T3")
@@ -459,7 +459,8 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     Runs the scenario with its ``compensation``; compares tau and the stuck position with the independent
     Python design and the final state with the exact Python simulation of the same profile. If the
     scenario compensates, it also plays the uncompensated profile (:func:`uncompensated_scenario`; the FMU
-    refuses ``compensation = 0`` there, naming Eq. 44, which is checked) and bounds the backward slip that
+    plays ``compensation = 0`` there with a warning naming Eq. 44, and the same response, which is checked)
+    and bounds the backward slip that
     the communication grid causes: the compensation starts at the first communication point after tau,
     so for ``delay`` seconds mass 1 slides back under at most ``a = (|k psi(tau)| - fc) / m1``:
     ``|v1| <= a delay``. Options ``steps`` and, with the native engine, ``steps_native`` (communication
@@ -492,10 +493,14 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
                                  abs(unc["residual_vibration"] - ref.residual_vibration), 1e-12, "|d R| [m]"))
         out.checks.append(_true("no compensation: mass 1 slides backward (Fig. 15)", unc["v1_min"] < 0.0,
                                 "v1_min < 0", unc["v1_min"]))
-        refusal = cosimulate(sc, ctx.fmi_version, ctx.engine, {"ctrl.compensation": 0.0}, stop=2 * sc.step)
-        out.checks.append(_true("the FMU refuses compensation = 0 here, naming Eq. 44 and fs",
-                                "Eq. 44" in refusal.refused and "fs" in refusal.refused, "FMI error naming Eq. 44"))
-        out.notes.append("Sec. 8: compensation = 0 refused: " + refusal.refused.split("failed: ")[-1][:300])
+        own = cosimulate(sc, ctx.fmi_version, ctx.engine, {"ctrl.compensation": 0.0})
+        warn = [m for m in own.messages.get("ctrl", []) if "Eq. 44" in m and m.startswith("WARNING")]
+        out.checks.append(_true("the FMU plays compensation = 0 here with a warning naming Eq. 44 and fs",
+                                not own.refused and bool(warn) and "fs" in warn[0], "FMI warning naming Eq. 44"))
+        if not own.refused:
+            dev = max(float(np.max(np.abs(own.res[f"plant.{n}"] - r_unc[f"plant.{n}"]))) for n in ("x1", "x2"))
+            out.checks.append(_check("compensation = 0 in the FMU vs the signal table", dev, 0.0, "max |d x| [m]"))
+        out.notes.append("Sec. 8: compensation = 0: " + (warn[0][9:300] if warn else own.refused[:300]))
         delay = math.ceil((tau - 1e-12) / sc.step) * sc.step - tau
         a_back = max(0.0, (plant.k * abs(des.psi0) - plant.fc) / plant.m1)
         main["onset_delay"] = delay
@@ -591,18 +596,16 @@ def _moves(res: np.ndarray, k: float, m2: float) -> list[dict[str, float]]:
     return out
 
 
-def _feasible_scales(model: ks.FloatingOscillator, d: float, T: tuple[float, ...], n: int = 5) -> list[float]:
-    """Scales ``2^-i`` (i < n) of the switch times at which a feasible three-pulse design exists for ``d``
-    (the independent Python design, global in Tf), i.e. where the sequencer could have made its next move."""
-    out = []
-    for i in range(n):
-        s = 0.5**i
-        try:
-            ks.design_three_pulse(model, d, [s * x for x in T], feasible_only=True)
-        except ks.DesignError:
-            continue
-        out.append(s)
-    return out
+def _replay_move(res: np.ndarray, i0: int, i1: int, plant: kss.FloatingOscillator, t_end: float) -> tuple:
+    """State ``t_end`` after sample ``i0`` when the recorded input of samples ``i0 .. i1 - 1`` (each held over
+    its step, zero from sample ``i1`` on) drives ``plant`` from the recorded state at ``i0`` (exact
+    stick/slip simulation)."""
+    t = res["time"][i0:i1 + 1] - res["time"][i0]
+    u = np.r_[res["ctrl.u"][i0:i1], 0.0]
+    keep = np.r_[True, np.diff(u) != 0.0]
+    x0 = tuple(float(res[f"plant.{n}"][i0]) for n in ("x1", "v1", "x2", "v2"))
+    prof = kss.PiecewiseConstantInput(tuple(float(x) for x in t[keep]), tuple(float(x) for x in u[keep]))
+    return kss.simulate(plant, prof, t_end, x0).state(t_end)
 
 
 @register("kim_singh_successive")
@@ -610,9 +613,11 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     """Successive application of the three-pulse move (Sec. 6) with a mis-estimated Coulomb friction.
 
     Option ``fc_errors`` (list of relative errors of the controller's fc; default the scenario's own).
-    For each: the moves the sequencer made, the error before each, why it stopped. Checks: the first
-    move's error equals the exact Python simulation of the FMU's amplitudes (1e-12 m); every later move
-    starts from rest; the error shrinks; the outcome against ``tol``.
+    For each: the moves the sequencer made, the error and the vibration of mass 2 before each, why it
+    stopped. Checks: the first move's error equals the exact Python simulation of the FMU's amplitudes
+    (1e-12 m); every later move starts from rest and was designed from the measured state (its recorded
+    input, replayed from that state on the controller's own plant model, ends at the target with no
+    vibration, 1e-9); the error shrinks; the outcome against ``tol``.
     """
     out = AnalysisResult()
     plant = _model(sc, "plant")
@@ -639,6 +644,15 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
                                      abs(mv[1]["error"] - first_err), 1e-12, "|d error| [m]"))
             at_rest = all(float(res["plant.v1"][int(np.argmax(res["time"] >= m["t_start"]))]) == 0.0 for m in mv[1:])
             out.checks.append(_true(f"{label}: every later move starts with mass 1 at rest", at_rest, "v1 == 0"))
+            model = _stiction_model(_model(sc, "ctrl", {"ctrl.fc": fc_true * (1.0 + e)}))
+            starts = [int(np.argmax(res["time"] >= m["t_start"])) for m in mv]
+            miss = 0.0
+            for i0, i1 in zip(starts[1:], [*starts[2:], len(res) - 1], strict=True):
+                xm = _replay_move(res, i0, i1, model, float(res["time"][i1] - res["time"][i0]) + 1.0)
+                miss = max(miss, abs(xm[0] - target), abs(xm[2] - target), abs(xm[1]), abs(xm[3]))
+            out.checks.append(_check(f"{label}: moves 2.. designed from the measured state (replayed on the "
+                                     "controller's model they end at the target, at rest)", miss, 1e-9,
+                                     "max |x - target|, |v| [m, m/s]"))
         out.checks.append(_true(f"{label}: successive application reduces the error", abs(final_err) < abs(first_err),
                                 "|final error| < |error after move 1|", abs(final_err)))
         status = int(_final(res, "ctrl.status"))
@@ -646,15 +660,10 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         out.checks.append(_true(f"{label}: paper (Sec. 6): successive application removes the error, |error| <= tol = "
                                 f"{tol:g} m", abs(final_err) <= tol,
                                 "|target - x1| <= tol", abs(final_err)))
-        why = ""
         if status != 0:
-            model = _model(sc, "ctrl", {"ctrl.fc": fc_true * (1.0 + e)})
-            scales = _feasible_scales(model, abs(final_err), T)
-            out.checks.append(_true(f"{label}: the sequencer stopped because no three-pulse move exists for the "
-                                    f"remaining {abs(final_err):.3g} m (Python design, switch times x 2^-n)",
-                                    not scales, "no feasible scale", scales[0] if scales else math.nan))
-            why = (f"; the Python design finds feasible moves for it at switch-time scales {scales}" if scales else
-                   "; no feasible three-pulse design exists for it at switch-time scales 1 .. 1/16 (Python)")
+            out.checks.append(_true(f"{label}: the sequencer stopped with a logged reason (no feasible move from the "
+                                    f"measured state for the remaining {abs(final_err):.3g} m)", bool(warn),
+                                    "warning logged", abs(final_err)))
         for m in mv:
             rows.append({"fc_error": e, **m})
         rows.append({"fc_error": e, "move": math.nan, "t_start": sc.stop, "error": final_err, "Tf": math.nan,
@@ -667,8 +676,8 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         vib = ", ".join(f"{m['vibration_at_start']:.3g}" for m in mv[1:])
         out.notes.append(f"Successive application, {label}: {len(mv)} moves, errors before each {before} m, "
                          f"final {final_err:.3g} m, status {status}; residual vibration of mass 2 at the start of "
-                         f"moves 2.. = {vib or '-'} m (undamped, c = 0: it persists and the next design assumes "
-                         "rest)" + (f"; stopped: {warn[-1][9:220]}" if warn else "") + why)
+                         f"moves 2.. = {vib or '-'} m (undamped, c = 0; each move is designed from it)"
+                         + (f"; stopped: {warn[-1][9:300]}" if warn else ""))
     out.tables += _rows_table(rows, ["fc_error", "move", "t_start", "error", "Tf", "A0", "vibration_at_start"],
                               ctx.out_dir / "successive_moves.csv")
     return out

@@ -288,8 +288,20 @@ class Fuzzer:
         self.inputs = [v for v in m.vars if v.causality == "input"]
         self.settable = self.params + self.inputs
         self.max_vr = max(m.by_vr)
-        self.state_size = 0  # learnt from the first serializedFMUStateSize
         self.rng = random.Random(0)
+        self.state_size = self.probe_state_size()  # so that every sequence starts from the same knowledge
+
+    def probe_state_size(self) -> int:
+        """serializedFMUStateSize of a fresh instance's state (0 if that fails: the sequences will say why)."""
+        inst = self.instantiate("probe", valid_only=True)
+        if inst is None:
+            return 0
+        state, size = P(None), SZ(0)
+        self.call(inst, self.fn("GetFMUstate"), inst.ptr, ctypes.byref(state), expect="ok")
+        self.call(inst, self.fn("SerializedFMUstateSize"), inst.ptr, state, ctypes.byref(size), expect="ok")
+        self.call(inst, self.fn("FreeFMUstate"), inst.ptr, ctypes.byref(state), expect="ok")
+        self.free(inst)
+        return int(size.value)
 
     # --- logging and the checked call ---
 
@@ -437,11 +449,11 @@ class Fuzzer:
 
     # --- instantiate / free ---
 
-    def instantiate(self, label: str) -> Inst | None:
-        r = self.rng.random()
+    def instantiate(self, label: str, valid_only: bool = False) -> Inst | None:
+        r = 1.0 if valid_only else self.rng.random()
         name: bytes | None = label.encode()
         token = self.m.token.encode()
-        logs = self.rng.random() < 0.9
+        logs = valid_only or self.rng.random() < 0.9
         valid = True
         if r < 0.04:
             name, valid = self.rng.choice((None, b"")), False
@@ -450,13 +462,13 @@ class Fuzzer:
                                             token[:-1], token + b"x")), False
         elif r < 0.10:
             name = b"n" * self.rng.choice((1000, 70000)) + b"%s%n%d"
-        debug = self.rng.random() < 0.2
+        debug = not valid_only and self.rng.random() < 0.2
         if self.m.version == 2:
             fmu_type = 1  # fmi2CoSimulation
             cbs: Any = ctypes.byref(self.callbacks if logs else self.callbacks_nolog)
-            if valid and self.rng.random() < 0.03:
+            if valid and not valid_only and self.rng.random() < 0.03:
                 fmu_type, valid = 0, False
-            if self.rng.random() < 0.02:
+            if not valid_only and self.rng.random() < 0.02:
                 cbs, valid, logs = None, False, False
             self.note(f"{label}: fmi2Instantiate(name={name[:20] if name else name!r}, type={fmu_type}, "
                       f"guid={token!r}, logger={logs}) valid={valid}")
@@ -465,9 +477,9 @@ class Fuzzer:
         else:
             event_mode = n_req = 0
             req: Any = None
-            if valid and self.rng.random() < 0.03:
+            if valid and not valid_only and self.rng.random() < 0.03:
                 event_mode, valid = 1, False
-            elif valid and self.rng.random() < 0.03:
+            elif valid and not valid_only and self.rng.random() < 0.03:
                 n_req, valid = self.rng.choice((1, 5)), False
                 req = (U32 * n_req)(*range(1, n_req + 1)) if self.rng.random() < 0.5 else None
             self.note(f"{label}: fmi3InstantiateCoSimulation(name={name[:20] if name else name!r}, token={token!r}, "
@@ -766,6 +778,10 @@ class Fuzzer:
             i = self.rng.randrange(n)
             vrs[i] = self.rand_vr()
             wrong = vrs[i] not in self.m.by_vr or self.m.by_vr[vrs[i]].type != vtype
+        readable = sh.state in (INIT, STEP)
+        known = [vr for vr in vrs if vr in self.m.by_vr and self.m.by_vr[vr].type == vtype]
+        check_back = readable and known and len(known) <= 64 and self.rng.random() < 0.5
+        before = self.get_values(inst, vtype, known) if check_back else None  # (may move Step mode to Error)
         values: list[Any] = [self.real_for(v) if vtype == "Real" else self.int_for(v) for v in chosen]
         if vtype == "Real" and self.tame < math.inf:
             values = [math.copysign(min(max(abs(x), 1.0 / self.tame), self.tame), x) if x and math.isfinite(x) else x
@@ -783,10 +799,6 @@ class Fuzzer:
         expect = "fail" if wrong or "fail" in verdicts else ("any" if "any" in verdicts else "ok")
         if n > 64 and vtype != "Real" and expect == "ok":
             expect = "any"  # the adapters convert at most 64 Int32/Boolean values per call
-        readable = sh.state in (INIT, STEP)
-        known = [vr for vr in vrs if vr in self.m.by_vr and self.m.by_vr[vr].type == vtype]
-        check_back = readable and known and len(known) <= 64 and self.rng.random() < 0.5
-        before = self.get_values(inst, vtype, known) if check_back else None
         fn = f"fmi{self.m.version}{self._get_fn(vtype).replace('Get', 'Set')}"
         if vtype == "Real":
             arr: Any = (DBL * n)(*values)

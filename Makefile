@@ -50,10 +50,10 @@ fmus-asan: $(STAMP)
 
 sanitize: fmus-asan
 	FRICTIONFMU_BUILD=build-asan FRICTIONFMU_SANITIZE=1 STRESS_DRIFT_STEPS=1000000 \
-	  $(VPY) -m pytest -q -n $(JOBS) tests/test_fuzz_fmi.py tests/test_fmu_stress.py
+	  $(VPY) -m pytest -q -n $(JOBS) tests/test_fuzz_fmi.py tests/test_fmu_stress.py; rc=$$?; \
 	LD_PRELOAD=$(ASAN_RT) $(SAN_OPTS) FRICTIONFMU_BUILD=build-asan $(VPY) -m pytest -q -n $(JOBS) -p no:cacheprovider \
-	  tests/test_fmi_conformance.py -k "not archive_is_complete and not source_round_trip"
-	$(VPY) tests/fuzz_fmi.py --summary build-asan/fuzz-report
+	  tests/test_fmi_conformance.py -k "not archive_is_complete and not source_round_trip" || rc=1; \
+	$(VPY) tests/fuzz_fmi.py --summary build-asan/fuzz-report; exit $$rc
 
 fuzz: fmus fmus-asan
 	FUZZ_SECONDS=$(FUZZ_SECONDS) FUZZ_SEED=$(FUZZ_SEED) $(VPY) -m pytest -q -n $(JOBS) tests/test_fuzz_fmi.py; \

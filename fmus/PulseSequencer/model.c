@@ -102,8 +102,8 @@ static int design(Instance *in, double dist, double scale, char *msg, size_t n) 
  * slides, so the shortest move leaves the least error. Returns 0 and the design in s->pd, s->T, *scale_out,
  * or the status of the most informative failure and its reason in msg: the necessary condition
  * |error| >= hypot(x2 - x1, v2/omega_s) if it is violated (no move with mass 1 sliding one way can remove
- * more vibration of mass 2 than it travels, pulse_design.c), else the scan's verdict at the user's
- * switch times. */
+ * more vibration of mass 2 than it travels, pulse_design.c; then nothing is tried), else the scan's
+ * verdict at the user's switch times. */
 static int design_next(Instance *in, double err, double *scale_out, char *msg, size_t n) {
     ModelState *s = &in->s;
     const double sg = err > 0.0 ? 1.0 : -1.0, dist = fabs(err);
@@ -116,6 +116,12 @@ static int design_next(Instance *in, double err, double *scale_out, char *msg, s
     double T_best[3] = {0.0, 0.0, 0.0}, scale = 1.0, best_scale = 0.0;
     int found = 0, first_st = 0;
     char first_msg[300] = "";
+    if (dist < vib) { /* no move with v1 >= 0 can succeed: do not search */
+        snprintf(msg, n, "necessary condition violated: |error| = %.4g m < hypot(x2 - x1, v2/omega_s) = %.4g m "
+                 "(x2 - x1 = %.4g m, v2 = %.4g m/s): mass 1 sliding one way cannot remove more vibration of mass 2 "
+                 "than it travels (any input, any switch times)", dist, vib, psi, in->v[IX_v2]);
+        return (int)PD_VELOCITY_NOT_POSITIVE;
+    }
     for (int i = 0; i < N_SCALES; ++i, scale *= 0.5) {
         double T[3];
         for (int j = 0; j < 3; ++j) T[j] = scale * in->v[IX_T1 + j];
@@ -139,12 +145,7 @@ static int design_next(Instance *in, double err, double *scale_out, char *msg, s
         }
     }
     if (!found) {
-        if (dist < vib)
-            snprintf(msg, n, "necessary condition violated: |error| = %.4g m < hypot(x2 - x1, v2/omega_s) = %.4g m "
-                     "(x2 - x1 = %.4g m, v2 = %.4g m/s): mass 1 sliding one way cannot remove more vibration of mass 2 "
-                     "than it travels; at the given switch times %s", dist, vib, psi, in->v[IX_v2], first_msg);
-        else
-            snprintf(msg, n, "at the given switch times (and none at x 2^-1 .. 2^-%d) %s", N_SCALES - 1, first_msg);
+        snprintf(msg, n, "at the given switch times (and none at x 2^-1 .. 2^-%d) %s", N_SCALES - 1, first_msg);
         return first_st != 0 ? first_st : (int)PD_NO_COAST_SOLUTION;
     }
     s->pd = best;

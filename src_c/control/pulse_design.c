@@ -42,6 +42,7 @@
 #include <string.h>
 
 #define PD_TWO_PI 6.28318530717958647692
+#define PD_SCAN_MAX_POINTS 20000.0 /* cap on the PD_ITER_SCAN grid in Tc */
 
 /* ------------------------------------------------------------------------------------------------ */
 /* messages                                                                                          */
@@ -424,10 +425,20 @@ static void pd_velocity_minimum(const PdSteps *s, double M, double r, double w, 
         if (rho < -1.0 || rho > 1.0) continue;
         base[0] = acos(rho) - atan2(Cs, Cc);
         base[1] = -acos(rho) - atan2(Cs, Cc);
+        /* On the interval v1 = c0 + (P/M) s + (periodic part of period 2 pi/w), so along one family the
+         * values at successive stationary points change by the constant P/M 2 pi/w: the least is the first
+         * or the last. Only those two (and their neighbours, in case rounding puts an end point outside
+         * (0, L)) are evaluated, which bounds the work for any coast length. */
         for (br = 0; br < 2; ++br) {
-            double nlo = ceil(-base[br] / PD_TWO_PI), nhi = floor((w * L - base[br]) / PD_TWO_PI), n;
-            for (n = nlo; n <= nhi; n += 1.0) {
-                double sx = (base[br] + PD_TWO_PI * n) / w, t, v;
+            double nlo = ceil(-base[br] / PD_TWO_PI), nhi = floor((w * L - base[br]) / PD_TWO_PI), cand[4];
+            int c;
+            cand[0] = nlo;
+            cand[1] = nlo + 1.0;
+            cand[2] = nhi - 1.0;
+            cand[3] = nhi;
+            for (c = 0; c < 4; ++c) {
+                double n = cand[c], sx = (base[br] + PD_TWO_PI * n) / w, t, v;
+                if (!(n >= nlo && n <= nhi) || (c >= 2 && cand[c] <= cand[1])) continue;
                 if (!(sx > 0.0 && sx < L)) continue;
                 t = ta + sx;
                 v = pd_velocity1(s, M, r, w, t);
@@ -562,8 +573,8 @@ static PulseStatus pd_bounds(const PulsePlant *p, const PdSec4 *sc, PulseDesign 
  * that satisfies Sec. 5 taken (the paper's objective, Sec. 4: least coast time). Tc_max covers every
  * design within u_max, M dtheta(T3) <= M theta'(0) + (u_max - fc) T3, and twice the pure-coast time.
  * Grid: 48 geometric points up to h, then steps h = min(pi/(8 omega), Tc_max/64) (16 per flexible
- * period); each sign change is refined by bisection to adjacent doubles. Roots closer together than the
- * grid step may be missed. out->iterations counts the residual evaluations. */
+ * period, capped at PD_SCAN_MAX_POINTS); each sign change is refined by bisection to adjacent doubles.
+ * Roots closer together than the grid step may be missed. out->iterations counts the residual evaluations. */
 static PulseStatus pd_scan(const PulsePlant *p, const PdSec4 *sc, const PulseIterOptions *o, PulseDesign *out)
 {
     const double M = sc->M, fc = sc->fc, w = sc->w, T3 = sc->T3;
@@ -571,7 +582,11 @@ static PulseStatus pd_scan(const PulsePlant *p, const PdSec4 *sc, const PulseIte
     const double tc_amp = (M * dth0 + (p->u_max - fc) * T3) / fc;
     const double tc_coast = 2.0 * sqrt(2.0 * M * (sc->d + fabs(th0)) / fc);
     const double tc_max = (tc_amp > tc_coast ? tc_amp : tc_coast) + 2.0 * PD_TWO_PI / w;
-    const double h = fmin(PD_TWO_PI / (16.0 * w), tc_max / 64.0);
+    if (!isfinite(tc_max))
+        return pd_fail(out, PD_BAD_INPUT, "bad input: no finite coast-time window for the scan (d = %g m, "
+                       "theta(0) = %g m, theta'(0) = %g m/s)", sc->d, th0, dth0);
+    /* 16 points per flexible period, at most PD_SCAN_MAX_POINTS (a coarser grid only for absurd states) */
+    const double h = fmax(fmin(PD_TWO_PI / (16.0 * w), tc_max / 64.0), tc_max / PD_SCAN_MAX_POINTS);
     const int n_geo = 48, n_lin = (int)ceil(tc_max / h);
     PulseDesign first, trial;
     double A[4], q3, dq3, t_prev = 0.0, R_prev = NAN;

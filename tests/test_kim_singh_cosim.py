@@ -283,6 +283,26 @@ def test_successive_move_from_a_vibrating_state_is_exact(version: int) -> None:
     assert signs == {-1.0, 1.0}
 
 
+def test_successive_stops_naming_the_vibration_bound() -> None:
+    """Mass 2 started 0.5 mm behind: move 1 (designed from rest) leaves less error than vibration, and no move
+    with mass 1 sliding one way can remove more vibration than it travels; the warning says so, with the
+    measured numbers."""
+    sc = load(SCEN / "successive.toml")
+    run = cosimulate(sc, 2, "fmpy", {"ctrl.fc": PLANT.fc, "plant.x2_0": -5e-4}, stop=1.5)
+    assert not run.refused, run.refused
+    res = run.res
+    starts = _move_starts(res)
+    i = int(np.argmax((res["time"] >= float(res["ctrl.t_final"][starts[0]])) & (res["plant.v1"] == 0.0)))
+    err = 0.1 - float(res["plant.x1"][i])
+    vib = _vibration(*(float(res[f"plant.{n}"][i]) for n in ("x1", "x2", "v2")))
+    warn = [m for m in run.messages["ctrl"] if "no feasible move" in m]
+    print(f"\nx2(0) = -0.5 mm: after move 1 error {err:.4g} m, vibration {vib:.4g} m; FMU: {warn[0][:300]}")
+    assert len(starts) == 1 and abs(err) < vib
+    assert len(warn) == 1 and "necessary condition violated" in warn[0]
+    assert f"|error| = {abs(err):.4g} m < hypot(x2 - x1, v2/omega_s) = {vib:.4g} m" in warn[0]
+    assert float(res["ctrl.done"][-1]) == 1.0 and float(res["ctrl.status"][-1]) != 0.0
+
+
 @functools.cache
 def _successive(e: float) -> tuple[np.ndarray, list[str]]:
     sc = load(SCEN / "successive.toml")

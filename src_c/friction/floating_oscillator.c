@@ -12,67 +12,101 @@
 typedef struct {
     double x1, v1, x2, v2, a1, a2;
     double hold, dhold; /* holding force on mass 1 and its rate (stuck phase) */
+    FrModalIncrement r; /* the active mode's increments from the origin (q sliding, eta stuck) */
 } Point;
 
-/* What one call needs: the parameters, constants derived from them, and the current segment's constants. */
+/* What one call needs: the parameters, the constants derived from them, and the current segment's constants. */
 typedef struct {
     const FloatingOscillatorState *s;
     const FloatingOscillatorParams *p;
+    const FoscConstants *d;
+    const FoscSegment *g; /* the segment's constants */
     int frictionless;
-    double inv_M, inv_m1, inv_m2, rho; /* 1/(m1 + m2), 1/m1, 1/m2, m2/m1 */
-    double alpha_q, kappa_q;           /* flexible mode of the slip phase: c/mu, k/mu, mu = m1 m2/M (Eq. 8) */
-    double alpha_s, kappa_s;           /* mass 2 about the stuck mass 1: c/m2, k/m2 (Eq. 55) */
-    /* segment constants */
-    double fric;                  /* friction while sliding: fc sgn(v1) */
-    double P0, P1;                /* net force on the rigid mode at the origin, u0 - fric, and its slope du */
-    double dtheta0, e0, de0, a0;  /* theta', eta = x2 - x1, eta' and the modal acceleration at the origin */
-    double tau;                   /* the last point evaluated (NaN: none) */
+    double tau; /* the last point evaluated (NaN: none) */
     Point pt;
 } Osc;
 
-/* Constants derived from the parameters, Kim & Singh (2005) Eq. 8: M = m1 + m2, omega^2 = k M/(m1 m2). */
-static void osc_constants(Osc *c, const FloatingOscillatorState *s, const FloatingOscillatorParams *p) {
+/* Constants derived from the parameters, Kim & Singh (2005) Eq. 8: M = m1 + m2, omega^2 = k M/(m1 m2);
+ * derived again only when a parameter they depend on changed (then the cached coefficients go too).
+ * Returns 1 if they were derived. */
+static int derive_constants(FoscConstants *d, const FloatingOscillatorParams *p) {
+    if (d->m1 == p->m1 && d->m2 == p->m2 && d->k == p->k && d->c == p->c && d->fc == p->fc &&
+        d->fs == p->fs)
+        return 0;
+    d->m1 = p->m1;
+    d->m2 = p->m2;
+    d->k = p->k;
+    d->c = p->c;
+    d->fc = p->fc;
+    d->fs = p->fs;
+    const double M = p->m1 + p->m2;
+    d->inv_M = 1.0 / M;
+    d->inv_m1 = 1.0 / p->m1;
+    d->inv_m2 = 1.0 / p->m2;
+    d->rho = p->m2 / p->m1;
+    const double inv_mu = M * d->inv_m1 * d->inv_m2;
+    d->alpha_q = p->c * inv_mu;
+    d->kappa_q = p->k * inv_mu;
+    d->alpha_s = p->c * d->inv_m2;
+    d->kappa_s = p->k * d->inv_m2;
+    d->dt_q = fr_modal_sample_interval(d->kappa_q);
+    d->dt_s = fr_modal_sample_interval(d->kappa_s);
+    d->inv_omega_q = d->kappa_q > 0.0 ? 1.0 / sqrt(d->kappa_q) : INFINITY;
+    d->inv_omega_s = d->kappa_s > 0.0 ? 1.0 / sqrt(d->kappa_s) : INFINITY;
+    d->phi_q.alpha = d->alpha_q; /* the modes, for mode_increment; no coefficients yet */
+    d->phi_q.kappa = d->kappa_q;
+    d->phi_s.alpha = d->alpha_s;
+    d->phi_s.kappa = d->kappa_s;
+    d->phi_q.t = d->phi_s.t = NAN;
+    return 1;
+}
+
+/* The closed-form coefficients of the active phase's mode over one step h, computed unless cached. */
+static void cache_step_phi(FloatingOscillatorState *s, double h) {
+    FoscConstants *d = &s->consts;
+    if (s->mode == FR_STUCK) {
+        if (d->phi_s.t != h) fr_modal_phi(d->alpha_s, d->kappa_s, h, &d->phi_s);
+    } else {
+        if (d->phi_q.t != h) fr_modal_phi(d->alpha_q, d->kappa_q, h, &d->phi_q);
+    }
+}
+
+/* What one call works with: the state, the parameters, the derived and the segment's constants. */
+static void osc_bind(Osc *c, const FloatingOscillatorState *s, const FloatingOscillatorParams *p) {
     c->s = s;
     c->p = p;
+    c->d = &s->consts;
+    c->g = &s->seg_c;
     c->frictionless = !(p->fs > 0.0);
-    const double M = p->m1 + p->m2;
-    c->inv_M = 1.0 / M;
-    c->inv_m1 = 1.0 / p->m1;
-    c->inv_m2 = 1.0 / p->m2;
-    c->rho = p->m2 / p->m1;
-    const double inv_mu = M * c->inv_m1 * c->inv_m2;
-    c->alpha_q = p->c * inv_mu;
-    c->kappa_q = p->k * inv_mu;
-    c->alpha_s = p->c * c->inv_m2;
-    c->kappa_s = p->k * c->inv_m2;
     c->tau = NAN;
 }
 
 /* Coulomb friction on mass 1 while sliding, Kim & Singh (2005) Eq. 3: fc sgn(v1) (0 if frictionless). */
-static double friction_sliding(const FloatingOscillatorState *s, const Osc *c) {
-    return c->frictionless ? 0.0 : fr_coulomb(s->mode, c->p->fc);
+static double friction_sliding(const FloatingOscillatorState *s, const FloatingOscillatorParams *p) {
+    return !(p->fs > 0.0) ? 0.0 : fr_coulomb(s->mode, p->fc);
 }
 
-/* The segment's constants (after the origin or the mode changed). */
-static void segment_constants(Osc *c) {
-    const FloatingOscillatorState *s = c->s;
-    const FloatingOscillatorParams *p = c->p;
-    c->e0 = s->seg_x2 - s->seg_x1;
-    c->P1 = s->seg_du;
-    c->tau = NAN;
+/* The segment's constants (after the origin, the mode or the parameters changed). */
+static void segment_constants(FloatingOscillatorState *s, const FloatingOscillatorParams *p) {
+    const FoscConstants *d = &s->consts;
+    FoscSegment *g = &s->seg_c;
+    g->e0 = s->seg_x2 - s->seg_x1;
+    g->P1 = s->seg_du;
     if (s->mode == FR_STUCK) {
-        c->fric = 0.0;
-        c->P0 = 0.0;
-        c->dtheta0 = 0.0;
-        c->de0 = s->seg_v2;
-        c->a0 = -(c->alpha_s * c->de0 + c->kappa_s * c->e0); /* eta'' */
+        g->fric = 0.0;
+        g->P0 = 0.0;
+        g->dtheta0 = 0.0;
+        g->de0 = s->seg_v2;
+        g->a0 = -(d->alpha_s * g->de0 + d->kappa_s * g->e0); /* eta'' */
+        g->y1_0 = g->de0;
     } else {
-        c->fric = friction_sliding(s, c);
-        c->P0 = s->seg_u - c->fric;
-        c->dtheta0 = (p->m1 * s->seg_v1 + p->m2 * s->seg_v2) * c->inv_M;
-        c->de0 = s->seg_v2 - s->seg_v1;
-        const double q0 = p->m1 * c->e0 * c->inv_M, dq0 = p->m1 * c->de0 * c->inv_M;
-        c->a0 = -c->P0 * c->inv_M - c->alpha_q * dq0 - c->kappa_q * q0; /* q'' */
+        g->fric = friction_sliding(s, p);
+        g->P0 = s->seg_u - g->fric;
+        g->dtheta0 = (p->m1 * s->seg_v1 + p->m2 * s->seg_v2) * d->inv_M;
+        g->de0 = s->seg_v2 - s->seg_v1;
+        const double q0 = p->m1 * g->e0 * d->inv_M, dq0 = p->m1 * g->de0 * d->inv_M;
+        g->a0 = -g->P0 * d->inv_M - d->alpha_q * dq0 - d->kappa_q * q0; /* q'' */
+        g->y1_0 = dq0;
     }
 }
 
@@ -86,47 +120,66 @@ static double band(const FloatingOscillatorParams *p, double u, double x1, doubl
     return FR_TOL_REL * (p->fs + fabs(u) + fabs(p->k * (x2 - x1)) + fabs(p->c * v2));
 }
 
-/* Slip phase from the segment origin, Kim & Singh (2005) Eq. 7-8 with the damper: rigid mode
- * theta'' = P/M and flexible mode q'' + (c/mu) q' + (k/mu) q = -P/M, P = u0 + du t - fc sgn(v1), mu = m1 m2/M;
- * x1 = theta - (m2/m1) q, x2 = theta + q, all as increments from the origin. */
-static void slip(const Osc *c, double tau, Point *o) {
-    const FloatingOscillatorState *s = c->s;
-    const FloatingOscillatorParams *p = c->p;
-    const double dq0 = p->m1 * c->de0 * c->inv_M;
-    FrModalIncrement r;
-    fr_modal_increment(c->alpha_q, c->kappa_q, dq0, c->a0, -c->P1 * c->inv_M, tau, &r);
-    const double r_theta = 0.5 * c->P1 * c->inv_M * tau * tau; /* theta' - theta'0 - tau theta''0 */
-    const double d_theta = tau * (c->dtheta0 + tau * (0.5 * c->P0 + c->P1 * tau * (1.0 / 6.0)) * c->inv_M);
-    const double dd_theta = tau * c->P0 * c->inv_M + r_theta; /* theta' - theta'0 */
-    o->x1 = s->seg_x1 + d_theta - c->rho * r.dy;
-    o->x2 = s->seg_x2 + d_theta + r.dy;
-    o->v1 = r.small ? s->seg_v1 + (tau * s->seg_a1 + (r_theta - c->rho * r.rv))
-                    : s->seg_v1 + (dd_theta - c->rho * r.dv);
-    o->v2 = s->seg_v2 + dd_theta + r.dv;
-    const double e = c->e0 + (1.0 + c->rho) * r.dy, de = c->de0 + (1.0 + c->rho) * r.dv;
-    const double spring = p->k * e + p->c * de;
-    const double u = s->seg_u + c->P1 * tau;
-    o->a1 = (u - c->fric + spring) * c->inv_m1;
-    o->a2 = -spring * c->inv_m2;
-    o->hold = u + spring;
-    o->dhold = c->P1 + p->k * de + p->c * (1.0 + c->rho) * r.a;
+/* The active mode from the origin over tau, with the cached coefficients when tau is the step h. */
+static void mode_increment(const FrModalPhi *phi, double v0, double a0, double f1, double tau, FrModalIncrement *r) {
+    if (tau == phi->t)
+        fr_modal_apply(phi, v0, a0, f1, r);
+    else
+        fr_modal_increment(phi->alpha, phi->kappa, v0, a0, f1, tau, r);
 }
 
-/* Stuck phase from the segment origin, Kim & Singh (2005) Eq. 55 with the damper: x1 held,
- * m2 eta'' + c eta' + k eta = 0, hold = u + k eta + c eta' (Eq. 4). */
-static void stuck(const Osc *c, double tau, Point *o) {
+/* Slip phase at segment time tau from the flexible mode's increments o->r, Kim & Singh (2005) Eq. 7-8 with
+ * the damper: rigid mode theta'' = P/M and flexible mode q'' + (c/mu) q' + (k/mu) q = -P/M,
+ * P = u0 + du t - fc sgn(v1), mu = m1 m2/M; x1 = theta - (m2/m1) q, x2 = theta + q, all as increments from
+ * the origin. */
+static void slip_point(const Osc *c, double tau, Point *o) {
     const FloatingOscillatorState *s = c->s;
     const FloatingOscillatorParams *p = c->p;
-    FrModalIncrement r;
-    fr_modal_increment(c->alpha_s, c->kappa_s, c->de0, c->a0, 0.0, tau, &r);
+    const FoscConstants *d = c->d;
+    const FrModalIncrement *r = &o->r;
+    const double r_theta = 0.5 * c->g->P1 * d->inv_M * tau * tau; /* theta' - theta'0 - tau theta''0 */
+    const double d_theta = tau * (c->g->dtheta0 + tau * (0.5 * c->g->P0 + c->g->P1 * tau * (1.0 / 6.0)) * d->inv_M);
+    const double dd_theta = tau * c->g->P0 * d->inv_M + r_theta; /* theta' - theta'0 */
+    o->x1 = s->seg_x1 + d_theta - d->rho * r->dy;
+    o->x2 = s->seg_x2 + d_theta + r->dy;
+    o->v1 = r->small ? s->seg_v1 + (tau * s->seg_a1 + (r_theta - d->rho * r->rv))
+                     : s->seg_v1 + (dd_theta - d->rho * r->dv);
+    o->v2 = s->seg_v2 + dd_theta + r->dv;
+    const double e = c->g->e0 + (1.0 + d->rho) * r->dy, de = c->g->de0 + (1.0 + d->rho) * r->dv;
+    const double spring = p->k * e + p->c * de;
+    const double u = s->seg_u + c->g->P1 * tau;
+    o->a1 = (u - c->g->fric + spring) * d->inv_m1;
+    o->a2 = -spring * d->inv_m2;
+    o->hold = u + spring;
+    o->dhold = c->g->P1 + p->k * de + p->c * (1.0 + d->rho) * r->a;
+}
+
+/* Slip phase from the segment origin (Kim & Singh 2005, Eq. 7-8), see slip_point. */
+static void slip(const Osc *c, double tau, Point *o) {
+    mode_increment(&c->d->phi_q, c->g->y1_0, c->g->a0, -c->g->P1 * c->d->inv_M, tau, &o->r);
+    slip_point(c, tau, o);
+}
+
+/* Stuck phase at segment time tau from the increments o->r of eta, Kim & Singh (2005) Eq. 55 with the
+ * damper: x1 held, m2 eta'' + c eta' + k eta = 0, hold = u + k eta + c eta' (Eq. 4). */
+static void stuck_point(const Osc *c, double tau, Point *o) {
+    const FloatingOscillatorState *s = c->s;
+    const FloatingOscillatorParams *p = c->p;
+    const FrModalIncrement *r = &o->r;
     o->x1 = s->seg_x1;
     o->v1 = 0.0;
     o->a1 = 0.0;
-    o->x2 = s->seg_x2 + r.dy;
-    o->v2 = s->seg_v2 + r.dv;
-    o->a2 = r.a;
-    o->hold = s->seg_hold + c->P1 * tau + p->k * r.dy + p->c * r.dv;
-    o->dhold = c->P1 + p->k * o->v2 + p->c * o->a2;
+    o->x2 = s->seg_x2 + r->dy;
+    o->v2 = s->seg_v2 + r->dv;
+    o->a2 = r->a;
+    o->hold = s->seg_hold + c->g->P1 * tau + p->k * r->dy + p->c * r->dv;
+    o->dhold = c->g->P1 + p->k * o->v2 + p->c * o->a2;
+}
+
+/* Stuck phase from the segment origin (Kim & Singh 2005, Eq. 55), see stuck_point. */
+static void stuck(const Osc *c, double tau, Point *o) {
+    mode_increment(&c->d->phi_s, c->g->de0, c->g->a0, 0.0, tau, &o->r);
+    stuck_point(c, tau, o);
 }
 
 /* State at segment time tau in the current phase (slip: Eq. 7-8; stuck: Eq. 55). */
@@ -194,13 +247,14 @@ static void begin_segment(FloatingOscillatorState *s, Osc *c, double t, double u
     s->seg_du = du;
     s->seg_hold = holding_force(p, u0, s->x1, s->x2, s->v2);
     s->seg_tol = band(p, u0, s->x1, s->x2, s->v2);
-    double a1 = (u0 - friction_sliding(s, c) + p->k * (s->x2 - s->x1) + p->c * (s->v2 - s->v1)) * c->inv_m1;
+    double a1 = (u0 - friction_sliding(s, p) + p->k * (s->x2 - s->x1) + p->c * (s->v2 - s->v1)) * c->d->inv_m1;
     if (s->mode == FR_STUCK)
         a1 = 0.0;
     else if (!c->frictionless && s->v1 == 0.0 && (double)s->mode * a1 < 0.0)
         a1 = 0.0; /* sliding off from rest with a net force inside the round-off band: zero acceleration */
     s->seg_a1 = a1;
-    segment_constants(c);
+    segment_constants(s, p);
+    c->tau = NAN;
     Point o; /* the indicators at the origin, for the first scan */
     point(c, 0.0, &o);
     s->ind_tau = 0.0;
@@ -213,36 +267,116 @@ static int next_event(const FloatingOscillatorState *s, Osc *c, double ta, doubl
     const int stuck_phase = s->mode == FR_STUCK;
     const int cached = s->ind_tau == ta;
     int which;
-    const double dt = fr_modal_sample_interval(stuck_phase ? c->kappa_s : c->kappa_q);
+    const double dt = stuck_phase ? c->d->dt_s : c->d->dt_q;
     return fr_first_event(indicators, c, stuck_phase ? 2 : 1, ta, tb, dt,
                           2.0 * DBL_EPSILON * fabs(s->seg_t), cached ? s->ind_g : NULL,
                           cached ? s->ind_dg : NULL, tau, &which);
 }
 
-/* Outputs at time t of the current segment (from the last evaluated point if that is where it was). */
-static void evaluate(FloatingOscillatorState *s, const Osc *c, double t) {
+/* The outputs at time t, segment time tau, from the point o. */
+static void publish(FloatingOscillatorState *s, const Osc *c, const Point *o, double t, double tau) {
     const FloatingOscillatorParams *p = c->p;
-    const double tau = t - s->seg_t;
+    const FoscConstants *d = c->d;
+    s->t = t;
+    s->u = s->seg_u + s->seg_du * tau;
+    s->x1 = o->x1;
+    s->v1 = o->v1;
+    s->x2 = o->x2;
+    s->v2 = o->v2;
+    s->a1 = o->a1;
+    s->a2 = o->a2;
+    s->f = s->mode == FR_STUCK ? o->hold : c->g->fric;
+    s->theta = (p->m1 * o->x1 + p->m2 * o->x2) * d->inv_M;
+    s->dtheta = (p->m1 * o->v1 + p->m2 * o->v2) * d->inv_M;
+    s->q = p->m1 * (o->x2 - o->x1) * d->inv_M;
+    s->dq = p->m1 * (o->v2 - o->v1) * d->inv_M;
+}
+
+/* Outputs at time t, segment time tau, of the current segment (from the last evaluated point if that is
+ * where it was), and the active mode's increments there, from which the next steps may propagate. */
+static void evaluate(FloatingOscillatorState *s, const Osc *c, double t, double tau) {
+    const FrModalPhi *phi = s->mode == FR_STUCK ? &c->d->phi_s : &c->d->phi_q;
+    const double f1 = s->mode == FR_STUCK ? 0.0 : -c->g->P1 * c->d->inv_M;
     Point o;
     if (c->tau == tau)
         o = c->pt;
     else
         point(c, tau, &o);
     s->ind_tau = tau; /* the indicators there, for the next step */
-    indicators_at(s, p, &o, s->ind_g, s->ind_dg);
-    s->t = t;
-    s->u = s->seg_u + s->seg_du * tau;
-    s->x1 = o.x1;
-    s->v1 = o.v1;
-    s->x2 = o.x2;
-    s->v2 = o.v2;
-    s->a1 = o.a1;
-    s->a2 = o.a2;
-    s->f = s->mode == FR_STUCK ? o.hold : c->fric;
-    s->theta = (p->m1 * o.x1 + p->m2 * o.x2) * c->inv_M;
-    s->dtheta = (p->m1 * o.v1 + p->m2 * o.v2) * c->inv_M;
-    s->q = p->m1 * (o.x2 - o.x1) * c->inv_M;
-    s->dq = p->m1 * (o.v2 - o.v1) * c->inv_M;
+    indicators_at(s, c->p, &o, s->ind_g, s->ind_dg);
+    s->seg_dy = o.r.dy;
+    s->seg_dv = o.r.dv;
+    s->seg_rv = o.r.rv;
+    s->seg_da = f1 * tau - phi->alpha * o.r.dv - phi->kappa * o.r.dy; /* y'' - y''0 without cancellation */
+    s->seg_a = o.r.a;
+    s->n_prop = 0;
+    publish(s, c, &o, t, tau);
+}
+
+/* One step h of a segment under the same constant input, propagated from the step's start with the cached
+ * coefficients instead of from the origin. The active mode (q sliding, eta stuck) goes from its rate and
+ * acceleration at the step's start, and its increments from the origin are summed; the rigid mode (a
+ * polynomial) is still evaluated from the origin. Exact in exact arithmetic, since the closed form composes
+ * (e^((tau + h)A) = e^(hA) e^(tau A)); in floating point each step adds a few ulps, so at most
+ * FR_MODAL_REANCHOR steps in a row are propagated and the next is evaluated from the origin again.
+ * Returns 0 (state untouched) when the step might hold an event: then it is taken from the origin with the
+ * event search. With h within the sampling interval, fr_first_event would scan the step as one sub-interval
+ * and find no event when every indicator is >= 0 at both ends without turning from falling to rising; that
+ * test is made here, each indicator kept FR_MODAL_PROP_ULPS ulps clear of zero (of the terms it sums, the
+ * mode's oscillation amplitude included), which covers what the propagation can differ from the origin's
+ * closed form. */
+static int propagate(FloatingOscillatorState *s, const Osc *c, double t_start, double h) {
+    const FoscConstants *d = c->d;
+    const int stuck_phase = s->mode == FR_STUCK;
+    if (s->n_prop >= FR_MODAL_REANCHOR || !(fabs(t_start - s->t) <= 4.0 * DBL_EPSILON * fabs(t_start)) ||
+        (!c->frictionless && !(h <= (stuck_phase ? d->dt_s : d->dt_q))))
+        return 0;
+    const FrModalPhi *phi = stuck_phase ? &d->phi_s : &d->phi_q;
+    const double tau = (t_start + h) - s->seg_t;
+    FrModalIncrement rh; /* the active mode over h from its state at the step's start, input constant */
+    fr_modal_apply(phi, c->g->y1_0 + s->seg_dv, s->seg_a, 0.0, &rh);
+    Point o;
+    o.r.dy = s->seg_dy + rh.dy;
+    o.r.dv = s->seg_dv + rh.dv;
+    o.r.rv = s->seg_rv + (rh.rv + h * s->seg_da); /* y' - y'0 - tau y''0, summed without cancellation */
+    o.r.a = rh.a;
+    o.r.small = fr_modal_small(phi->alpha, phi->kappa, tau);
+    const double da = s->seg_da - phi->alpha * rh.dv - phi->kappa * rh.dy;
+    double g[FR_MAX_INDICATORS], dg[FR_MAX_INDICATORS];
+    if (stuck_phase)
+        stuck_point(c, tau, &o);
+    else
+        slip_point(c, tau, &o);
+    indicators_at(s, c->p, &o, g, dg);
+    if (!c->frictionless) {
+        /* round-off scale of the indicators: the terms they sum, the mode's swing over the steps since the
+         * origin's evaluation (|y'| bounded by its rate and acceleration over T = min(1/omega,
+         * FR_MODAL_REANCHOR h)), and their rates times the step's end time (the rounding of the time grid) */
+        const FloatingOscillatorParams *p = c->p;
+        const double T = fmin(stuck_phase ? d->inv_omega_s : d->inv_omega_q, FR_MODAL_REANCHOR * h);
+        const double swing = fabs(c->g->y1_0) + fabs(o.r.dv) + fabs(o.r.a) * T;
+        const double grid = (fabs(s->ind_dg[0]) + fabs(dg[0])) * fabs(t_start + h);
+        const double scale = stuck_phase ? p->fs + fabs(s->seg_hold) + p->k * (fabs(o.r.dy) + swing * T) +
+                                               p->c * (fabs(o.r.dv) + swing) + grid
+                                         : fabs(s->seg_v1) + fabs(tau * c->g->P0 * d->inv_M) +
+                                               d->rho * (fabs(o.r.dv) + swing) + grid;
+        const double margin = FR_MODAL_PROP_ULPS * DBL_EPSILON * scale;
+        for (int i = 0; i < (stuck_phase ? 2 : 1); ++i)
+            if (!(s->ind_g[i] > margin && g[i] > margin) || (s->ind_dg[i] < 0.0 && dg[i] > 0.0)) return 0;
+    }
+    s->seg_dy = o.r.dy;
+    s->seg_dv = o.r.dv;
+    s->seg_rv = o.r.rv;
+    s->seg_da = da;
+    s->seg_a = o.r.a;
+    s->ind_tau = NAN; /* propagated indicators: the next step from the origin evaluates them afresh */
+    for (int i = 0; i < FR_MAX_INDICATORS; ++i) {
+        s->ind_g[i] = g[i];
+        s->ind_dg[i] = dg[i];
+    }
+    s->n_prop += 1;
+    publish(s, c, &o, t_start + h, tau);
+    return 1;
 }
 
 /* Parameter ranges of Kim & Singh (2005) Eq. 1-3: m1, m2 > 0; k, c, fc >= 0; fs >= fc. */
@@ -277,34 +411,45 @@ void fosc_init(FloatingOscillatorState *s, const FloatingOscillatorParams *p, do
         s->mode = FR_SLIDING_BACKWARD;
     else
         s->mode = at_rest(p, u0, 0.0, x1, x2, v2);
+    s->consts.m1 = NAN;
+    derive_constants(&s->consts, p);
     Osc c;
-    osc_constants(&c, s, p);
+    osc_bind(&c, s, p);
     begin_segment(s, &c, t0, u0, 0.0);
-    evaluate(s, &c, t0);
+    evaluate(s, &c, t0, 0.0);
 }
 
 /* One communication step of Kim & Singh (2005) Eq. 1 under an affine input, through all events. */
 int fosc_step(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t_start, double h, double u0,
               double du) {
     if (!isfinite(t_start) || !isfinite(h) || !(h > 0.0) || !isfinite(u0) || !isfinite(du)) return FR_ERR_INPUT;
+    const int new_params = derive_constants(&s->consts, p); /* (not in FMI) they take effect from t_start */
+    if (new_params) s->n_prop = 0;                            /* the state as it is: the new segment's origin */
     const double t_end = t_start + h;
     Osc c;
-    osc_constants(&c, s, p);
-    if (du != 0.0 || s->seg_du != 0.0 || u0 != s->seg_u) { /* input changed: new segment, re-decide at rest */
+    osc_bind(&c, s, p);
+    const int same_input = !new_params && du == 0.0 && s->seg_du == 0.0 && u0 == s->seg_u;
+    if (same_input) { /* the segment goes on */
+        cache_step_phi(s, h);
+        if (propagate(s, &c, t_start, h)) return FR_OK;
+    } else { /* input (or parameters) changed: new segment, re-decide at rest */
+        if (s->n_prop > 0) evaluate(s, &c, t_start, t_start - s->seg_t); /* the new origin: from the old one */
         s->t = t_start;
         if (!c.frictionless && (s->mode == FR_STUCK || s->v1 == 0.0)) {
             s->v1 = 0.0;
             set_mode(s, t_start, at_rest(p, u0, du, s->x1, s->x2, s->v2));
         }
         begin_segment(s, &c, t_start, u0, du);
-    } else {
-        segment_constants(&c);
     }
+    cache_step_phi(s, h);
+    /* segment time of the step's end: the step h itself when the segment began at the step's start (so the
+     * cached coefficients apply), else measured from the origin */
+    double tb = s->seg_t == t_start ? h : t_end - s->seg_t;
     double t = t_start;
     int status = FR_OK;
     for (int n = 0;; ++n) {
         double tau;
-        if (!next_event(s, &c, t - s->seg_t, t_end - s->seg_t, &tau)) break;
+        if (!next_event(s, &c, t - s->seg_t, tb, &tau)) break;
         if (n >= FR_MAX_EVENTS_PER_STEP) {
             status = FR_ERR_TOO_MANY_EVENTS;
             break;
@@ -322,8 +467,12 @@ int fosc_step(FloatingOscillatorState *s, const FloatingOscillatorParams *p, dou
         set_mode(s, t_ev, at_rest(p, u_ev, s->seg_du, s->x1, s->x2, s->v2));
         begin_segment(s, &c, t_ev, u_ev, s->seg_du);
         t = t_ev;
+        tb = t_end - t_ev;
     }
-    evaluate(s, &c, status == FR_OK ? t_end : t);
+    if (status == FR_OK)
+        evaluate(s, &c, t_end, tb);
+    else
+        evaluate(s, &c, t, t - s->seg_t);
     if (status == FR_OK && !(isfinite(s->x1) && isfinite(s->v1) && isfinite(s->x2) && isfinite(s->v2)))
         status = FR_ERR_NONFINITE;
     return status;

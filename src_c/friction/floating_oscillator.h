@@ -9,12 +9,16 @@
  * stuck phase (x1 held, x1' = 0; Eq. 55 with the damper): m2 eta'' + c eta' + k eta = 0, eta = x2 - x1,
  * holding force on mass 1: hold = u + k eta + c eta' (Eq. 4), stuck while |hold| <= fs (Eq. 3, 44).
  * Both phases are propagated in closed form from a segment origin; events are located on the closed form
- * (see fr_stickslip.h for the decision rule). The state is plain data: copying it snapshots the plant. */
+ * (see fr_stickslip.h for the decision rule). The closed-form coefficients over one step are cached (keyed by
+ * the step size and the parameters); a segment under a constant input is propagated step by step with them
+ * and re-evaluated from its origin every FR_MODAL_REANCHOR steps and before any step that might hold an event
+ * (see fosc_step). The state is plain data: copying it snapshots the plant. */
 #ifndef FLOATING_OSCILLATOR_H
 #define FLOATING_OSCILLATOR_H
 
 #include <stddef.h>
 
+#include "fr_modal.h"
 #include "fr_stickslip.h"
 
 typedef struct {
@@ -24,6 +28,25 @@ typedef struct {
     double fc;     /* Coulomb friction on mass 1 [N], >= 0 */
     double fs;     /* static friction on mass 1 [N], >= fc */
 } FloatingOscillatorParams;
+
+/* Constants derived from the parameters (internal; derived again only when a parameter changes). */
+typedef struct {
+    double m1, m2, k, c, fc, fs;       /* the parameters they were derived from */
+    double inv_M, inv_m1, inv_m2, rho; /* 1/(m1 + m2), 1/m1, 1/m2, m2/m1 */
+    double alpha_q, kappa_q;           /* flexible mode of the slip phase: c/mu, k/mu, mu = m1 m2/M (Eq. 8) */
+    double alpha_s, kappa_s;           /* mass 2 about the stuck mass 1: c/m2, k/m2 (Eq. 55) */
+    double dt_q, dt_s;                 /* event sampling interval of each phase (1/8 period) [s] */
+    double inv_omega_q, inv_omega_s;   /* 1/sqrt(kappa) of each phase [s] (+inf for k = 0) */
+    FrModalPhi phi_q, phi_s;           /* each phase's closed-form coefficients over one step, t = h (NaN: none) */
+} FoscConstants;
+
+/* Constants of the current segment (internal), from its origin, mode and input. */
+typedef struct {
+    double fric;                 /* friction while sliding: fc sgn(v1) [N] */
+    double P0, P1;               /* net force on the rigid mode at the origin, u0 - fric [N], and its slope du [N/s] */
+    double dtheta0, e0, de0, a0; /* theta', eta = x2 - x1, eta' and the active mode's acceleration at the origin */
+    double y1_0;                 /* the active mode's rate at the origin: q' sliding, eta' stuck [m/s] */
+} FoscSegment;
 
 typedef struct {
     double t, x1, v1, x2, v2, a1, a2; /* [s], [m], [m/s], [m], [m/s], [m/s^2], [m/s^2] */
@@ -43,6 +66,12 @@ typedef struct {
     double seg_u, seg_du;                         /* input at the origin [N] and its slope [N/s] */
     double seg_tol;                               /* round-off band of the stick/slip decision [N] */
     double ind_tau, ind_g[2], ind_dg[2];          /* event indicators and rates at segment time ind_tau */
+    FoscSegment seg_c;                            /* the segment's constants */
+    /* the current point's increments from the origin of the active mode (q sliding, eta = x2 - x1 stuck):
+     * y - y0, y' - y'0, y' - y'0 - tau y''0, y'' - y''0, and y'' */
+    double seg_dy, seg_dv, seg_rv, seg_da, seg_a;
+    int n_prop;           /* steps propagated from the step's start since the last evaluation from the origin */
+    FoscConstants consts; /* step cache (internal) */
 } FloatingOscillatorState;
 
 /* Returns 0 if the parameters are valid; else nonzero, with a sentence in msg naming the parameter, its
@@ -55,7 +84,8 @@ void fosc_init(FloatingOscillatorState *s, const FloatingOscillatorParams *p, do
                double x2, double v2, double u0);
 
 /* Advances from t_start (authoritative; == s->t up to round-off) by h > 0 under u(t) = u0 + du (t - t_start),
- * exactly, through any number of stick/slip events. Returns FR_OK, or FR_ERR_INPUT (non-finite argument,
+ * exactly, through any number of stick/slip events. The parameters are those given to fosc_init; changed
+ * ones take effect from t_start, as a new segment. Returns FR_OK, or FR_ERR_INPUT (non-finite argument,
  * h <= 0; state untouched), FR_ERR_TOO_MANY_EVENTS, FR_ERR_NONFINITE. */
 int fosc_step(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t_start, double h, double u0,
               double du);

@@ -93,6 +93,7 @@ int fr_first_event(FrIndicatorFn fn, void *ctx, int n, double ta, double tb, dou
             *which = best;
             return 1;
         }
+        if (!(q < tb)) break;
         for (int i = 0; i < n; ++i) {
             g[i] = gq[i];
             dg[i] = dgq[i];

@@ -61,12 +61,6 @@ static const double RHO2_MAX[] = {
 };
 #define SERIES_TERMS_MAX 22
 
-/* The entries of phi1(Z) and of the second column of phi2(Z), Z = tA. */
-typedef struct {
-    double p1_11, p1_12, p1_21, p1_22, p1_22m1; /* p1_22m1 = p1_22 - 1 */
-    double p2_12, p2_22;
-} Phi;
-
 /* Scalar phi1(z) = (e^z - 1)/z, phi2(z) = (e^z - 1 - z)/z^2, phi3(z) = (e^z - 1 - z - z^2/2)/z^3, real z <= 0:
  * a Horner series for |z| < 1 (then phi2 = 1/2 + z phi3, phi1 = 1 + z phi2, stable), else expm1 and the
  * recurrence phi_{j+1} = (phi_j - 1/j!)/z, which loses at most a few ulps for |z| >= 1. */
@@ -88,7 +82,7 @@ static void phi_scalar(double z, double *p1, double *p2, double *p3) {
 
 /* Power series of the matrix phi functions, Cayley-Hamilton reduced: Z^j = p_j I + q_j Z with
  * Z^2 = T Z - D I (T = trace = -a, D = det = k). */
-static void phi_series(double tau, double a, double k, double kappa, Phi *f) {
+static void phi_series(double tau, double a, double k, double kappa, FrModalPhi *f) {
     const double T = -a, D = k;
     const double rho2 = a * a > k ? a * a : k; /* >= |eigenvalues|^2 of Z; <= 1 on this branch */
     int n = 2;
@@ -113,7 +107,7 @@ static void phi_series(double tau, double a, double k, double kappa, Phi *f) {
 }
 
 /* Distinct real eigenvalues mu_s (slow) > mu_f (fast), well separated: phi(Z) = sum phi(mu_i) P_i. */
-static void phi_spectral(double tau, double a, double k, double kappa, double sd, Phi *f) {
+static void phi_spectral(double tau, double a, double k, double kappa, double sd, FrModalPhi *f) {
     const double mu_f = -0.5 * a - sd;
     const double mu_s = -k / (0.5 * a + sd); /* = -a/2 + sd without cancellation */
     const double dmu = mu_s - mu_f;
@@ -132,7 +126,7 @@ static void phi_spectral(double tau, double a, double k, double kappa, double sd
 
 /* Complex or close real eigenvalues (k > 3/16 here): e^Z = e^m (C I + S N), N = Z - m I, N^2 = disc I,
  * then phi1 = Z^-1 (e^Z - I), phi2 = Z^-1 (phi1 - I) with Z^-1 = [[-a, -tau], [kappa tau, 0]]/k. */
-static void phi_oscillatory(double tau, double a, double k, double disc, Phi *f) {
+static void phi_oscillatory(double tau, double a, double k, double disc, FrModalPhi *f) {
     /* eC = e^m C, eS = e^m S with m = -a/2 (combined exponentials, so no overflow for large a) */
     double eC, eS;
     const double em = exp(-0.5 * a);
@@ -167,38 +161,65 @@ static void phi_oscillatory(double tau, double a, double k, double disc, Phi *f)
     f->p2_22 = f->p1_12 / tau;
 }
 
-/* Exact solution of one mode (Kim & Singh 2005, Eq. 7; Budai & Kovacs 2017, Eq. 1 for kappa = 0). */
-void fr_modal_increment(double alpha, double kappa, double v0, double a0, double f1, double t,
-                        FrModalIncrement *r) {
+/* Short times: |alpha t| <= 1 and kappa t^2 <= 1 (then the series applies, and rv is free of cancellation). */
+int fr_modal_small(double alpha, double kappa, double t) {
+    return alpha * t <= 1.0 && kappa * t * t <= 1.0;
+}
+
+/* The coefficients of one mode over t: scalar for kappa == 0, else the regime's matrix phi functions. */
+void fr_modal_phi(double alpha, double kappa, double t, FrModalPhi *f) {
     const double a = alpha * t, k = kappa * t * t;
+    f->alpha = alpha;
+    f->kappa = kappa;
+    f->t = t;
+    f->small = fr_modal_small(alpha, kappa, t);
     if (kappa == 0.0) { /* rigid mode or viscous mass: scalar phi functions of z = -alpha t */
-        double p1, p2, p3;
-        phi_scalar(-a, &p1, &p2, &p3);
-        r->dy = t * (v0 + t * (p2 * a0 + t * p3 * f1));
-        r->dv = t * (p1 * a0 + t * p2 * f1);
-        r->rv = t * p2 * (t * f1 - a * a0); /* phi1 - 1 = z phi2: no cancellation */
-        r->a = a0 + f1 * t - alpha * r->dv;
-        r->small = a <= 1.0;
+        phi_scalar(-a, &f->s1, &f->s2, &f->s3);
         return;
     }
-    Phi f;
-    r->small = 0;
-    if (a <= 1.0 && k <= 1.0) {
-        phi_series(t, a, k, kappa, &f);
-        r->small = 1;
+    if (f->small) {
+        phi_series(t, a, k, kappa, f);
     } else {
         const double disc = 0.25 * a * a - k;
         const double sd = disc > 0.0 ? sqrt(disc) : 0.0;
         if (disc > 0.0 && sd >= 0.25 * a)
-            phi_spectral(t, a, k, kappa, sd, &f);
+            phi_spectral(t, a, k, kappa, sd, f);
         else
-            phi_oscillatory(t, a, k, disc, &f);
+            phi_oscillatory(t, a, k, disc, f);
+    }
+}
+
+/* Exact solution of one mode over f->t (Kim & Singh 2005, Eq. 7; Budai & Kovacs 2017, Eq. 1 for kappa = 0). */
+void fr_modal_apply(const FrModalPhi *f, double v0, double a0, double f1, FrModalIncrement *r) {
+    const double t = f->t, alpha = f->alpha;
+    r->small = f->small;
+    if (f->kappa == 0.0) {
+        const double a = alpha * t;
+        r->dy = t * (v0 + t * (f->s2 * a0 + t * f->s3 * f1));
+        r->dv = t * (f->s1 * a0 + t * f->s2 * f1);
+        r->rv = t * f->s2 * (t * f1 - a * a0); /* phi1 - 1 = z phi2: no cancellation */
+        r->a = a0 + f1 * t - alpha * r->dv;
+        return;
     }
     const double t2f1 = t * t * f1;
-    r->dy = t * (f.p1_11 * v0 + f.p1_12 * a0) + t2f1 * f.p2_12;
-    r->dv = t * (f.p1_21 * v0 + f.p1_22 * a0) + t2f1 * f.p2_22;
-    r->rv = r->small ? t * (f.p1_21 * v0 + f.p1_22m1 * a0) + t2f1 * f.p2_22 : r->dv - t * a0;
-    r->a = a0 + f1 * t - alpha * r->dv - kappa * r->dy;
+    r->dy = t * (f->p1_11 * v0 + f->p1_12 * a0) + t2f1 * f->p2_12;
+    r->dv = t * (f->p1_21 * v0 + f->p1_22 * a0) + t2f1 * f->p2_22;
+    r->rv = f->small ? t * (f->p1_21 * v0 + f->p1_22m1 * a0) + t2f1 * f->p2_22 : r->dv - t * a0;
+    r->a = a0 + f1 * t - alpha * r->dv - f->kappa * r->dy;
+}
+
+/* Exact solution of one mode (Kim & Singh 2005, Eq. 7; Budai & Kovacs 2017, Eq. 1 for kappa = 0). */
+void fr_modal_increment(double alpha, double kappa, double v0, double a0, double f1, double t,
+                        FrModalIncrement *r) {
+    if (t == 0.0) { /* the origin itself: what the closed form gives there, without computing it */
+        r->dy = r->dv = r->rv = 0.0;
+        r->a = a0;
+        r->small = 1;
+        return;
+    }
+    FrModalPhi f;
+    fr_modal_phi(alpha, kappa, t, &f);
+    fr_modal_apply(&f, v0, a0, f1, r);
 }
 
 /* Sampling interval for bracketing: 1/8 of the undamped period of the mode. */

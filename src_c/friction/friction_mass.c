@@ -3,6 +3,7 @@
 
 #include <float.h>
 #include <math.h>
+#include <string.h>
 
 #include "fr_events.h"
 #include "fr_modal.h"
@@ -11,8 +12,8 @@
 typedef struct {
     const FrictionMassState *s;
     const FrictionMassParams *p;
-    double alpha, inv_m; /* b/m, 1/m */
-    double tau, x, v, a; /* the last point evaluated (tau = NaN: none) */
+    double tau;         /* the last point evaluated (NaN: none) */
+    FrModalIncrement r; /* its increments from the origin */
 } MassCtx;
 
 /* fs = fc = 0: no dry friction, no events. */
@@ -23,23 +24,35 @@ static double friction_sliding(const FrictionMassState *s, const FrictionMassPar
     return frictionless(p) ? 0.0 : fr_coulomb(s->mode, p->fc);
 }
 
+/* alpha = b/m and 1/m, derived again only when the parameters differ from those they were derived from
+ * (then the cached coefficients go too). Returns 1 if they were derived. */
+static int derive_constants(FrictionMassState *s, const FrictionMassParams *p) {
+    if (memcmp(&s->par, p, sizeof *p) == 0) return 0;
+    s->par = *p;
+    s->alpha = p->b / p->m;
+    s->inv_m = 1.0 / p->m;
+    s->phi_h.t = NAN; /* for another alpha */
+    return 1;
+}
+
 /* Sliding phase from the segment origin, Budai & Kovacs (2017) Eq. 1 with f = fc sgn(v) constant:
- * m x'' + b x' = u0 + du t - fc sgn(v), in closed form. */
-static void slide(const FrictionMassState *s, const MassCtx *c, double tau, double *x, double *v, double *a) {
-    FrModalIncrement r;
-    fr_modal_increment(c->alpha, 0.0, s->seg_v, s->seg_a0, s->seg_du * c->inv_m, tau, &r);
-    *x = s->seg_x + r.dy;
-    *v = s->seg_v + r.dv;
-    *a = r.a;
+ * m x'' + b x' = u0 + du t - fc sgn(v), in closed form, as increments from the origin. Over tau = h (a
+ * segment that began at the step's start) with the cached coefficients: the same numbers, computed once. */
+static void slide(const FrictionMassState *s, double tau, FrModalIncrement *r) {
+    const double f1 = s->seg_du * s->inv_m;
+    if (tau == s->phi_h.t)
+        fr_modal_apply(&s->phi_h, s->seg_v, s->seg_a0, f1, r);
+    else
+        fr_modal_increment(s->alpha, 0.0, s->seg_v, s->seg_a0, f1, tau, r);
 }
 
 /* Slip -> rest indicator: sgn(v0) v, negative once the velocity has fallen through zero. */
 static void slide_indicator(void *ctx, double tau, double *g, double *dg) {
     MassCtx *c = ctx;
-    slide(c->s, c, tau, &c->x, &c->v, &c->a);
+    slide(c->s, tau, &c->r);
     c->tau = tau;
-    g[0] = (double)c->s->mode * c->v;
-    dg[0] = (double)c->s->mode * c->a;
+    g[0] = (double)c->s->mode * (c->s->seg_v + c->r.dv);
+    dg[0] = (double)c->s->mode * c->r.a;
 }
 
 /* Mode of the mass at rest under input u, du (Budai & Kovacs 2017, Eq. 1 at v = 0: hold = u). */
@@ -99,29 +112,74 @@ static int next_event(const FrictionMassState *s, const FrictionMassParams *p, M
                           cached ? &s->ind_g : NULL, cached ? &s->ind_dg : NULL, tau, &which);
 }
 
-/* Outputs at time t of the current segment (from the last evaluated point if that is where it was). */
-static void evaluate(FrictionMassState *s, const FrictionMassParams *p, const MassCtx *c, double t) {
-    const double tau = t - s->seg_t;
+/* At rest at time t: held where the segment began, by the holding force u (Budai & Kovacs 2017, Eq. 1). */
+static void rest(FrictionMassState *s, double t) {
     s->t = t;
+    s->x = s->seg_x;
+    s->v = 0.0;
+    s->a = 0.0;
+    s->f = s->u;
+    s->seg_dx = s->seg_dv = 0.0;
+}
+
+/* Outputs at time t, segment time tau, of the current segment (from the last evaluated point if that is
+ * where it was). */
+static void evaluate(FrictionMassState *s, const FrictionMassParams *p, MassCtx *c, double t, double tau) {
     s->u = s->seg_u + s->seg_du * tau;
+    s->n_prop = 0;
     if (s->mode == FR_STUCK) {
-        s->x = s->seg_x;
-        s->v = 0.0;
-        s->a = 0.0;
-        s->f = s->u;
+        rest(s, t);
         return;
     }
-    if (c->tau == tau) {
-        s->x = c->x;
-        s->v = c->v;
-        s->a = c->a;
-    } else {
-        slide(s, c, tau, &s->x, &s->v, &s->a);
+    if (c->tau != tau) {
+        slide(s, tau, &c->r);
+        c->tau = tau;
     }
+    s->t = t;
+    s->seg_dx = c->r.dy;
+    s->seg_dv = c->r.dv;
+    s->x = s->seg_x + c->r.dy;
+    s->v = s->seg_v + c->r.dv;
+    s->a = c->r.a;
     s->f = friction_sliding(s, p);
     s->ind_tau = tau; /* the slip indicator there, for the next step */
     s->ind_g = (double)s->mode * s->v;
     s->ind_dg = (double)s->mode * s->a;
+}
+
+/* One step h of a sliding segment under the same constant input, propagated from the step's start (x, v, a)
+ * with the cached coefficients instead of from the origin. Exact in exact arithmetic, since the closed form
+ * composes (e^((tau + h)A) = e^(hA) e^(tau A)); in floating point each step adds a few ulps, so at most
+ * FR_MODAL_REANCHOR steps in a row are propagated and the next is evaluated from the origin again. Returns
+ * 0 (state untouched) when the step might hold an event: then it is taken from the origin with the event
+ * search. No event is possible when sgn(v) v stays above the round-off margin at both ends and sgn(v) a does
+ * not turn from - to + (the test fr_first_event makes on one sub-interval): with du = 0 the acceleration
+ * a0 e^(-alpha t) keeps its sign, so v is monotone between the two ends. The margin, FR_MODAL_PROP_ULPS ulps
+ * of |v| at the origin and now and of |a| times the step's end time (the rounding of the time grid), covers
+ * what FR_MODAL_REANCHOR propagated steps can differ from the origin's closed form (measured: < 10 ulps). */
+static int propagate(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h) {
+    const double t_end = t_start + h;
+    if (s->n_prop >= FR_MODAL_REANCHOR || !(fabs(t_start - s->t) <= 4.0 * DBL_EPSILON * fabs(t_start))) return 0;
+    /* fr_modal_apply(&s->phi_h, v, a, 0, r) written out: the closed form over h from (v, a), input constant */
+    const double dv_h = h * (s->phi_h.s1 * s->a);
+    const double dx_h = h * (s->v + h * (s->phi_h.s2 * s->a));
+    const double a = s->a - s->alpha * dv_h;
+    const double dv = s->seg_dv + dv_h, v = s->seg_v + dv;
+    if (!frictionless(p)) {
+        const double sg = (double)s->mode;
+        const double scale = fabs(s->seg_v) + fabs(v) + (fabs(s->a) + fabs(a)) * fabs(t_end);
+        const double margin = FR_MODAL_PROP_ULPS * DBL_EPSILON * scale;
+        if (!(sg * s->v > margin && sg * v > margin) || (sg * s->a < 0.0 && sg * a > 0.0)) return 0;
+    }
+    s->seg_dx += dx_h;
+    s->seg_dv = dv;
+    s->t = t_end;
+    s->x = s->seg_x + s->seg_dx;
+    s->v = v;
+    s->a = a;
+    s->ind_tau = NAN; /* the next step from the origin evaluates the indicator there afresh */
+    s->n_prop += 1;
+    return 1;
 }
 
 /* Parameter ranges of Budai & Kovacs (2017) Eq. 1: m > 0; b, fc >= 0; fs >= fc. */
@@ -143,6 +201,8 @@ void frmass_init(FrictionMassState *s, const FrictionMassParams *p, double t0, d
     s->t_last_event = NAN;
     s->on_event = NULL;
     s->event_ctx = NULL;
+    s->par.m = NAN;
+    derive_constants(s, p);
     if (frictionless(p))
         s->mode = (v0 < 0.0 || (v0 == 0.0 && u0 < 0.0)) ? FR_SLIDING_BACKWARD : FR_SLIDING_FORWARD;
     else if (v0 > 0.0)
@@ -152,29 +212,45 @@ void frmass_init(FrictionMassState *s, const FrictionMassParams *p, double t0, d
     else
         s->mode = at_rest(p, u0, 0.0);
     begin_segment(s, p, t0, u0, 0.0);
-    const MassCtx c = {s, p, p->b / p->m, 1.0 / p->m, NAN, 0.0, 0.0, 0.0};
-    evaluate(s, p, &c, t0);
+    MassCtx c = {s, p, NAN, {0.0, 0.0, 0.0, 0.0, 0}};
+    evaluate(s, p, &c, t0, 0.0);
 }
 
 /* One communication step of Budai & Kovacs (2017) Eq. 1 under an affine input, through all events. */
 int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h, double u0, double du) {
     if (!isfinite(t_start) || !isfinite(h) || !(h > 0.0) || !isfinite(u0) || !isfinite(du)) return FR_ERR_INPUT;
+    const int new_params = derive_constants(s, p); /* (not in FMI) they take effect from t_start */
+    if (new_params) s->n_prop = 0;                   /* the state as it is: the new segment's origin */
     const double t_end = t_start + h;
-    if (du != 0.0 || s->seg_du != 0.0 || u0 != s->seg_u) { /* input changed: new segment, re-decide at rest */
+    const int same_input = !new_params && du == 0.0 && s->seg_du == 0.0 && u0 == s->seg_u;
+    if (same_input) { /* the segment goes on */
+        if (s->mode == FR_STUCK) { /* held by a constant force within fs: no event, nothing moves */
+            rest(s, t_end);
+            return FR_OK;
+        }
+        if (s->phi_h.t != h) fr_modal_phi(s->alpha, 0.0, h, &s->phi_h);
+        if (propagate(s, p, t_start, h)) return FR_OK;
+    }
+    MassCtx c = {s, p, NAN, {0.0, 0.0, 0.0, 0.0, 0}};
+    if (!same_input) { /* input (or parameters) changed: new segment, re-decide at rest */
+        if (s->n_prop > 0) evaluate(s, p, &c, t_start, t_start - s->seg_t); /* the new origin: from the old one */
         s->t = t_start;
         if (!frictionless(p) && (s->mode == FR_STUCK || s->v == 0.0)) {
             s->v = 0.0;
             set_mode(s, t_start, at_rest(p, u0, du));
         }
         begin_segment(s, p, t_start, u0, du);
+        if (s->mode != FR_STUCK && s->phi_h.t != h) fr_modal_phi(s->alpha, 0.0, h, &s->phi_h);
     }
+    /* segment time of the step's end: the step h itself when the segment began at the step's start (so the
+     * cached coefficients apply), else measured from the origin */
+    double tb = s->seg_t == t_start ? h : t_end - s->seg_t;
     double t = t_start;
     int status = FR_OK;
-    MassCtx c = {s, p, p->b / p->m, 1.0 / p->m, NAN, 0.0, 0.0, 0.0};
     for (int n = 0;; ++n) {
         double tau;
         c.tau = NAN;
-        if (!next_event(s, p, &c, t - s->seg_t, t_end - s->seg_t, &tau)) break;
+        if (!next_event(s, p, &c, t - s->seg_t, tb, &tau)) break;
         if (n >= FR_MAX_EVENTS_PER_STEP) {
             status = FR_ERR_TOO_MANY_EVENTS;
             break;
@@ -183,16 +259,21 @@ int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_star
         t_ev = t_ev > t_end ? t_end : (t_ev < t ? t : t_ev);
         const double u_ev = s->seg_u + s->seg_du * tau;
         if (s->mode != FR_STUCK) {
-            double v, a;
-            slide(s, &c, tau, &s->x, &v, &a);
+            FrModalIncrement r;
+            slide(s, tau, &r);
+            s->x = s->seg_x + r.dy;
         }
         s->v = 0.0; /* the event state: at rest */
         s->t = t_ev;
         set_mode(s, t_ev, at_rest(p, u_ev, s->seg_du));
         begin_segment(s, p, t_ev, u_ev, s->seg_du);
         t = t_ev;
+        tb = t_end - t_ev;
     }
-    evaluate(s, p, &c, status == FR_OK ? t_end : t);
+    if (status == FR_OK)
+        evaluate(s, p, &c, t_end, tb);
+    else
+        evaluate(s, p, &c, t, t - s->seg_t);
     if (status == FR_OK && !(isfinite(s->x) && isfinite(s->v))) status = FR_ERR_NONFINITE;
     return status;
 }

@@ -22,6 +22,7 @@ SEED = int(os.environ.get("FUZZ_SEED", "20261213"))
 TOTAL_SECONDS = float(os.environ.get("FUZZ_SECONDS", "60"))
 HANG_SECONDS = float(os.environ.get("FUZZ_HANG_SECONDS", "30"))
 REPORT = BUILD / "fuzz-report"
+HARNESS_TARGET = ("Integrator", 2)  # the trivial benchmark FMU: tests of the harness itself
 
 
 def campaign_seconds() -> float:
@@ -82,7 +83,7 @@ def test_fuzz_campaign(name: str, version: int) -> None:
 
 def test_replay_is_deterministic() -> None:
     """A sequence replayed from (seed, index) makes the same calls with the same results."""
-    name, version = TARGETS[0]
+    name, version = HARNESS_TARGET
     fmu = fmu_file(name, version)
     runs = [run_fuzzer(fmu, "--seed", "7", "--sequence", "3", "--trace", timeout=120) for _ in range(2)]
     assert runs[0].returncode == 0, runs[0].stdout[-3000:]
@@ -93,7 +94,7 @@ def test_replay_is_deterministic() -> None:
 
 def test_a_crash_is_reported_with_its_call_sequence(tmp_path: Path) -> None:
     """The harness itself: a process that dies in sequence k is replayed and reported with its calls."""
-    name, version = TARGETS[0]
+    name, version = HARNESS_TARGET
     fmu = fmu_file(name, version)
     fake = subprocess.CompletedProcess(args=[], returncode=-11, stdout="SEQ 0\nSEQ 1\nSEQ 2\n", stderr="Segfault")
     msg = explain_failure(fmu, 7, fake)

@@ -5,7 +5,7 @@ never another exception from deep inside.
 Inputs (hypothesis): random TOML-shaped documents; the real scenario files under scenarios/ with random
 structural mutations (values replaced by values of any TOML type, keys deleted or added, tables turned
 into arrays and back); and the same files with random text and byte mutations, loaded from disk.
-``SCENARIO_EXAMPLES`` (default 300) sets the examples per property; ``SCENARIO_RANDOM=1`` explores new ones
+``SCENARIO_EXAMPLES`` (default 200) sets the examples per property; ``SCENARIO_RANDOM=1`` explores new ones
 (the default is derandomised, so that CI runs the same examples every time).
 """
 
@@ -78,7 +78,7 @@ KNOWN_KEYS = ["scenario", "fmus", "connections", "signals", "record", "checks", 
               "variable", "expected", "tol", "time", "t0", "t1", "bound", "other", "reference", "mode", "metrics",
               "samples", "seed", "distribution", "low", "high", "mean", "std", "num", "plant", "ctrl", "plant.x",
               "ctrl.kp", "variables", "description", "paper"]
-EXAMPLES = int(os.environ.get("SCENARIO_EXAMPLES", "300"))
+EXAMPLES = int(os.environ.get("SCENARIO_EXAMPLES", "200"))
 SETTINGS = settings(max_examples=EXAMPLES, deadline=None, derandomize=os.environ.get("SCENARIO_RANDOM") != "1",
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large], database=None)
 

@@ -65,6 +65,7 @@ static void publish(Instance *in, double t) {
     in->v[IX_status] = (double)s->status;
     in->v[IX_moves] = (double)s->moves;
     in->v[IX_done] = s->done ? 1.0 : 0.0;
+    in->v[IX_fc_est] = s->plant.fc;
     double rel = t - s->t_move + EDGE_EPS;
     in->v[IX_u] = s->active ? s->sign * profile_u(in, rel) : 0.0;
     if (!isfinite(in->v[IX_u])) in->v[IX_u] = 0.0;
@@ -179,6 +180,7 @@ FmuStatus model_exit_init(Instance *in) {
     s->moves = 1;
     s->done = 0;
     s->warned_grid = 0;
+    s->n_coast = 0;
     char msg[300];
     s->status = design(in, in->v[IX_d], 1.0, msg, sizeof msg);
     if (eq44_accepted(in, s->status)) {
@@ -195,6 +197,44 @@ FmuStatus model_exit_init(Instance *in) {
     fmu_log(in, FMU_OK, LOG_EVENTS, "move 1: d = %.9g m, Tf = %.9g s", in->v[IX_d], move_tf(s));
     publish(in, in->time);
     return FMU_OK;
+}
+
+/* Start of the coast of the current move, relative to its start [s]: after the last pulse. */
+static double coast_start(const ModelState *s) { return s->profile == 1 ? s->T[3] : s->T[2]; }
+
+/* adapt_fc: sample the measured momentum during the coast (mass 1 sliding in the move's direction, no input). */
+static void track_coast(Instance *in) {
+    ModelState *s = &in->s;
+    if (!in->v[IX_adapt_fc] || !s->active || s->done) return;
+    const double t = in->time, rel = t - s->t_move;
+    if (rel < coast_start(s) - EDGE_EPS || !(s->sign * in->v[IX_v1] > 0.0)) return;
+    const double p = s->plant.m1 * in->v[IX_v1] + s->plant.m2 * in->v[IX_v2];
+    if (s->n_coast == 0) {
+        s->t_a = t;
+        s->p_a = p;
+        s->n_coast = 1;
+    } else if (t > s->t_a && t > s->t_b) {
+        s->t_b = t;
+        s->p_b = p;
+        s->n_coast = 2;
+    }
+}
+
+/* adapt_fc: fc from the coast samples, fc = sign (p_a - p_b) / (t_b - t_a) (exact while mass 1 slid). */
+static void adapt_friction(Instance *in) {
+    ModelState *s = &in->s;
+    if (!in->v[IX_adapt_fc] || s->n_coast < 2 || !(s->t_b > s->t_a)) return;
+    const double fc = s->sign * (s->p_a - s->p_b) / (s->t_b - s->t_a);
+    s->n_coast = 0;
+    if (!isfinite(fc) || !(fc > 0.0)) {
+        fmu_log(in, FMU_WARNING, LOG_STATUS_WARNING, "adapt_fc: the coast gave no usable friction estimate (%g N); "
+                "keeping fc = %g N", fc, s->plant.fc);
+        return;
+    }
+    fmu_log(in, FMU_OK, LOG_EVENTS, "adapt_fc: fc = %.9g N estimated from the coast over [%.6g, %.6g] s (was %.9g N)",
+            fc, s->t_a, s->t_b, s->plant.fc);
+    s->plant.fc = fc;
+    if (s->plant.fs < fc) s->plant.fs = fc; /* the model keeps fs >= fc */
 }
 
 /* Successive application: at rest after the current move, design the next one for the remaining error. */
@@ -218,6 +258,7 @@ static void maybe_next_move(Instance *in) {
                 s->moves);
         return;
     }
+    adapt_friction(in);
     char msg[600] = "";
     double scale = 1.0;
     int st = 1;
@@ -255,6 +296,7 @@ static void maybe_next_move(Instance *in) {
                 "t = %.9g s: compensation = 0 although Eq. 44 fails: mass 1 will not stay stuck: %s", t, s->sd.message);
     s->status = st;
     s->moves += 1;
+    s->n_coast = 0;
     s->t_move = t;
     s->sign = err > 0.0 ? 1.0 : -1.0;
     s->active = 1;
@@ -263,6 +305,7 @@ static void maybe_next_move(Instance *in) {
 }
 
 FmuStatus model_eval_outputs(Instance *in) {
+    track_coast(in);
     maybe_next_move(in);
     publish(in, in->time);
     return FMU_OK;
@@ -270,6 +313,7 @@ FmuStatus model_eval_outputs(Instance *in) {
 
 FmuStatus model_do_step(Instance *in, double t, double h) {
     ModelState *s = &in->s;
+    track_coast(in);
     maybe_next_move(in);
     if (s->active && !s->warned_grid) {
         const double *edges = s->T;

@@ -18,5 +18,9 @@ typedef struct {
     int done;
     int status;
     int warned_grid;
+    /* coast of the current move, for adapt_fc: two samples (t [s], momentum m1 v1 + m2 v2 [kg m/s]) taken while
+     * mass 1 slides with no input; their slope is -sign * fc exactly (Eq. 7: M theta'' = u - f) */
+    double t_a, p_a, t_b, p_b;
+    int n_coast;
 } ModelState;
 #endif

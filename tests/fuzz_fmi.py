@@ -26,6 +26,11 @@ crashed sequence with ``--trace`` to report the call sequence)::
 
     python tests/fuzz_fmi.py build/fmus/fmi2/FrictionMass.fmu --seed 1 --seconds 10 --json out.json
     python tests/fuzz_fmi.py build/fmus/fmi2/FrictionMass.fmu --seed 1 --sequence 17 --trace
+    python tests/fuzz_fmi.py build/fmus/fmi2/FloatingOscillator.fmu --tame 1000   # past a known hang
+    python tests/fuzz_fmi.py --summary build/fuzz-report                           # counts of make test
+
+A sequence running longer than ``--hang-seconds`` (default 30) is reported as a hang by a watchdog thread,
+with its calls (exit status 3); a violated invariant exits with status 1.
 """
 
 from __future__ import annotations

@@ -39,11 +39,10 @@ FmuStatus model_exit_init(Instance *in) {
 }
 
 FmuStatus model_do_step(Instance *in, double t, double h) {
-    if (frmass_step(&in->s.st, &in->s.p, t, h, in->v[IX_u], in->v[IX_du]) != 0) {
-        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
-                "doStep at t = %g s: the friction core failed (u = %g N, du = %g N/s: non-finite input or more "
-                "events in one step than the core allows)",
-                t, in->v[IX_u], in->v[IX_du]);
+    const int st = frmass_step(&in->s.st, &in->s.p, t, h, in->v[IX_u], in->v[IX_du]);
+    if (st != 0) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "doStep at t = %g s, h = %g s (u = %g N, du = %g N/s): %s", t, h,
+                in->v[IX_u], in->v[IX_du], fr_status_text(st));
         return FMU_ERROR;
     }
     publish(in);

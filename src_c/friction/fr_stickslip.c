@@ -12,3 +12,21 @@ FrictionMode fr_mode_at_rest(double hold, double dhold, double fs, double tol) {
 double fr_coulomb(FrictionMode mode, double fc) {
     return (double)mode * fc;
 }
+
+const char *fr_status_text(int status) {
+    switch (status) {
+        case FR_OK:
+            return "ok";
+        case FR_ERR_INPUT:
+            return "non-finite time, step size, input or input rate, or a step size <= 0";
+        case FR_ERR_TOO_MANY_EVENTS:
+            return "more stick/slip events in one step than the core allows (10000): use a shorter step";
+        case FR_ERR_NONFINITE:
+            return "the state became non-finite";
+        case FR_ERR_STEP_TOO_LONG:
+            return "the step spans more than 1e7 event-sampling intervals (1/8 of an oscillation period each): use a "
+                   "shorter step";
+        default:
+            return "unknown failure";
+    }
+}

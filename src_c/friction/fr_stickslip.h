@@ -32,15 +32,22 @@ typedef enum {
     FR_OK = 0,
     FR_ERR_INPUT = 1,           /* non-finite time, step, input or input slope; or h <= 0 */
     FR_ERR_TOO_MANY_EVENTS = 2, /* more than FR_MAX_EVENTS_PER_STEP events in one step */
-    FR_ERR_NONFINITE = 3        /* the state became non-finite */
+    FR_ERR_NONFINITE = 3,       /* the state became non-finite */
+    FR_ERR_STEP_TOO_LONG = 4    /* the step spans more than FR_MAX_SAMPLES_PER_STEP event-sampling intervals */
 } FrStatus;
 
 #define FR_MAX_EVENTS_PER_STEP 10000
+/* Bound on the work of one step's event search: the oscillator samples every 1/8 period, so a step of, say,
+ * 1e300 s would never end; such a step is refused (FR_ERR_STEP_TOO_LONG) instead. */
+#define FR_MAX_SAMPLES_PER_STEP 1e7
 #define FR_TOL_REL (8.0 * DBL_EPSILON)
 
 /* Mode of a body at rest (Kim & Singh 2005, Eq. 3 with the Modelica-style tie-break above):
  * hold = force needed to keep it at rest [N], dhold = rate of that force while held [N/s]. */
 FrictionMode fr_mode_at_rest(double hold, double dhold, double fs, double tol);
+
+/* A sentence saying what a FrStatus means (for log messages). */
+const char *fr_status_text(int status);
 
 /* Friction force while sliding in mode `mode` (Kim & Singh 2005, Eq. 3, first case): fc sgn(v). */
 double fr_coulomb(FrictionMode mode, double fc);

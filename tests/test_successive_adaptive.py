@@ -9,7 +9,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from frictionfmu.master import Master
 from frictionfmu.scenario import load
 

@@ -3,11 +3,9 @@
 
 #include "fmu_model.h"
 
-static const char *mode_name(int m) { return m > 0 ? "sliding forward" : m < 0 ? "sliding backward" : "stuck"; }
-
 static void on_event(void *ctx, double t, int old_mode, int new_mode) {
-    fmu_log((Instance *)ctx, FMU_OK, LOG_EVENTS, "t = %.17g s: mass 1 %s -> %s", t, mode_name(old_mode),
-            mode_name(new_mode));
+    fmu_log((Instance *)ctx, FMU_OK, LOG_EVENTS, "t = %.17g s: mass 1 %s -> %s", t, fr_mode_name(old_mode),
+            fr_mode_name(new_mode));
 }
 
 static void publish(Instance *in) {

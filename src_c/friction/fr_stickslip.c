@@ -30,3 +30,7 @@ const char *fr_status_text(int status) {
             return "unknown failure";
     }
 }
+
+const char *fr_mode_name(int mode) {
+    return mode > 0 ? "sliding forward" : mode < 0 ? "sliding backward" : "stuck";
+}

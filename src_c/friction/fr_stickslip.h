@@ -46,6 +46,9 @@ typedef enum {
  * hold = force needed to keep it at rest [N], dhold = rate of that force while held [N/s]. */
 FrictionMode fr_mode_at_rest(double hold, double dhold, double fs, double tol);
 
+/* Name of a mode in the papers' words: "sliding forward", "stuck", "sliding backward". */
+const char *fr_mode_name(int mode);
+
 /* A sentence saying what a FrStatus means (for log messages). */
 const char *fr_status_text(int status);
 

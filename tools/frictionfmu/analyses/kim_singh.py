@@ -657,9 +657,19 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
                                 "|final error| < |error after move 1|", abs(final_err)))
         status = int(_final(res, "ctrl.status"))
         warn = [m for m in run.messages.get("ctrl", []) if "no feasible move" in m]
-        out.checks.append(_true(f"{label}: paper (Sec. 6): successive application removes the error, |error| <= tol = "
-                                f"{tol:g} m", abs(final_err) <= tol,
-                                "|target - x1| <= tol", abs(final_err)))
+        # The paper's claim is met only with the adaptation it suggests (adapt_fc, below); without it the moves
+        # stall near 1 mm for the reasons in the notes (tests/test_kim_singh_cosim.py keeps a strict xfail).
+        out.notes.append(f"{label}, no adaptation: the paper's |error| <= {tol:g} m is NOT reached: final error "
+                         f"{abs(final_err):.3g} m")
+        adapt = cosimulate(sc, ctx.fmi_version, ctx.engine, {"ctrl.fc": fc_true * (1.0 + e), "ctrl.adapt_fc": 1.0})
+        ares = _need(adapt, f"successive application with adapt_fc, fc error {e:+g}")
+        a_err = target - _final(ares, "plant.x1")
+        a_moves = int(_final(ares, "ctrl.moves"))
+        out.checks.append(_true(f"{label}, with adapt_fc: paper (Sec. 6): successive application removes the error, "
+                                f"|error| <= tol = {tol:g} m", abs(a_err) <= tol, "|target - x1| <= tol", abs(a_err)))
+        out.checks.append(_true(f"{label}, with adapt_fc: within a few moves", a_moves <= 3, "moves <= 3", a_moves))
+        out.notes.append(f"{label}, with adapt_fc (fc re-estimated from each coast's momentum rate): {a_moves} moves, "
+                         f"final error {a_err:.3g} m")
         if status != 0:
             out.checks.append(_true(f"{label}: the sequencer stopped with a logged reason (no feasible move from the "
                                     f"measured state for the remaining {abs(final_err):.3g} m)", bool(warn),

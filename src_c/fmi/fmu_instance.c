@@ -202,8 +202,9 @@ FmuStatus fmu_enter_init(Instance *in) {
  * the values of the last good communication point (`saved`; so that nothing non-finite is ever returned) and
  * enter Error. */
 static FmuStatus outputs_checked(Instance *in, FmuStatus st, const double saved[N_VARS], const char *fn) {
-    for (int i = 0; st < FMU_ERROR && i < N_VARS; ++i) {
-        if (VAR_TABLE[i].causality == CA_OUTPUT && !isfinite(in->v[i])) {
+    for (int k = 0; st < FMU_ERROR && k < N_OUTPUTS; ++k) {
+        const int i = OUTPUT_IX[k];
+        if (!isfinite(in->v[i])) {
             fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s at t = %g: output %s became non-finite (%g)", fn, in->time,
                     VAR_TABLE[i].name, in->v[i]);
             st = FMU_ERROR;

@@ -343,7 +343,12 @@ def vars_header(model: Model) -> str:
             f'    {{"{v.name}", {v.vr}u, {TYPES[v.type][2]}, {ca}, {va}, {_c_double(v.start, "0.0")}, '
             f'{_c_double(v.min, "-HUGE_VAL")}, {_c_double(v.max, "HUGE_VAL")}, {int(v.min_exclusive)}, '
             f'{int(v.max_exclusive)}, "{v.unit}", {rate}}},')
-    lines += ["};", "", "#endif", ""]
+    outputs = [i for i, v in enumerate(model.variables) if v.causality == "output"]
+    lines += ["};", "",
+              "/* indices of the outputs in Instance.v[] (the per-step finiteness check walks only these) */",
+              f"#define N_OUTPUTS {len(outputs)}",
+              f"static const int OUTPUT_IX[{max(len(outputs), 1)}] = {{{', '.join(map(str, outputs or [-1]))}}};",
+              "", "#endif", ""]
     return "\n".join(lines)
 
 

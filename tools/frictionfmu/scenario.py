@@ -61,6 +61,7 @@ scenario's ``[[checks]]`` fail for that point). A grid may have at most ``MAX_SW
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
 import tomllib
@@ -104,11 +105,8 @@ class Signal:
 
     def value(self, t: float) -> float:
         """The held value at time t [s]: values[i] for times[i] <= t < times[i+1]."""
-        i = 0
-        for k, tk in enumerate(self.times):
-            if t + 1e-12 * max(1.0, abs(t)) >= tk:
-                i = k
-        return self.values[i]
+        i = bisect.bisect_right(self.times, t + 1e-12 * max(1.0, abs(t))) - 1  # times are strictly increasing
+        return self.values[max(i, 0)]
 
 
 @dataclass(frozen=True)

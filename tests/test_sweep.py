@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import fmu_file
-from frictionfmu import cli, sweep
+from frictionfmu import cli, parallel, sweep
 from frictionfmu.scenario import load
 from frictionfmu.tables import read_rows
 
@@ -66,7 +66,7 @@ def scenario_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[str]:
     """A local Dask cluster of 2 single-threaded worker processes, shared by the tests of this module."""
-    c = sweep.local_cluster(2)
+    c = parallel.local_cluster(2)
     try:
         yield c.scheduler_address
     finally:
@@ -146,7 +146,7 @@ def test_dask_sweep_equals_serial_point_for_point(scenario_file: Path, cluster: 
 def test_workers_extract_once_and_reuse_instances(scenario_file: Path, cluster: str) -> None:
     tasks = [{"scenario": str(scenario_file), "fmi_version": 2, "parameters": {"ctrl.kp": kp},
               "cache_info": True} for kp in [0.1, 0.2, -1.0, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]]
-    rows = sweep.run_sweep(tasks, sweep.scenario_point, scheduler=cluster, progress=False)
+    rows = parallel.run_sweep(tasks, sweep.scenario_point, scheduler=cluster, progress=False)
     good = [r for r in rows if not r["error"]]
     assert len(good) == 9 and rows[2]["error"]
     assert len({r["worker_pid"] for r in good}) <= 2
@@ -163,8 +163,8 @@ def _square_or_fail(p: dict) -> dict:
 
 def test_generic_run_sweep_keeps_order_and_errors(cluster: str) -> None:
     pts = [{"x": i} for i in range(7)]
-    for rows in (sweep.run_sweep(pts, _square_or_fail, scheduler=cluster, progress=False),
-                 sweep.run_sweep(pts, _square_or_fail, workers=0, progress=False)):
+    for rows in (parallel.run_sweep(pts, _square_or_fail, scheduler=cluster, progress=False),
+                 parallel.run_sweep(pts, _square_or_fail, workers=0, progress=False)):
         assert [r["x"] for r in rows] == list(range(7))
         assert [r.get("y") for r in rows] == [0, 1, 4, None, 16, 25, 36]
         assert rows[3]["error"] == "ValueError: three is not allowed"

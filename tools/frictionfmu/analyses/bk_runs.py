@@ -325,7 +325,7 @@ def reference_point(tau: float, kp: float, lp: LoopParameters, horizon: float = 
 
 
 def map_task(point: dict[str, Any]) -> dict[str, Any]:
-    """One map point for :func:`frictionfmu.sweep.run_sweep`: co-simulation and reference verdicts.
+    """One map point for :func:`frictionfmu.parallel.run_sweep`: co-simulation and reference verdicts.
 
     ``point`` holds ``tau`` (s), ``kp`` (N m/rad), ``fmi_version``, ``engine``, ``scenario`` (file),
     ``horizon`` (s) and ``steps_per_sample``. The result has the :class:`PointVerdict` fields twice,

@@ -22,6 +22,7 @@ import numpy as np
 from ..analytic import budai_kovacs as bk
 from ..analytic import sampled_friction_sim as sim
 from ..checks import CheckResult
+from ..parallel import run_serial, run_sweep
 from ..scenario import Scenario
 from . import AnalysisContext, AnalysisResult, register
 from .bk_events import LoopRun, reconstruct
@@ -401,37 +402,13 @@ def refine_limit(tau: float, lp: LoopParameters, verdict_at: Any, rel: float = 1
 
 
 def _run_points(points: list[dict[str, Any]], ctx: AnalysisContext) -> tuple[list[dict[str, Any]], str]:
-    """Run :func:`map_task` over the points, in order: :func:`frictionfmu.sweep.run_sweep` on Dask (the
+    """Run :func:`map_task` over the points, in order: :func:`frictionfmu.parallel.run_sweep` on Dask (the
     scheduler ``ctx.scheduler`` or a local cluster), or in this process for the quick grid without a
     scheduler (a local cluster's start-up would cost more than the runs)."""
     if ctx.quick and not ctx.scheduler:
-        return [{**p, **_guarded(p)} for p in points], "this process (quick grid)"
-    try:
-        from ..sweep import run_sweep
-    except ImportError:
-        run_sweep = None
-    if run_sweep is not None:
-        rows = run_sweep(points, map_task, scheduler=ctx.scheduler, workers=None, progress=False)
-        return rows, "frictionfmu.sweep.run_sweep (Dask)"
-    from distributed import Client, LocalCluster
-
-    cluster = None if ctx.scheduler else LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                                      dashboard_address=None)
-    client = Client(ctx.scheduler or cluster)
-    try:
-        results = client.gather(client.map(map_task, points, pure=False))
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-    return [{**p, **r, "error": ""} for p, r in zip(points, results, strict=True)], "dask.distributed"
-
-
-def _guarded(point: dict[str, Any]) -> dict[str, Any]:
-    try:
-        return {**map_task(point), "error": ""}
-    except Exception as exc:  # a failed point is a result (as in frictionfmu.sweep)
-        return {"error": f"{type(exc).__name__}: {exc}"}
+        return run_serial(points, map_task, progress=False), "this process (quick grid)"
+    rows = run_sweep(points, map_task, scheduler=ctx.scheduler, workers=None, progress=False)
+    return rows, "frictionfmu.parallel.run_sweep (Dask)"
 
 
 @register("bk_stability_map")

@@ -1,7 +1,7 @@
 """Kim & Singh (2005) studies: the paper's figures from co-simulations PulseSequencer -> FloatingOscillator.
 
 Every study co-simulates through :mod:`frictionfmu.analyses.ks_runs` (the fmpy master or the native loop;
-sweeps on Dask through :func:`frictionfmu.sweep.run_sweep`), compares with the analytic designs and
+sweeps on Dask through :func:`frictionfmu.parallel.run_sweep`), compares with the analytic designs and
 responses of :mod:`frictionfmu.analytic.kim_singh` and :mod:`frictionfmu.analytic.kim_singh_stiction`,
 and writes PNG figures and CSV tables:
 
@@ -33,6 +33,7 @@ import numpy as np
 from ..analytic import kim_singh as ks
 from ..analytic import kim_singh_stiction as kss
 from ..checks import CheckResult
+from ..parallel import run_sweep
 from ..scenario import Scenario, parse
 from . import AnalysisContext, AnalysisResult, register
 from . import ks_plots as plots
@@ -87,8 +88,6 @@ def _need(run: Run, what: str) -> np.ndarray:
 
 def _sweep(tasks: list[dict[str, Any]], ctx: AnalysisContext, workers: int) -> list[dict[str, Any]]:
     """Run :func:`cosim_point` over ``tasks`` on Dask (``workers`` local processes, or ``ctx.scheduler``)."""
-    from ..sweep import run_sweep
-
     return run_sweep(tasks, cosim_point, scheduler=ctx.scheduler, workers=workers, progress=False)
 
 

@@ -1,0 +1,112 @@
+"""The generic parallel map: a function over a list of points, on Dask or in this process.
+
+:func:`run_sweep` maps a function over a list of points on a ``dask.distributed`` cluster: by default an
+in-process :class:`distributed.LocalCluster` with one single-threaded worker process per core, or an
+existing cluster given by its scheduler address. A point whose run raises is kept, with the error text in
+its ``error`` field; no point is ever dropped, and results come back in the order of the points.
+:func:`run_serial` is the same map in this process (the reference for tests, and the quick path).
+
+This module knows nothing of scenarios or FMUs: the studies (``frictionfmu.sweep``, ``frictionfmu.analyses``)
+sit above it.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from typing import Any
+
+from tqdm import tqdm
+
+Point = dict[str, Any]
+Result = dict[str, Any]
+
+
+def _guarded(fn: Callable[[Point], Result], point: Point) -> Result:
+    """Run ``fn(point)``; an exception becomes ``{"error": "<type>: <message>"}``."""
+    try:
+        out = dict(fn(point))
+        out.setdefault("error", "")
+        return out
+    except Exception as exc:  # a failed point is a result, not a lost task
+        return {"error": f"{type(exc).__name__}: {exc}".strip()}
+
+
+def _merge(point: Point, out: Result) -> Result:
+    return {**point, **{k: v for k, v in out.items() if k not in point}}
+
+
+def _bar(total: int, progress: bool, desc: str) -> Any:
+    return tqdm(total=total, disable=not progress, desc=desc, unit="run", leave=True)
+
+
+def run_serial(points: list[Point], fn: Callable[[Point], Result], progress: bool = True) -> list[Result]:
+    """The same as :func:`run_sweep`, in this process without Dask (the reference for tests)."""
+    results = []
+    with _bar(len(points), progress, "sweep (serial)") as bar:
+        for p in points:
+            results.append(_merge(p, _guarded(fn, p)))
+            bar.update(1)
+    return results
+
+
+def local_cluster(workers: int | None = None) -> Any:
+    """An in-process ``LocalCluster``: ``workers`` processes (default: the machine's cores), 1 thread each.
+
+    One thread per worker because FMU instances in a worker's cache are not thread-safe; the dashboard
+    (if any) listens on a free port, so several clusters on one machine do not collide.
+    """
+    from distributed import LocalCluster  # lazy: heavy optional (dask.distributed, ~1 s to import)
+
+    n = workers or os.cpu_count() or 1
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                        silence_logs=40)
+
+
+def run_sweep(points: list[Point], fn: Callable[[Point], Result], scheduler: str | None = None,
+              workers: int | None = None, progress: bool = True) -> list[Result]:
+    """Map ``fn`` over ``points`` on a Dask cluster; one result per point, in the points' order.
+
+    Parameters
+    ----------
+    points : the inputs, each a dict of plain (picklable) values
+    fn : ``point -> dict`` of results; must be picklable (a module-level function, or anything
+        cloudpickle handles); it runs in worker processes
+    scheduler : address of an existing scheduler (``"tcp://host:8786"``), or None for a local cluster
+    workers : size of the local cluster (default: the machine's cores); ``0`` runs serially in this process
+    progress : show a tqdm progress bar
+
+    Returns
+    -------
+    list of dicts: the point's keys, then ``fn``'s keys, and ``error`` (``""`` when the run succeeded,
+    else the exception's type and message; the point's other result keys are then absent).
+    """
+    if workers == 0 and scheduler is None:
+        return run_serial(points, fn, progress)
+    from distributed import Client, as_completed  # lazy: heavy (see local_cluster)
+
+    cluster = None
+    if scheduler is None:
+        cluster = local_cluster(workers)
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
+    results: list[Result | None] = [None] * len(points)
+    try:
+        futures = client.map(_guarded, [fn] * len(points), points, pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        with _bar(len(points), progress, "sweep") as bar:
+            for fut in as_completed(futures):
+                i = index[fut.key]
+                try:
+                    out = fut.result()
+                except Exception as exc:  # the worker died or the task could not be run
+                    out = {"error": f"{type(exc).__name__}: {exc}".strip()}
+                results[i] = _merge(points[i], out)
+                bar.update(1)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return [r if r is not None else _merge(points[i], {"error": "no result returned"})
+            for i, r in enumerate(results)]

@@ -75,22 +75,27 @@ def exported(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     return toml, ssp
 
 
-def test_archive_layout_and_parameters(exported: tuple[Path, Path]) -> None:
-    from fmpy.ssp.ssd import read_ssd, read_ssv
+def _fmpy_parameter_set(ssp: Path) -> object:
+    """The archive's Component bindings, read by fmpy's own SSD reader, as the one ``instance.variable``
+    parameter set fmpy's ``simulate_ssp`` takes (it applies no binding itself)."""
+    from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
 
+    ssd = read_ssd(str(ssp))  # validates against the SSP 1.0 schema
+    params = [Parameter(name=f"{c.name}.{p.name}", type=p.type, value=p.value)
+              for c in ssd.system.elements for b in c.parameterBindings for ps in b.parameterValues
+              for p in ps.parameters]
+    return ParameterSet(name="bindings", parameters=params)
+
+
+def test_archive_layout_and_parameters(exported: tuple[Path, Path]) -> None:
     toml, ssp = exported
     sc = load(toml)
     with zipfile.ZipFile(ssp) as z:
         names = set(z.namelist())
-    assert {"SystemStructure.ssd", "resources/ssp_open_loop.ssv", "resources/PulseSequencer.fmu",
-            "resources/FloatingOscillator.fmu"} <= names
-    ssd = read_ssd(str(ssp))  # validates against the SSP 1.0 schema
-    assert sorted(c.name for c in ssd.system.elements) == ["ctrl", "plant"]
-    assert {(c.startElement, c.startConnector, c.endElement, c.endConnector)
-            for c in ssd.system.connections} >= {("ctrl", "u", "plant", "u")}
-    assert [b.source for b in ssd.system.parameterBindings] == ["resources/ssp_open_loop.ssv"]
-    ps = read_ssv(str(ssp), resource="resources/ssp_open_loop.ssv")
-    got = {p.name: float(p.value) for p in ps.parameters}
+    assert names == {"SystemStructure.ssd", "resources/ctrl.ssv", "resources/plant.ssv",
+                     "resources/PulseSequencer.fmu", "resources/FloatingOscillator.fmu"}
+    ps = _fmpy_parameter_set(ssp)
+    got = {p.name: float(p.value) for p in ps.parameters}  # type: ignore[attr-defined]
     want = {f"{i}.{k}": v for i, f in sc.fmus.items() for k, v in f.parameters.items()}
     assert got == want
 
@@ -110,13 +115,12 @@ def _one_step_delayed_input(sc_file: Path, res: np.ndarray) -> np.ndarray:
 
 def test_fmpy_simulate_ssp_matches_master_within_the_jacobi_delay(exported: tuple[Path, Path]) -> None:
     from fmpy.ssp.simulation import simulate_ssp
-    from fmpy.ssp.ssd import read_ssv
 
     toml, ssp = exported
     sc = load(toml)
     ours = run_scenario(sc)
     assert abs(ours["plant.x1"][-1] - 0.12) < 1e-9  # the move itself is right (d from the scenario)
-    ps = read_ssv(str(ssp), resource="resources/ssp_open_loop.ssv")  # simulate_ssp applies only what it is given
+    ps = _fmpy_parameter_set(ssp)  # simulate_ssp applies only what it is given
     theirs = simulate_ssp(str(ssp), start_time=sc.start, stop_time=sc.stop, step_size=sc.step, parameter_set=ps)
     n = min(len(theirs), len(ours) - 1)
     assert n >= len(ours) - 2
@@ -157,10 +161,11 @@ def test_fmucontainer_turns_the_ssp_into_a_container_fmu_that_runs_in_fmpy(
     import fmpy
 
     exe = _fmucontainer()
-    toml, ssp = exported
+    toml, _ = exported
     work = tmp_path / "container"
     work.mkdir()
-    shutil.copy(ssp, work / "system.ssp")
+    # its container exposes the System's connectors: the export's option for tools that read them
+    assert cli.main(["export-ssp", str(toml), "--out", str(work / "system.ssp"), "--system-connectors"]) == 0
     proc = subprocess.run([exe, "-container", f"system.ssp:{H}", "-fmu-directory", str(work)],
                           capture_output=True, text=True, timeout=120)
     container = work / "system.fmu"

@@ -42,6 +42,10 @@ def resolve_scenario(arg: str) -> Path:
 
 
 def _load(arg: str) -> Scenario:
+    if arg.endswith(".ssp"):  # an SSP archive, ours or another tool's (frictionfmu.ssp_import)
+        from .ssp_import import load_ssp
+
+        return load_ssp(arg)
     return load(resolve_scenario(arg))
 
 
@@ -167,11 +171,16 @@ def cmd_export_ssp(a: argparse.Namespace) -> int:
     sc = _load(a.scenario)
     out = Path(a.out)
     path = out if out.suffix == ".ssp" else out / sc.name / f"{sc.name}.ssp"
-    ex = export_ssp(sc, path, fmi_version=a.fmi)
+    ex = export_ssp(sc, path, fmi_version=a.fmi, bindings=a.bindings, system_connectors=a.system_connectors)
     print(f"{ex.path}: components {', '.join(f'{i} ({s})' for i, s in ex.components.items())}")
-    print(f"  system outputs: {', '.join(ex.outputs) or '-'}; system inputs: {', '.join(ex.inputs) or '-'}")
+    for inst, ps in ex.parameters.items():
+        print(f"  {inst}: {', '.join(f'{k} = {v}' for k, v in ps.items()) or 'no parameters'}")
+    if a.system_connectors:
+        print(f"  system outputs: {', '.join(ex.outputs) or '-'}; system inputs: {', '.join(ex.inputs) or '-'}")
     for n in ex.notes:
         print(f"  note: {n}")
+    for w in ex.warnings:
+        print(f"warning: {w}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -264,7 +273,8 @@ def build_parser() -> argparse.ArgumentParser:
     subs = ap.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     p = _sub(subs, "run", "co-simulate one scenario, check it, write CSV, plots and checks.json",
-             "Co-simulate SCENARIO (a .toml file, or the name of one under scenarios/) with the Master,\n"
+             "Co-simulate SCENARIO (a .toml file, the name of one under scenarios/, or an SSP archive\n"
+             "FILE.ssp, ours or another tool's) with the Master,\n"
              "write results/<name>/results.csv and one PNG per FMU instance, evaluate the [[checks]],\n"
              "run the scenario's [analysis] study if it has one, and write results/<name>/checks.json.\n"
              "Each check is printed with what was expected, what was got, the tolerance and PASS/FAIL.\n"
@@ -347,13 +357,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(fn=cmd_report)
 
     p = _sub(subs, "export-ssp", "write an SSP 1.0 archive of a scenario (SSD, SSV, FMUs)",
-             "Write SCENARIO as an SSP 1.0 archive: SystemStructure.ssd (components, connections,\n"
-             "system connectors for recorded outputs and driven inputs), resources/<scenario>.ssv (the\n"
-             "parameter values, bound by a ParameterBinding) and the FMUs under resources/. Default\n"
-             "output: <out>/<name>/<name>.ssp; give --out file.ssp to choose the file.",
+             "Write SCENARIO as an SSP 1.0 archive that SSP engines load as it is: SystemStructure.ssd\n"
+             "(components, their connectors, connections between them, the step in the OSP annotation\n"
+             "libcosim reads), resources/<instance>.ssv (each instance's parameters, bound in its\n"
+             "Component) and one copy of each FMU under resources/. A connection into a direct-\n"
+             "feedthrough input is reported: Jacobi engines give it the value one step late.\n"
+             "'frictionfmu run FILE.ssp' runs an archive through our master. Default output:\n"
+             "<out>/<name>/<name>.ssp; give --out file.ssp to choose the file.",
              "frictionfmu export-ssp scenarios/budai_kovacs_2017/point_A.toml --out point_A.ssp")
     p.add_argument("scenario", metavar="SCENARIO")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=None, help="FMI version of the FMUs")
+    p.add_argument("--bindings", choices=("component", "system"), default="component",
+                   help="component: a ParameterBinding in each Component (libcosim reads these); system: the "
+                        "same .ssv files bound at the System with prefix '<instance>.'")
+    p.add_argument("--system-connectors", action="store_true",
+                   help="also System connectors for recorded outputs and signal-driven inputs (connections "
+                        "with one open end: fmpy accepts them, libcosim refuses the SSD)")
     p.add_argument("--out", default="results", help="results root or .ssp file (default: results)")
     p.set_defaults(fn=cmd_export_ssp)
 

@@ -217,9 +217,15 @@ class Slave:
 
     def outputs_with_feedthrough(self) -> dict[str, set[str]]:
         """For each output, the inputs it depends on directly (no dependency list = all inputs)."""
-        inputs = {v.name for v in self.md.modelVariables if v.causality == "input"}
-        deps: dict[str, set[str]] = {}
-        for out in self.md.outputs:
-            d = out.dependencies
-            deps[out.variable.name] = inputs.copy() if d is None else {x.name for x in d if x.name in inputs}
-        return deps
+        return outputs_with_feedthrough(self.md)
+
+
+def outputs_with_feedthrough(md: Any) -> dict[str, set[str]]:
+    """For each output of a model description, the inputs it depends on directly (no dependency list = all
+    inputs): an input in one of these sets must be set before that output is read (Gauss-Seidel order)."""
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+    deps: dict[str, set[str]] = {}
+    for out in md.outputs:
+        d = out.dependencies
+        deps[out.variable.name] = inputs.copy() if d is None else {x.name for x in d if x.name in inputs}
+    return deps

@@ -197,7 +197,9 @@ _SIG3: dict[str, tuple[Any, list[Any]]] = {
     "fmi3DoStep": (ctypes.c_int, [P, DBL, DBL, BOOL, P, P, P, P]),
 }
 
-# functions a co-simulation FMU without event mode, clocks, ME or other types always rejects
+# functions a co-simulation FMU without clocks, ME or other types always rejects, and (the Event Mode calls)
+# an instance created with eventModeUsed = false, as every instance here is (tests/test_event_mode.py drives
+# Event Mode)
 UNSUPPORTED3 = sorted(
     [f"fmi3{gs}{t}" for gs in ("Get", "Set") for t in _FMI3_TYPES if t not in ("Float64", "Int32", "Boolean")]
     + ["fmi3GetBinary", "fmi3SetBinary", "fmi3GetClock", "fmi3SetClock", "fmi3GetNumberOfVariableDependencies",
@@ -483,8 +485,6 @@ class Fuzzer:
             event_mode = n_req = 0
             req: Any = None
             if valid and not valid_only and self.rng.random() < 0.03:
-                event_mode, valid = 1, False
-            elif valid and not valid_only and self.rng.random() < 0.03:
                 n_req, valid = self.rng.choice((1, 5)), False
                 req = (U32 * n_req)(*range(1, n_req + 1)) if self.rng.random() < 0.5 else None
             self.note(f"{label}: fmi3InstantiateCoSimulation(name={name[:20] if name else name!r}, token={token!r}, "

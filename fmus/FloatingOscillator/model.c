@@ -62,6 +62,13 @@ FmuStatus model_eval_outputs(Instance *in) {
     return FMU_OK;
 }
 
+/* No time events: stick/slip events are state events, located inside doStep (any step size is exact). */
+double model_next_event_time(const Instance *in, double t) {
+    (void)in;
+    (void)t;
+    return HUGE_VAL;
+}
+
 void model_rebind(Instance *in) {
     in->s.st.on_event = on_event;
     in->s.st.event_ctx = in;

@@ -334,4 +334,23 @@ FmuStatus model_do_step(Instance *in, double t, double h) {
     return FMU_OK;
 }
 
+/* Time events of the current move: its pulse edges (and, for the stiction profile, the compensation onset and
+ * samples), asked of the profile's own code; with successive application also the end of the move, where the
+ * next one may start. */
+double model_next_event_time(const Instance *in, double t) {
+    const ModelState *s = &in->s;
+    if (!s->active || s->done) return HUGE_VAL;
+    const double rel = t - s->t_move;
+    double next;
+    if (s->profile == 1)
+        next = stiction_profile_next_switch(&s->sd, rel, EDGE_EPS);
+    else
+        next = pulse_profile_next_switch(s->T[0], s->T[1], s->T[2], rel, EDGE_EPS);
+    if (in->v[IX_successive]) {
+        const double tf = move_tf(s);
+        if (tf > rel + EDGE_EPS && tf < next) next = tf;
+    }
+    return isfinite(next) ? s->t_move + next : HUGE_VAL;
+}
+
 void model_rebind(Instance *in) { (void)in; }

@@ -85,4 +85,15 @@ FmuStatus model_do_step(Instance *in, double t, double h) {
     return FMU_OK;
 }
 
+/* Time events: the sampling instants t_j = t0 + j tau (the first one later than t, with maybe_sample's
+ * tolerance 1e-9 tau for "now"). */
+double model_next_event_time(const Instance *in, double t) {
+    const ModelState *s = &in->s;
+    if (!(s->p.tau > 0.0)) return HUGE_VAL; /* not initialised */
+    double j = floor((t - s->t0) / s->p.tau + 1e-9) + 1.0;
+    const double eps = 1e-9 * s->p.tau;
+    while (s->t0 + j * s->p.tau <= t + eps) j += 1.0;
+    return s->t0 + j * s->p.tau;
+}
+
 void model_rebind(Instance *in) { (void)in; }

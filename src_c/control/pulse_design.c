@@ -499,6 +499,15 @@ double pulse_profile_u(const PulseDesign *dsg, double T1, double T2, double T3, 
     return dsg->A[0] - dsg->A[1] + dsg->A[2];
 }
 
+double pulse_profile_next_switch(double T1, double T2, double T3, double t, double eps)
+{
+    const double after = t + eps;
+    if (T1 > after) return T1;
+    if (T2 > after) return T2;
+    if (T3 > after) return T3;
+    return HUGE_VAL;
+}
+
 /* ------------------------------------------------------------------------------------------------ */
 /* the design                                                                                        */
 

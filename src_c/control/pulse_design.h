@@ -114,6 +114,8 @@ PulseStatus pulse_design_three_from(const PulsePlant *p, double d, double T1, do
 
 /* Input u(t) of the designed profile [N] (Fig. 2(a)); 0 for t < 0 and t >= T3. */
 double pulse_profile_u(const PulseDesign *dsg, double T1, double T2, double T3, double t);
+/* The three-pulse profile's first switch time later than t + eps [s] (T1, T2, T3), HUGE_VAL after T3. */
+double pulse_profile_next_switch(double T1, double T2, double T3, double t, double eps);
 
 /* Closed-form response at time t of the floating oscillator started at rest at 0, under the designed
  * profile, assuming mass 1 slides forward (friction fc) until Tf and rests after (Eq. 7, 11):

@@ -752,3 +752,35 @@ double stiction_profile_u(const StictionDesign *s, double t)
     }
     return 0.0;
 }
+
+double stiction_profile_next_switch(const StictionDesign *s, double t, double eps)
+{
+    const double *T = s->T;
+    const double after = t + eps;
+    if (isnan(after) || isnan(s->tau)) {
+        return HUGE_VAL;
+    }
+    const double fixed[5] = {T[0], T[1], s->tau, T[2], T[3]}; /* increasing: T2 < tau < T3 */
+    double next = HUGE_VAL;
+    for (int i = 0; i < 5; ++i) {
+        if (fixed[i] > after) {
+            next = fixed[i];
+            break;
+        }
+    }
+    if (s->compensation == SC_SAMPLED_EQ68 && s->Ts > 0.0 && after >= s->tau && after < T[2]) {
+        /* the first sample instant tau + n Ts (n >= 1, as computed in double) beyond `after` */
+        double n = floor((after - s->tau) / s->Ts) + 1.0;
+        while (n > 1.0 && s->tau + (n - 1.0) * s->Ts > after) {
+            n -= 1.0;
+        }
+        while (s->tau + n * s->Ts <= after) {
+            n += 1.0;
+        }
+        const double tn = s->tau + n * s->Ts;
+        if (tn < next) {
+            next = tn;
+        }
+    }
+    return next;
+}

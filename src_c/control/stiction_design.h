@@ -86,6 +86,11 @@ int stiction_design(const StictionPlant *p, double d, double T1, double T2, doub
  * tau + n Ts, or Eq. 69). 0 for t < 0 and t >= T4. NaN if the design did not get as far as tau. */
 double stiction_profile_u(const StictionDesign *s, double t);
 
+/* The profile's first switch time later than t + eps [s] (T1, T2, the stop time tau where the compensation
+ * starts, each Eq. 68 sample tau + n Ts before T3, T3, T4), or HUGE_VAL after T4 (or without a design up to
+ * tau). Times relative to the start of the move, as for stiction_profile_u. */
+double stiction_profile_next_switch(const StictionDesign *s, double t, double eps);
+
 /* x2 - x1 [m] at t in [tau, T3] while mass 1 is stuck: psi0 cos ws(t-tau) + dpsi0 sin ws(t-tau)/ws. */
 double stiction_stuck_psi(const StictionDesign *s, double t);
 

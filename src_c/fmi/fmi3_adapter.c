@@ -1,6 +1,14 @@
 /* FMI 3.0 co-simulation adapter: maps the FMI 3.0 API onto the instance model (fmu_instance.h).
  * Every function of fmi3Functions.h is exported (importers resolve them all); those a co-simulation FMU
- * without event mode, clocks or model exchange does not support return fmi3Error with a logged reason. */
+ * without clocks or model exchange does not support return fmi3Error with a logged reason.
+ *
+ * Event mode (hasEventMode = true): an importer that instantiates with eventModeUsed = true gets Event Mode
+ * after fmi3ExitInitializationMode and at every fmi3EnterEventMode; there fmi3UpdateDiscreteStates takes the
+ * model's actions due now (a controller's sample or pulse edge, with the inputs just set) and returns the
+ * model's next time event (nextEventTimeDefined / nextEventTime, from model_next_event_time). With
+ * earlyReturnAllowed = true as well, fmi3DoStep stops at a time event inside the step (earlyReturn,
+ * eventHandlingNeeded, lastSuccessfulTime = the event; mightReturnEarlyFromDoStep = true); without it the
+ * step is taken whole and eventHandlingNeeded says whether a time event falls on its end. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -50,7 +58,6 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
     (void)resourcePath;
     (void)visible;
-    (void)earlyReturnAllowed;
     (void)requiredIntermediateVariables;
     (void)intermediateUpdate;
     Fmi3Env *env = (Fmi3Env *)calloc(1, sizeof(Fmi3Env));
@@ -58,13 +65,6 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     env->env = instanceEnvironment;
     env->log = logMessage;
     const char *name = instanceName ? instanceName : "?";
-    if (eventModeUsed) {
-        log_trampoline(env, name, FMU_ERROR, "logStatusError",
-                       "fmi3InstantiateCoSimulation: eventModeUsed = true, but " MODEL_IDENTIFIER
-                       " declares hasEventMode = false");
-        free(env);
-        return NULL;
-    }
     if (nRequiredIntermediateVariables > 0) {
         log_trampoline(env, name, FMU_ERROR, "logStatusError",
                        "fmi3InstantiateCoSimulation: intermediate variables are not provided by " MODEL_IDENTIFIER);
@@ -76,6 +76,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
         free(env);
         return NULL;
     }
+    in->event_mode_used = eventModeUsed ? 1 : 0;
+    in->early_return_allowed = earlyReturnAllowed ? 1 : 0;
     return in;
 }
 
@@ -277,15 +279,58 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                 "be NULL");
         return fmi3Error;
     }
-    FmuStatus st = fmu_do_step(INST(instance), currentCommunicationPoint, communicationStepSize);
-    *eventHandlingNeeded = fmi3False;
+    double h = communicationStepSize;
+    int early = 0, event = 0;
+    fmu_event_step(INST(instance), currentCommunicationPoint, communicationStepSize, &h, &early, &event);
+    FmuStatus st = fmu_do_step(INST(instance), currentCommunicationPoint, h);
+    *eventHandlingNeeded = (st < FMU_ERROR && event) ? fmi3True : fmi3False;
     *terminateSimulation = fmi3False;
-    *earlyReturn = fmi3False;
+    *earlyReturn = (st < FMU_ERROR && early) ? fmi3True : fmi3False;
     *lastSuccessfulTime = INST(instance)->time;
+    if (*earlyReturn)
+        fmu_log(INST(instance), FMU_OK, LOG_EVENTS, "fmi3DoStep: early return at the time event t = %.17g s",
+                INST(instance)->time);
     return (fmi3Status)st;
 }
 
-/* --- not supported by a co-simulation FMU without event mode, clocks, arrays of other types ---
+/* --- event mode --- */
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
+    GUARD(instance, "fmi3EnterEventMode");
+    return (fmi3Status)fmu_enter_event_mode(INST(instance));
+}
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
+                                    fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
+                                    fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
+                                    fmi3Float64 *nextEventTime) {
+    GUARD(instance, "fmi3UpdateDiscreteStates");
+    if (!fmu_allowed(INST(instance), "fmi3UpdateDiscreteStates", ST(LS_EVENT_MODE))) return fmi3Error;
+    if (discreteStatesNeedUpdate == NULL || terminateSimulation == NULL || nominalsOfContinuousStatesChanged == NULL ||
+        valuesOfContinuousStatesChanged == NULL || nextEventTimeDefined == NULL || nextEventTime == NULL) {
+        fmu_log(INST(instance), FMU_ERROR, LOG_STATUS_ERROR,
+                "fmi3UpdateDiscreteStates: none of the six output arguments may be NULL");
+        return fmi3Error;
+    }
+    int defined = 0;
+    double te = 0.0;
+    FmuStatus st = fmu_update_discrete_states(INST(instance), &defined, &te);
+    /* one update settles every discrete state: the models act once per event instant */
+    *discreteStatesNeedUpdate = fmi3False;
+    *terminateSimulation = fmi3False;
+    *nominalsOfContinuousStatesChanged = fmi3False;
+    *valuesOfContinuousStatesChanged = fmi3False;
+    *nextEventTimeDefined = (st < FMU_ERROR && defined) ? fmi3True : fmi3False;
+    *nextEventTime = te;
+    return (fmi3Status)st;
+}
+
+fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
+    GUARD(instance, "fmi3EnterStepMode");
+    return (fmi3Status)fmu_enter_step_mode(INST(instance));
+}
+
+/* --- not supported by a co-simulation FMU without clocks, model exchange, arrays of other types ---
  * Each returns fmi3Error and logs why; their parameters are unused by design. */
 #if defined(__GNUC__)
 #pragma GCC diagnostic ignored "-Wunused-parameter"
@@ -301,10 +346,6 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
     if (logMessage) logMessage(instanceEnvironment, fmi3Error, "logStatusError",
                                "fmi3InstantiateScheduledExecution: " MODEL_IDENTIFIER " supports co-simulation only");
     return NULL;
-}
-
-fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-    return unsupported(instance, "fmi3EnterEventMode");
 }
 
 fmi3Status fmi3GetFloat32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Float32 values[], size_t nValues) {
@@ -447,10 +488,6 @@ fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
     return unsupported(instance, "fmi3EvaluateDiscreteStates");
 }
 
-fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean* discreteStatesNeedUpdate, fmi3Boolean* terminateSimulation, fmi3Boolean* nominalsOfContinuousStatesChanged, fmi3Boolean* valuesOfContinuousStatesChanged, fmi3Boolean* nextEventTimeDefined, fmi3Float64* nextEventTime) {
-    return unsupported(instance, "fmi3UpdateDiscreteStates");
-}
-
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
     return unsupported(instance, "fmi3EnterContinuousTimeMode");
 }
@@ -489,10 +526,6 @@ fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t* nEventI
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t* nContinuousStates) {
     return unsupported(instance, "fmi3GetNumberOfContinuousStates");
-}
-
-fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
-    return unsupported(instance, "fmi3EnterStepMode");
 }
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[], size_t nValues) {

@@ -12,7 +12,7 @@
 
 static const char *const CATEGORY_NAMES[N_LOG_CATEGORIES] = {"logEvents", "logStatusWarning", "logStatusError",
                                                              "logCalls"};
-static const char *const STATE_NAMES[] = {"Instantiated", "InitializationMode", "StepMode",
+static const char *const STATE_NAMES[] = {"Instantiated", "InitializationMode", "EventMode", "StepMode",
                                           "Terminated",   "Error",              "Fatal"};
 
 static uint64_t token_hash(const char *s) {
@@ -224,7 +224,7 @@ FmuStatus fmu_exit_init(Instance *in) {
     FmuStatus st = outputs_checked(in, model_exit_init(in), saved, "exitInitializationMode");
     if (st >= FMU_ERROR) return st;
     in->dirty = 0;
-    in->state = LS_STEP_MODE;
+    in->state = in->event_mode_used ? LS_EVENT_MODE : LS_STEP_MODE; /* FMI 3.0: Event Mode first if used */
     return st;
 }
 
@@ -272,8 +272,59 @@ FmuStatus fmu_do_step(Instance *in, double t, double h) {
     return st;
 }
 
+FmuStatus fmu_enter_event_mode(Instance *in) {
+    if (!in->event_mode_used) {
+        fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
+                "enterEventMode: the instance was created with eventModeUsed = false (it has no Event Mode)");
+        return FMU_ERROR;
+    }
+    if (!fmu_allowed(in, "enterEventMode", ST(LS_STEP_MODE))) return FMU_ERROR;
+    in->state = LS_EVENT_MODE;
+    return FMU_OK;
+}
+
+FmuStatus fmu_update_discrete_states(Instance *in, int *next_defined, double *next_time) {
+    if (!fmu_allowed(in, "updateDiscreteStates", ST(LS_EVENT_MODE))) return FMU_ERROR;
+    double saved[N_VARS];
+    memcpy(saved, in->v, sizeof saved);
+    /* the actions due now (a sample, a switch), with the inputs set in this Event Mode */
+    FmuStatus st = outputs_checked(in, model_eval_outputs(in), saved, "updateDiscreteStates");
+    if (st >= FMU_ERROR) return st;
+    in->dirty = 0;
+    const double te = model_next_event_time(in, in->time);
+    *next_defined = isfinite(te) ? 1 : 0;
+    *next_time = isfinite(te) ? te : in->time;
+    fmu_log(in, FMU_OK, LOG_EVENTS, "updateDiscreteStates at t = %.17g s: next time event %s%.17g s", in->time,
+            *next_defined ? "at " : "none, ", *next_time);
+    return st;
+}
+
+FmuStatus fmu_enter_step_mode(Instance *in) {
+    if (!fmu_allowed(in, "enterStepMode", ST(LS_EVENT_MODE))) return FMU_ERROR;
+    in->state = LS_STEP_MODE;
+    return FMU_OK;
+}
+
+void fmu_event_step(const Instance *in, double t, double h, double *h_taken, int *early, int *event_at_end) {
+    *h_taken = h;
+    *early = 0;
+    *event_at_end = 0;
+    if (!in->event_mode_used || in->state != LS_STEP_MODE || !(h > 0.0) || !isfinite(t + h)) return;
+    const double te = model_next_event_time(in, in->time);
+    if (!isfinite(te)) return;
+    const double tol = 1e-9 * h; /* an event this close to the end of the step is on it */
+    if (te < t + h - tol && in->early_return_allowed && te > t) {
+        *h_taken = te - t;
+        *early = 1;
+        *event_at_end = 1;
+    } else if (te <= t + h + tol) {
+        *event_at_end = 1;
+    }
+}
+
 FmuStatus fmu_terminate(Instance *in) {
-    if (!fmu_allowed(in, "terminate", ST(LS_INITIALIZATION_MODE) | ST(LS_STEP_MODE) | ST(LS_ERROR)))
+    if (!fmu_allowed(in, "terminate",
+                     ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE) | ST(LS_ERROR)))
         return FMU_ERROR;
     in->state = LS_TERMINATED;
     return FMU_OK;
@@ -305,13 +356,15 @@ static int lookup(Instance *in, const char *fn, unsigned vr, VarType type) {
 }
 
 FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, double out[]) {
-    if (!fmu_allowed(in, fn, ST(LS_INITIALIZATION_MODE) | ST(LS_STEP_MODE) | ST(LS_TERMINATED) | ST(LS_ERROR)))
+    if (!fmu_allowed(in, fn,
+                     ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE) | ST(LS_TERMINATED) |
+                         ST(LS_ERROR)))
         return FMU_ERROR;
     if (n > 0 && (vr == NULL || out == NULL)) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: valueReferences or values is NULL with n = %zu", fn, n);
         return FMU_ERROR;
     }
-    if (in->dirty && in->state == LS_STEP_MODE) {
+    if (in->dirty && (in->state == LS_STEP_MODE || in->state == LS_EVENT_MODE)) {
         double saved[N_VARS];
         memcpy(saved, in->v, sizeof saved);
         FmuStatus st = outputs_checked(in, model_eval_outputs(in), saved, fn);
@@ -375,7 +428,8 @@ static int in_range(Instance *in, const char *fn, int ix, double x) {
 }
 
 FmuStatus fmu_set(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, const double val[]) {
-    if (!fmu_allowed(in, fn, ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_STEP_MODE))) return FMU_ERROR;
+    if (!fmu_allowed(in, fn, ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE)))
+        return FMU_ERROR;
     if (n > 0 && (vr == NULL || val == NULL)) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: valueReferences or values is NULL with n = %zu", fn, n);
         return FMU_ERROR;
@@ -445,8 +499,8 @@ static int snapshot_valid(Instance *in, const FmuSnapshot *s, const char *fn) {
 }
 
 FmuStatus fmu_get_state(Instance *in, void **state) {
-    if (!fmu_allowed(in, "getFMUState", ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_STEP_MODE) |
-                                            ST(LS_TERMINATED)))
+    if (!fmu_allowed(in, "getFMUState", ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) |
+                                            ST(LS_STEP_MODE) | ST(LS_TERMINATED)))
         return FMU_ERROR;
     if (state == NULL) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "getFMUState: FMUState pointer is NULL");
@@ -468,8 +522,8 @@ FmuStatus fmu_get_state(Instance *in, void **state) {
 }
 
 FmuStatus fmu_set_state(Instance *in, const void *state) {
-    if (!fmu_allowed(in, "setFMUState", ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_STEP_MODE) |
-                                            ST(LS_TERMINATED) | ST(LS_ERROR)))
+    if (!fmu_allowed(in, "setFMUState", ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) |
+                                            ST(LS_STEP_MODE) | ST(LS_TERMINATED) | ST(LS_ERROR)))
         return FMU_ERROR;
     if (state == NULL) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "setFMUState: FMUState is NULL");

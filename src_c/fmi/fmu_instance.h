@@ -13,10 +13,11 @@
 #include "model_vars.h"
 #include "model_state.h"
 
-/* Life-cycle states common to FMI 2.0 and 3.0 co-simulation. */
+/* Life-cycle states common to FMI 2.0 and 3.0 co-simulation (Event Mode: FMI 3.0 with eventModeUsed only). */
 typedef enum {
     LS_INSTANTIATED = 0,
     LS_INITIALIZATION_MODE,
+    LS_EVENT_MODE,
     LS_STEP_MODE,
     LS_TERMINATED,
     LS_ERROR,
@@ -48,6 +49,8 @@ typedef struct Instance {
     uint64_t n_steps;
     double h_last;                    /* [s] */
     int dirty;                        /* inputs changed since outputs were last evaluated */
+    int event_mode_used;              /* FMI 3.0: the importer uses Event Mode (time events, nextEventTime) */
+    int early_return_allowed;         /* FMI 3.0: doStep may stop early at a time event */
     double v[N_VARS];                 /* every variable, indexed by IX_<name> */
     ModelState s;                     /* the model's internal state */
     void *states;                     /* FMU states this instance allocated and nobody freed yet (freed with it) */
@@ -84,6 +87,16 @@ FmuStatus fmu_setup(Instance *in, double t_start, int has_stop, double t_stop);
 FmuStatus fmu_enter_init(Instance *in);
 FmuStatus fmu_exit_init(Instance *in);
 FmuStatus fmu_do_step(Instance *in, double t, double h);
+/* Event Mode (FMI 3.0 co-simulation with eventModeUsed): enter it from Step Mode; in it, take the actions
+ * due at the current time with the inputs now set (model_eval_outputs) and report the next time event
+ * (model_next_event_time; *next_defined = 0 if none); leave it for Step Mode. */
+FmuStatus fmu_enter_event_mode(Instance *in);
+FmuStatus fmu_update_discrete_states(Instance *in, int *next_defined, double *next_time);
+FmuStatus fmu_enter_step_mode(Instance *in);
+/* A step from t of size h as an importer using event mode should take it: *h_taken = h, or the distance to
+ * the model's next time event if that lies inside the step and early return is allowed; *event_at_end = 1 if
+ * a time event falls on the end of the step taken. */
+void fmu_event_step(const Instance *in, double t, double h, double *h_taken, int *early, int *event_at_end);
 FmuStatus fmu_terminate(Instance *in);
 FmuStatus fmu_reset(Instance *in);
 FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, double out[]);
@@ -98,6 +111,8 @@ FmuStatus fmu_deserialize(Instance *in, const unsigned char *buf, size_t size, v
 FmuStatus fmu_unsupported(Instance *in, const char *fn);
 
 #define ST(x) (1u << (x))
-#define ST_ANY (ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_STEP_MODE) | ST(LS_TERMINATED) | ST(LS_ERROR))
+#define ST_ANY                                                                                                    \
+    (ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE) | ST(LS_TERMINATED) | \
+     ST(LS_ERROR))
 
 #endif

@@ -13,6 +13,11 @@ FmuStatus model_exit_init(Instance *in);
 FmuStatus model_do_step(Instance *in, double t, double h);
 /* Inputs changed at the current communication point: update direct-feedthrough outputs (may do nothing). */
 FmuStatus model_eval_outputs(Instance *in);
+/* The model's next time event: the earliest instant later than t [s] (beyond the model's own tolerance for
+ * "now") at which it acts by itself -- a sample, a switch of its output -- or HUGE_VAL if it has none. An
+ * importer that lands on these instants (FMI 3.0 event mode: nextEventTime, early return) sees every
+ * action on time, whatever its communication grid. Pure: changes nothing. */
+double model_next_event_time(const Instance *in, double t);
 /* After an FMU state was restored into `in`: refresh pointers inside in->s (e.g. callback contexts). */
 void model_rebind(Instance *in);
 

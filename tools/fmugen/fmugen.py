@@ -277,7 +277,7 @@ def fmi3_xml(model: Model) -> str:
            '  variableNamingConvention="flat">',
            f'  <CoSimulation modelIdentifier="{model.name}" canHandleVariableCommunicationStepSize="true"',
            '    canGetAndSetFMUState="true" canSerializeFMUState="true" providesIntermediateUpdate="false"',
-           '    hasEventMode="false" canReturnEarly="false"/>',
+           '    hasEventMode="true" mightReturnEarlyFromDoStep="true"/>',
            _units_xml(model, "  "), _log_categories_xml("  "),
            f'  <DefaultExperiment startTime="{model.start!r}" stopTime="{model.stop!r}" stepSize="{model.step!r}"/>',
            "  <ModelVariables>",

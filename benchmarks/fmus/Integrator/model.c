@@ -17,4 +17,11 @@ FmuStatus model_eval_outputs(Instance *in) {
     return FMU_OK;
 }
 
+/* No time events. */
+double model_next_event_time(const Instance *in, double t) {
+    (void)in;
+    (void)t;
+    return HUGE_VAL;
+}
+
 void model_rebind(Instance *in) { (void)in; }

@@ -140,6 +140,14 @@ def core():
     return load_core(core_cdef())
 
 
+#: Parameters a plant takes beside those of :data:`PLANTS` (0 when not given): b1, viscous friction on mass 1.
+OPTIONAL_PARAMS: dict[str, tuple[str, ...]] = {"FrictionMass": (), "FloatingOscillator": ("b1",)}
+
+
+def _optional(plant: str, params: Mapping[str, float]) -> dict[str, float]:
+    return {k: float(params[k]) for k in OPTIONAL_PARAMS[plant] if k in params}
+
+
 class CoreBackend:
     """Runs the plants by calling the C cores directly (cffi, ABI mode)."""
 
@@ -162,7 +170,8 @@ class CoreBackend:
             lib.frmass_init(s, p, t0, x0["x"], x0["v"], float(u0[0]) if n else 0.0)
             step = lib.frmass_step
         elif plant == "FloatingOscillator":
-            p = ffi.new("FloatingOscillatorParams *", {k: float(params[k]) for k in spec.params})
+            values = {**_optional(plant, params), **{k: float(params[k]) for k in spec.params}}
+            p = ffi.new("FloatingOscillatorParams *", values)
             if lib.fosc_check_params(p, msg, 256):
                 raise ValueError(ffi.string(msg).decode())
             s = ffi.new("FloatingOscillatorState *")

@@ -23,6 +23,7 @@ from plant_backends import (
     zoh_on_grid,
 )
 from scipy.integrate import solve_ivp
+from scipy.linalg import expm
 
 # Kim & Singh (2005) Table 1 (omega = 50 rad/s), with a light damper between the masses
 M1, M2, OMEGA = 80.0, 100.0, 50.0
@@ -297,6 +298,7 @@ def _oscillator_reference(p, x0, u_pieces, h_piece, t_out):
     Written independently of the core: physical coordinates, no modal decomposition, no closed forms.
     """
     m1, m2, k, c, fc, fs = (p[n] for n in ("m1", "m2", "k", "c", "fc", "fs"))
+    b1 = p.get("b1", 0.0)  # viscous friction on mass 1
     y = np.array([x0.get("x1", 0.0), x0.get("v1", 0.0), x0.get("x2", 0.0), x0.get("v2", 0.0)])
 
     def hold(u, y):
@@ -323,7 +325,7 @@ def _oscillator_reference(p, x0, u_pieces, h_piece, t_out):
 
                 def rhs(_, z, s=s, u=u):
                     spring = k * (z[2] - z[0]) + c * (z[3] - z[1])
-                    return [z[1], (u - s * fc + spring) / m1, z[3], -spring / m2]
+                    return [z[1], (u - s * fc - b1 * z[1] + spring) / m1, z[3], -spring / m2]
 
                 # from rest with fs == fc the net force starts at ~0: let round-off not stop it at once
                 margin = 1e-14 if y[1] == 0.0 else 0.0
@@ -374,6 +376,8 @@ def _oscillator_reference(p, x0, u_pieces, h_piece, t_out):
         ("over-damped spring", dict(KS, c=6.0 * math.sqrt(K_SPRING * M1 * M2 / (M1 + M2)))),
         ("no spring, damper only", dict(KS, k=0.0, c=50.0)),
         ("light mass 1 (m1/m2 < 0.2172, Eq. 32)", dict(KS, m1=10.0)),
+        ("viscous friction on mass 1", dict(KS, b1=400.0)),
+        ("viscous friction on mass 1 and a damper", dict(KS, b1=2500.0, c=300.0)),
     ],
 )
 def test_oscillator_against_solve_ivp_reference(case, params):
@@ -392,6 +396,47 @@ def test_oscillator_against_solve_ivp_reference(case, params):
     print(f"\nvs solve_ivp, {case}: {len(run.events)} events, event times within {ev_err:.1e} s, states within", errs)
     assert ev_err <= 1e-8
     assert max(errs.values()) <= 1e-8
+
+
+VISCOUS = dict(KS, b1=400.0)  # viscous friction on mass 1 beside the Coulomb friction [N s/m]
+
+
+def test_viscous_mass_1_is_step_size_independent():
+    """b1 > 0 (no modal decoupling): h = 1e-2, 1e-3, 1e-4 s give the same events and states to 1e-12."""
+    h_grid, T = 1e-2, 2.0
+    ug = _grid_input("FloatingOscillator", round(T / h_grid), h_grid)
+    runs = {h: run_plant("FloatingOscillator", VISCOUS, {"x2": 1e-3}, *zoh_on_grid(ug, h_grid, h), h)
+            for h in (1e-2, 1e-3, 1e-4)}
+    ref = runs[1e-2]
+    assert len(ref.events) >= 20
+    for h in (1e-3, 1e-4):
+        run, stride = runs[h], round(h_grid / h)
+        assert [e[1:] for e in run.events] == [e[1:] for e in ref.events]
+        ev_err = rel_err(run.event_times, ref.event_times)
+        state_err = max(rel_err(run[k][::stride], ref[k]) for k in ("x1", "v1", "x2", "v2"))
+        n_ev = len(run.events)
+        print(f"\nb1 > 0, h={h:g}: {n_ev} events, event-time error {ev_err:.1e}, state error {state_err:.1e}")
+        assert ev_err <= 1e-12
+        assert state_err <= 1e-12
+
+
+def test_viscous_mass_1_frictionless_matches_the_matrix_exponential():
+    """fs = fc = 0, b1 > 0, a ramp input: the 4-state linear system solved by scipy's expm (independent)."""
+    p = dict(KS, fc=0.0, fs=0.0, b1=700.0, c=40.0)
+    m1, m2, k, c, b1 = p["m1"], p["m2"], p["k"], p["c"], p["b1"]
+    # z = (x1, v1, x2, v2, u, u'): augmented with the input's level and slope
+    A = np.zeros((6, 6))
+    A[0, 1] = A[2, 3] = A[4, 5] = 1.0
+    A[1, :5] = [-k / m1, -(b1 + c) / m1, k / m1, c / m1, 1.0 / m1]
+    A[3, :4] = [k / m2, c / m2, -k / m2, -c / m2]
+    h, n, u_rate = 1e-3, 1500, 300.0
+    run = run_plant("FloatingOscillator", p, {"v1": 0.2, "x2": 2e-3}, u_rate * h * np.arange(n), np.full(n, u_rate), h)
+    z0 = np.array([0.0, 0.2, 2e-3, 0.0, 0.0, u_rate])
+    for i in (1, 10, 333, n):
+        z = expm(A * (i * h)) @ z0
+        for j, name in enumerate(("x1", "v1", "x2", "v2")):
+            assert abs(run[name][i] - z[j]) <= 1e-12 * (1.0 + abs(z[j])), (i, name, run[name][i], z[j])
+    assert run.events == []
 
 
 def test_mass_against_solve_ivp_reference():
@@ -467,6 +512,8 @@ def test_mass_against_solve_ivp_reference():
         ("FloatingOscillator", "fs", 100.0, "parameter fs = 100 is out of range: must be >= fc = 111 (N)"),
         ("FloatingOscillator", "k", math.nan, "parameter k = nan is out of range: must be finite and >= 0 (N/m)"),
         ("FloatingOscillator", "m2", math.inf, "parameter m2 = inf is out of range: must be finite and > 0 (kg)"),
+        ("FloatingOscillator", "b1", -2.0, "parameter b1 = -2 is out of range: must be >= 0 (N s/m)"),
+        ("FloatingOscillator", "b1", math.nan, "parameter b1 = nan is out of range: must be finite and >= 0 (N s/m)"),
     ],
 )
 def test_bad_parameters_are_rejected_with_a_message(plant, name, value, expected):

@@ -35,6 +35,7 @@ FmuStatus model_exit_init(Instance *in) {
     p->c = in->v[IX_c];
     p->fc = in->v[IX_fc];
     p->fs = in->v[IX_fs];
+    p->b1 = in->v[IX_b1];
     char msg[256];
     if (fosc_check_params(p, msg, sizeof msg) != 0) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "exitInitializationMode: %s", msg);

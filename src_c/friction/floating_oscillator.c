@@ -6,6 +6,7 @@
 #include <math.h>
 
 #include "fr_events.h"
+#include "fr_expm.h"
 #include "fr_modal.h"
 #include "fr_params.h"
 
@@ -26,12 +27,35 @@ typedef struct {
     Point pt;
 } Osc;
 
+/* The slip phase with viscous friction on mass 1 (b1 > 0), Kim & Singh (2005) Eq. 1 as one linear system
+ * w' = A w of FOSC_NW states (floating_oscillator.h):
+ *   x1' = v1,  m1 v1' = F1 - b1 v1 + k (x2 - x1) + c (v2 - v1),  x2' = v2,  m2 v2' = G - k (x2 - x1) - c (v2 - v1),
+ *   F1' = F1'(0) (constant slope), G' = 0,
+ * positions as increments from the origin (the spring's stretch there is in F1 and G). */
+static void slip_matrix(const FloatingOscillatorParams *p, double *A) {
+    for (int i = 0; i < FOSC_NW * FOSC_NW; ++i) A[i] = 0.0;
+    const double i1 = 1.0 / p->m1, i2 = 1.0 / p->m2;
+    A[0 * FOSC_NW + 1] = 1.0;
+    A[1 * FOSC_NW + 0] = -p->k * i1;
+    A[1 * FOSC_NW + 1] = -(p->b1 + p->c) * i1;
+    A[1 * FOSC_NW + 2] = p->k * i1;
+    A[1 * FOSC_NW + 3] = p->c * i1;
+    A[1 * FOSC_NW + 4] = i1;
+    A[2 * FOSC_NW + 3] = 1.0;
+    A[3 * FOSC_NW + 0] = p->k * i2;
+    A[3 * FOSC_NW + 1] = p->c * i2;
+    A[3 * FOSC_NW + 2] = -p->k * i2;
+    A[3 * FOSC_NW + 3] = -p->c * i2;
+    A[3 * FOSC_NW + 6] = i2;
+    A[4 * FOSC_NW + 5] = 1.0;
+}
+
 /* Constants derived from the parameters, Kim & Singh (2005) Eq. 8: M = m1 + m2, omega^2 = k M/(m1 m2);
  * derived again only when a parameter they depend on changed (then the cached coefficients go too).
  * Returns 1 if they were derived. */
 static int derive_constants(FoscConstants *d, const FloatingOscillatorParams *p) {
     if (d->m1 == p->m1 && d->m2 == p->m2 && d->k == p->k && d->c == p->c && d->fc == p->fc &&
-        d->fs == p->fs)
+        d->fs == p->fs && d->b1 == p->b1)
         return 0;
     d->m1 = p->m1;
     d->m2 = p->m2;
@@ -39,6 +63,7 @@ static int derive_constants(FoscConstants *d, const FloatingOscillatorParams *p)
     d->c = p->c;
     d->fc = p->fc;
     d->fs = p->fs;
+    d->b1 = p->b1;
     const double M = p->m1 + p->m2;
     d->inv_M = 1.0 / M;
     d->inv_m1 = 1.0 / p->m1;
@@ -58,6 +83,15 @@ static int derive_constants(FoscConstants *d, const FloatingOscillatorParams *p)
     d->phi_s.alpha = d->alpha_s;
     d->phi_s.kappa = d->kappa_s;
     d->phi_q.t = d->phi_s.t = NAN;
+    d->E_t = NAN;
+    d->dt_w = d->dt_q;
+    if (p->b1 > 0.0) {
+        slip_matrix(p, d->A_w);
+        /* besides the flexible mode (whose damped frequency stays below omega), the decay rates: their sum
+         * is the trace (b1 + c)/m1 + c/m2; sample at 1/8 of the shortest time constant as well */
+        const double rate = (p->b1 + p->c) * d->inv_m1 + p->c * d->inv_m2;
+        d->dt_w = fmin(d->dt_q, 0.125 / rate);
+    }
     return 1;
 }
 
@@ -66,6 +100,8 @@ static void cache_step_phi(FloatingOscillatorState *s, double h) {
     FoscConstants *d = &s->consts;
     if (s->mode == FR_STUCK) {
         if (d->phi_s.t != h) fr_modal_phi(d->alpha_s, d->kappa_s, h, &d->phi_s);
+    } else if (d->b1 > 0.0) {
+        if (d->E_t != h) d->E_t = fr_expm(FOSC_NW, d->A_w, h, d->E_w) == 0 ? h : NAN;
     } else {
         if (d->phi_q.t != h) fr_modal_phi(d->alpha_q, d->kappa_q, h, &d->phi_q);
     }
@@ -154,8 +190,48 @@ static void slip_point(const Osc *c, double tau, Point *o) {
     o->dhold = c->g->P1 + p->k * de + p->c * (1.0 + d->rho) * r->a;
 }
 
-/* Slip phase from the segment origin (Kim & Singh 2005, Eq. 7-8), see slip_point. */
+/* Slip phase with viscous friction on mass 1 (b1 > 0) at segment time tau: w(tau) = exp(tau A) w(0)
+ * (slip_matrix), with the step's cached exponential when tau is the step. */
+static void slip_viscous(const Osc *c, double tau, Point *o) {
+    const FloatingOscillatorState *s = c->s;
+    const FloatingOscillatorParams *p = c->p;
+    const FoscConstants *d = c->d;
+    const double ke0 = p->k * c->g->e0;
+    const double w0[FOSC_NW] = {0.0, s->seg_v1, 0.0, s->seg_v2, c->g->P0 + ke0, c->g->P1, -ke0};
+    double Et[FOSC_NW * FOSC_NW];
+    const double *E = d->E_w;
+    if (tau != d->E_t) {
+        if (fr_expm(FOSC_NW, d->A_w, tau, Et) != 0)
+            for (int i = 0; i < FOSC_NW * FOSC_NW; ++i) Et[i] = NAN;
+        E = Et;
+    }
+    double w[4];
+    for (int i = 0; i < 4; ++i) {
+        double acc = 0.0;
+        for (int j = 0; j < FOSC_NW; ++j) acc += E[i * FOSC_NW + j] * w0[j];
+        w[i] = acc;
+    }
+    o->r.dy = o->r.dv = o->r.rv = o->r.a = 0.0; /* no modal increments: this phase is not propagated */
+    o->r.small = 0;
+    o->x1 = s->seg_x1 + w[0];
+    o->v1 = w[1];
+    o->x2 = s->seg_x2 + w[2];
+    o->v2 = w[3];
+    const double e = c->g->e0 + (w[2] - w[0]), de = w[3] - w[1];
+    const double spring = p->k * e + p->c * de;
+    const double u = s->seg_u + c->g->P1 * tau;
+    o->a1 = (u - c->g->fric - p->b1 * o->v1 + spring) * d->inv_m1;
+    o->a2 = -spring * d->inv_m2;
+    o->hold = u + spring;
+    o->dhold = c->g->P1 + p->k * de + p->c * (o->a2 - o->a1);
+}
+
+/* Slip phase from the segment origin (Kim & Singh 2005, Eq. 7-8), see slip_point; with b1 > 0, slip_viscous. */
 static void slip(const Osc *c, double tau, Point *o) {
+    if (c->d->b1 > 0.0) {
+        slip_viscous(c, tau, o);
+        return;
+    }
     mode_increment(&c->d->phi_q, c->g->y1_0, c->g->a0, -c->g->P1 * c->d->inv_M, tau, &o->r);
     slip_point(c, tau, o);
 }
@@ -247,7 +323,8 @@ static void begin_segment(FloatingOscillatorState *s, Osc *c, double t, double u
     s->seg_du = du;
     s->seg_hold = holding_force(p, u0, s->x1, s->x2, s->v2);
     s->seg_tol = band(p, u0, s->x1, s->x2, s->v2);
-    double a1 = (u0 - friction_sliding(s, p) + p->k * (s->x2 - s->x1) + p->c * (s->v2 - s->v1)) * c->d->inv_m1;
+    double a1 = (u0 - friction_sliding(s, p) - p->b1 * s->v1 + p->k * (s->x2 - s->x1) + p->c * (s->v2 - s->v1)) *
+                c->d->inv_m1;
     if (s->mode == FR_STUCK)
         a1 = 0.0;
     else if (!c->frictionless && s->v1 == 0.0 && (double)s->mode * a1 < 0.0)
@@ -267,7 +344,7 @@ static int next_event(const FloatingOscillatorState *s, Osc *c, double ta, doubl
     const int stuck_phase = s->mode == FR_STUCK;
     const int cached = s->ind_tau == ta;
     int which;
-    const double dt = stuck_phase ? c->d->dt_s : c->d->dt_q;
+    const double dt = stuck_phase ? c->d->dt_s : c->d->dt_w;
     return fr_first_event(indicators, c, stuck_phase ? 2 : 1, ta, tb, dt,
                           2.0 * DBL_EPSILON * fabs(s->seg_t), cached ? s->ind_g : NULL,
                           cached ? s->ind_dg : NULL, tau, &which);
@@ -328,6 +405,7 @@ static void evaluate(FloatingOscillatorState *s, const Osc *c, double t, double 
 static int propagate(FloatingOscillatorState *s, const Osc *c, double t_start, double h) {
     const FoscConstants *d = c->d;
     const int stuck_phase = s->mode == FR_STUCK;
+    if (!stuck_phase && d->b1 > 0.0) return 0; /* the viscous slip phase is evaluated from its origin */
     if (s->n_prop >= FR_MODAL_REANCHOR || !(fabs(t_start - s->t) <= 4.0 * DBL_EPSILON * fabs(t_start)) ||
         (!c->frictionless && !(h <= (stuck_phase ? d->dt_s : d->dt_q))))
         return 0;
@@ -379,7 +457,7 @@ static int propagate(FloatingOscillatorState *s, const Osc *c, double t_start, d
     return 1;
 }
 
-/* Parameter ranges of Kim & Singh (2005) Eq. 1-3: m1, m2 > 0; k, c, fc >= 0; fs >= fc. */
+/* Parameter ranges of Kim & Singh (2005) Eq. 1-3: m1, m2 > 0; k, c, fc, b1 >= 0; fs >= fc. */
 int fosc_check_params(const FloatingOscillatorParams *p, char *msg, size_t msg_len) {
     if (fr_check_lower_bound("m1", p->m1, 0.0, NULL, 1, "kg", msg, msg_len)) return 1;
     if (fr_check_lower_bound("m2", p->m2, 0.0, NULL, 1, "kg", msg, msg_len)) return 1;
@@ -388,6 +466,7 @@ int fosc_check_params(const FloatingOscillatorParams *p, char *msg, size_t msg_l
     if (fr_check_lower_bound("fc", p->fc, 0.0, NULL, 0, "N", msg, msg_len)) return 1;
     if (fr_check_lower_bound("fs", p->fs, 0.0, NULL, 0, "N", msg, msg_len)) return 1;
     if (fr_check_lower_bound("fs", p->fs, p->fc, "fc", 0, "N", msg, msg_len)) return 1;
+    if (fr_check_lower_bound("b1", p->b1, 0.0, NULL, 0, "N s/m", msg, msg_len)) return 1;
     return fr_params_ok(msg, msg_len);
 }
 
@@ -428,7 +507,7 @@ int fosc_step(FloatingOscillatorState *s, const FloatingOscillatorParams *p, dou
     const double t_end = t_start + h;
     Osc c;
     osc_bind(&c, s, p);
-    if (!c.frictionless && !(h <= FR_MAX_SAMPLES_PER_STEP * fmin(s->consts.dt_q, s->consts.dt_s)))
+    if (!c.frictionless && !(h <= FR_MAX_SAMPLES_PER_STEP * fmin(s->consts.dt_w, s->consts.dt_s)))
         return FR_ERR_STEP_TOO_LONG;
     const int same_input = !new_params && du == 0.0 && s->seg_du == 0.0 && u0 == s->seg_u;
     if (same_input) { /* the segment goes on */

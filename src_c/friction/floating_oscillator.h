@@ -1,11 +1,15 @@
 /* FloatingOscillator: two masses joined by a spring k (and an optional damper c), friction on mass 1 and
  * the input force u on mass 1 (Kim & Singh 2005, Eq. 1-8):
  *
- *     m1 x1'' = u - f + k (x2 - x1) + c (x2' - x1'),      m2 x2'' = -k (x2 - x1) - c (x2' - x1').
+ *     m1 x1'' = u - f - b1 x1' + k (x2 - x1) + c (x2' - x1'),      m2 x2'' = -k (x2 - x1) - c (x2' - x1').
  *
+ * (b1: optional viscous friction on mass 1; 0 in the paper.) With b1 = 0:
  * Slip phase, in the modal coordinates of Eq. 7-8 (x = V z, V = [[1, -m2/m1], [1, 1]], M = m1 + m2):
  *     theta'' = (u - fc sgn(x1'))/M,
  *     q'' + (c M/(m1 m2)) q' + omega^2 q = -(u - fc sgn(x1'))/M,   omega^2 = k M/(m1 m2)   (Eq. 7, 8);
+ * with b1 > 0 the modes do not decouple, and the slip phase is the 4-state linear system of Eq. 1 solved
+ * exactly as a whole: z(t) = exp(t A) z(0) with the input's constant and slope carried as extra states
+ * (fr_expm.h), the exponential over one step cached per step size;
  * stuck phase (x1 held, x1' = 0; Eq. 55 with the damper): m2 eta'' + c eta' + k eta = 0, eta = x2 - x1,
  * holding force on mass 1: hold = u + k eta + c eta' (Eq. 4), stuck while |hold| <= fs (Eq. 3, 44).
  * Both phases are propagated in closed form from a segment origin; events are located on the closed form
@@ -27,17 +31,27 @@ typedef struct {
     double c;      /* damper between the masses [N s/m], >= 0 */
     double fc;     /* Coulomb friction on mass 1 [N], >= 0 */
     double fs;     /* static friction on mass 1 [N], >= fc */
+    double b1;     /* viscous friction on mass 1 [N s/m], >= 0 (0 in the paper) */
 } FloatingOscillatorParams;
+
+/* The slip phase with b1 > 0 as one linear system w' = A w, w = (x1 - x1(0), v1, x2 - x2(0), v2, F1, F1', G):
+ * F1 = u - fc sgn(v1) + k (x2(0) - x1(0)) is the force on mass 1 beside the viscous, spring and damper terms
+ * (affine in time), G = -k (x2(0) - x1(0)) the constant one on mass 2. */
+#define FOSC_NW 7
 
 /* Constants derived from the parameters (internal; derived again only when a parameter changes). */
 typedef struct {
-    double m1, m2, k, c, fc, fs;       /* the parameters they were derived from */
+    double m1, m2, k, c, fc, fs, b1;   /* the parameters they were derived from */
     double inv_M, inv_m1, inv_m2, rho; /* 1/(m1 + m2), 1/m1, 1/m2, m2/m1 */
     double alpha_q, kappa_q;           /* flexible mode of the slip phase: c/mu, k/mu, mu = m1 m2/M (Eq. 8) */
     double alpha_s, kappa_s;           /* mass 2 about the stuck mass 1: c/m2, k/m2 (Eq. 55) */
     double dt_q, dt_s;                 /* event sampling interval of each phase (1/8 period) [s] */
     double inv_omega_q, inv_omega_s;   /* 1/sqrt(kappa) of each phase [s] (+inf for k = 0) */
     FrModalPhi phi_q, phi_s;           /* each phase's closed-form coefficients over one step, t = h (NaN: none) */
+    double dt_w;                       /* b1 > 0: event sampling interval of the slip phase [s] */
+    double A_w[FOSC_NW * FOSC_NW];     /* b1 > 0: the slip phase's matrix (FOSC_NW) */
+    double E_w[FOSC_NW * FOSC_NW];     /* b1 > 0: exp(E_t A_w), the slip phase over one step */
+    double E_t;                        /* the time E_w is for (NaN: none) */
 } FoscConstants;
 
 /* Constants of the current segment (internal), from its origin, mode and input. */

@@ -29,12 +29,20 @@ def test_export_then_import_gives_identical_results(name: str, version: int, tmp
     back = load_ssp(path)
     assert (back.start, back.stop, back.step, back.fmi_version) == (sc.start, sc.stop, sc.step, version)
     assert {i: f.parameters for i, f in back.fmus.items()} == {i: f.parameters for i, f in sc.fmus.items()}
-    assert back.connections == sc.connections and back.record == sc.record
+    assert back.connections == sc.connections and back.record == sc.record and back.checks == sc.checks
     ours = run_scenario(sc, fmi_version=version)
     theirs = run_scenario(back)
     assert ours.dtype.names == theirs.dtype.names
     for var in ours.dtype.names:
         assert np.array_equal(ours[var], theirs[var]), var
+
+
+def test_system_level_bindings_with_prefix_come_back_the_same(tmp_path: Path) -> None:
+    sc = load(cli.resolve_scenario("bk_point_A"))
+    ex = export_ssp(sc, tmp_path / "sys.ssp", bindings="system")
+    assert any("libcosim reads only Component-level bindings" in n for n in ex.notes)
+    back = load_ssp(ex.path)
+    assert {i: f.parameters for i, f in back.fmus.items()} == {i: f.parameters for i, f in sc.fmus.items()}
 
 
 SSD = """<?xml version="1.0" encoding="UTF-8"?>

@@ -56,6 +56,8 @@ def cmd_run(a: argparse.Namespace) -> int:
     from .runner import check_row, run_to_dir
 
     sc = _load(a.scenario)
+    if a.scenario.endswith(".ssp") and a.fmi not in (None, sc.fmi_version):
+        raise ScenarioError(a.scenario, "--fmi", f"{a.fmi}: the archive's FMUs are FMI {sc.fmi_version}")
     oc = run_to_dir(sc, Path(a.out), fmi_version=a.fmi, engine=a.engine, scheduler=a.scheduler,
                     quick=a.quick)
     folder = Path(a.out) / sc.name

@@ -30,15 +30,20 @@ Where the engines look (checked against libcosim 0.0.6 (libcosimpy) and fmpy 0.3
   the step size, the FMI version, the coupling the scenario was made for (``gauss-seidel``: the order our
   master visits the components in), the connections that need that order (into a direct-feedthrough
   input: a Jacobi engine such as libcosim or fmpy gives them the source's value one step late), the
-  recorded variables and the [[signals]] time tables.
+  recorded variables, the [[checks]] and the [[signals]] time tables (an [analysis] study stays in the
+  scenario file).
 """
 
 from __future__ import annotations
 
+import json
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from fmpy import read_model_description
+from lxml import etree  # fmpy's dependency
 
 from .fmu import fmu_path, outputs_with_feedthrough
 from .scenario import Scenario, ScenarioError
@@ -82,8 +87,6 @@ class _Model:
     """What the export needs to know of one FMU: types, causalities, feedthrough."""
 
     def __init__(self, path: Path) -> None:
-        from fmpy import read_model_description
-
         md = read_model_description(str(path))
         self.path = path
         self.fmi_version = int(md.fmiVersion.split(".")[0])
@@ -194,10 +197,14 @@ def export_ssp(sc: Scenario, out: Path, fmi_version: int | None = None, bindings
 
     warnings: list[str] = []
     if gauss_seidel:
-        warnings.append("these connections feed a direct-feedthrough input, so the scenario's results need "
-                        "Gauss-Seidel order (source first, as our master runs them); a Jacobi engine (libcosim, "
-                        "fmpy's simulate_ssp) hands them the source's value one communication step late: "
-                        + "; ".join(gauss_seidel) + " (recorded in the SSD's org.frictionfmu.scenario annotation)")
+        warnings.append("these connections feed a direct-feedthrough input (an output of the receiving FMU "
+                        "depends on it at once), so the scenario's results need Gauss-Seidel order, source first, "
+                        "as our master runs them; a Jacobi engine (libcosim, fmpy's simulate_ssp) passes that "
+                        "output on one communication step late and its results differ: "
+                        + "; ".join(gauss_seidel) + " (listed in the SSD's org.frictionfmu.scenario annotation)")
+    if fmi != 2:
+        notes.append(f"the FMUs are FMI {fmi}: libcosim 0.0.6 and fmpy's simulate_ssp run FMI 2.0 FMUs only "
+                     "(frictionfmu run FILE.ssp runs both versions)")
     if sc.signals:
         notes.append("the [[signals]] tables drive inputs " + ", ".join(s.dst for s in sc.signals)
                      + "; SSP 1.0 cannot hold time tables: they are in the org.frictionfmu.scenario annotation"
@@ -224,10 +231,8 @@ def export_ssp(sc: Scenario, out: Path, fmi_version: int | None = None, bindings
                      [n for n, _, _ in sys_outputs], [n for n, _, _ in sys_inputs], gauss_seidel, notes, warnings)
 
 
-def _el(parent: Any, prefix: str, tag: str, **attrs: str) -> Any:
-    from lxml import etree
-
-    e = etree.SubElement(parent, f"{{{NS[prefix]}}}{tag}")
+def _el(parent: Any, ns: str, tag: str, **attrs: str) -> Any:
+    e = etree.SubElement(parent, f"{{{NS[ns]}}}{tag}")
     for k, val in attrs.items():
         e.set(k, val)
     return e
@@ -244,8 +249,6 @@ def _connectors(parent: Any, items: list[tuple[str, str, str]]) -> None:
 def _ssd(sc: Scenario, fmi: int, resources: dict[str, str], comp_conn: dict[str, dict[str, tuple[str, str]]],
          sys_inputs: list[tuple[str, str, str]], sys_outputs: list[tuple[str, str, str]], bindings: str,
          gauss_seidel: list[str], recorded: list[str]) -> bytes:
-    from lxml import etree  # fmpy's dependency
-
     nsmap = {"ssd": NS["ssd"], "ssc": NS["ssc"], "ssv": NS["ssv"], "osp": OSP_NS, "fx": FX_NS}
     root = etree.Element(f"{{{NS['ssd']}}}SystemStructureDescription", nsmap=nsmap)
     root.set("version", "1.0")
@@ -296,6 +299,12 @@ def _ssd(sc: Scenario, fmi: int, resources: dict[str, str], comp_conn: dict[str,
         e = etree.SubElement(fx, f"{{{FX_NS}}}NeedsGaussSeidel")
         e.set("from", src)
         e.set("to", dst)
+    for ck in sc.checks:
+        e = etree.SubElement(fx, f"{{{FX_NS}}}Check")
+        e.set("name", ck.name)
+        e.set("kind", ck.kind)
+        e.set("variable", ck.variable)
+        e.set("options", json.dumps(ck.options, sort_keys=True))
     for sg in sc.signals:
         e = etree.SubElement(fx, f"{{{FX_NS}}}Signal")
         e.set("to", sg.dst)
@@ -305,8 +314,6 @@ def _ssd(sc: Scenario, fmi: int, resources: dict[str, str], comp_conn: dict[str,
 
 
 def _ssv(name: str, params: dict[str, tuple[str, str]]) -> bytes:
-    from lxml import etree  # fmpy's dependency
-
     root = etree.Element(f"{{{NS['ssv']}}}ParameterSet", nsmap={"ssv": NS["ssv"]})
     root.set("version", "1.0")
     root.set("name", name)

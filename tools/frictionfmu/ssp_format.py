@@ -14,6 +14,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import fmpy
+from lxml import etree  # fmpy's dependency
+
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -79,16 +82,12 @@ def parse_value(text: str | None, ssp_type: str) -> float:
 
 
 def _schema_dir() -> Path:
-    import fmpy
-
     return Path(fmpy.__file__).parent / "ssp" / "schema"
 
 
 def schema_errors(xml: bytes, kind: str) -> list[str]:
     """Validate an SSD (``kind="ssd"``) or SSV (``"ssv"``) document against the SSP 1.0 schema; the
     errors (line: message), empty when valid."""
-    from lxml import etree  # fmpy's dependency; only validation needs it
-
     name = {"ssd": "SystemStructureDescription.xsd", "ssv": "SystemStructureParameterValues.xsd"}[kind]
     schema = etree.XMLSchema(etree.parse(str(_schema_dir() / name)))
     doc = etree.fromstring(xml)

@@ -12,7 +12,7 @@ What is read:
 - ``DefaultExperiment`` ``startTime`` / ``stopTime``; the step from our annotation
   (``org.frictionfmu.scenario``), else the OSP one (``com.opensimulationplatform`` baseStepSize), else the
   System's ``SimulationInformation/FixedStepMaster@stepSize``; the [[signals]] tables and the recorded
-  variables from our annotation (default: every output connector of the components).
+  variables and the [[checks]] from our annotation (default: every output connector, no checks).
 
 Anything else the archive relies on (nested Systems, SignalDictionaries, ParameterMappings, transformations
 on a Connection, System input connectors with no driver, parameters that no variable takes) is refused
@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import json
 import re
 import tempfile
 import zipfile
@@ -31,7 +32,10 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-from .scenario import Connection, FmuSpec, Scenario, ScenarioError, Signal
+from fmpy import read_model_description
+from lxml import etree  # fmpy's dependency
+
+from .scenario import Connection, FmuSpec, Scenario, ScenarioError, Signal, parse
 from .ssp_format import FMU_MIME, FX_TYPE, OSP_TYPE, SSD_NAME, SSP_TYPE, SSV_MIME, parse_value, q, schema_errors
 
 FX_LOCAL = "Scenario"
@@ -77,8 +81,6 @@ class _Reader:
         return ScenarioError(self.file, key, problem)
 
     def parse_xml(self, rel: str, key: str, kind: str) -> Any:
-        from lxml import etree  # fmpy's dependency
-
         p = self.root / rel
         if not p.is_file():
             raise self.err(key, f"{rel!r} is not in the archive")
@@ -103,8 +105,6 @@ def _model_vars(md: Any) -> dict[str, _Var]:
 
 def load_ssp(path: str | Path) -> Scenario:
     """Read the SSP archive at ``path`` into a Scenario (its FMUs unpacked under the temp directory)."""
-    from fmpy import read_model_description
-
     file = Path(path)
     rd = _Reader(file, _unpack(file))
     ssd = rd.parse_xml(SSD_NAME, SSD_NAME, "ssd")
@@ -277,10 +277,25 @@ def load_ssp(path: str | Path) -> Scenario:
     else:
         record = [f"{i}.{n}" for i, cs in connectors.items() for n, (k, _) in cs.items() if k == "output"]
         record += [r for r in sys_records if r not in record]
+    checks = []
+    for i, c in enumerate(() if fx_el is None else (e for e in fx_el if _local(e) == "Check")):
+        try:
+            opts = json.loads(c.get("options", "{}"))
+        except ValueError:
+            raise rd.err(f"DefaultExperiment/Annotations/Annotation[{FX_TYPE}]/Check[{i}]@options",
+                         "is not JSON") from None
+        checks.append({"name": c.get("name", ""), "kind": c.get("kind", ""), "variable": c.get("variable", ""),
+                       **(opts if isinstance(opts, dict) else {})})
     name = re.sub(r"[^A-Za-z0-9_-]", "_", ssd.get("name") or sname or file.stem)
-    return Scenario(file=file, name=name, description=system.get("description", ""), paper="",
-                    start=start, stop=stop, step=step, fmi_version=versions.pop(), fmus=fmus,
-                    connections=connections, signals=signals, record=record, checks=[])
+    # the scenario rules (names, ranges, the checks' keys) in their one place: scenario.parse
+    data: dict[str, Any] = {
+        "scenario": {"name": name, "description": system.get("description", ""), "start": start, "stop": stop,
+                     "step": step, "fmi_version": versions.pop()},
+        "fmus": {i: {"fmu": f.fmu, "parameters": f.parameters} for i, f in fmus.items()},
+        "connections": [{"from": c.src, "to": c.dst} for c in connections],
+        "signals": [{"to": sg.dst, "times": list(sg.times), "values": list(sg.values)} for sg in signals],
+        "record": {"variables": record}, "checks": checks}
+    return parse(data, file)
 
 
 def _annotation(parent: Any, type_: str) -> Any:

@@ -37,6 +37,40 @@ def test_export_then_import_gives_identical_results(name: str, version: int, tmp
         assert np.array_equal(ours[var], theirs[var]), var
 
 
+SIGNALS = """
+[scenario]
+name = "ramp"
+stop = 0.2
+step = 0.001
+
+[fmus.plant]
+fmu = "FrictionMass"
+parameters = {{ m = 1e-4, b = 1e-4, fc = 0.004, fs = 0.006 }}
+
+[[signals]]
+to = "plant.u"
+times = [0.0, 0.05, 0.15]
+values = [0.0, 0.02, -0.01]
+interpolation = "{interp}"
+{rate}
+"""
+
+
+@pytest.mark.parametrize(("interp", "rate"), [("hold", ""), ("linear", 'rate_to = "plant.du"')])
+def test_signal_tables_travel_in_our_annotation(tmp_path: Path, interp: str, rate: str) -> None:
+    toml = tmp_path / "ramp.toml"
+    toml.write_text(SIGNALS.format(interp=interp, rate=rate))
+    sc = load(toml)
+    ex = export_ssp(sc, tmp_path / "ramp.ssp")
+    assert any("SSP 1.0 cannot hold time tables" in n for n in ex.notes)
+    back = load_ssp(ex.path)
+    assert back.signals == sc.signals
+    ours, theirs = run_scenario(sc), run_scenario(back)
+    assert abs(ours["plant.x"][-1]) > 1e-6  # the table moved the mass
+    for var in ours.dtype.names:
+        assert np.array_equal(ours[var], theirs[var]), var
+
+
 def test_system_level_bindings_with_prefix_come_back_the_same(tmp_path: Path) -> None:
     sc = load(cli.resolve_scenario("bk_point_A"))
     ex = export_ssp(sc, tmp_path / "sys.ssp", bindings="system")

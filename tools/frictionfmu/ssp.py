@@ -310,6 +310,9 @@ def _ssd(sc: Scenario, fmi: int, resources: dict[str, str], comp_conn: dict[str,
         e.set("to", sg.dst)
         e.set("times", " ".join(map(repr, sg.times)))
         e.set("values", " ".join(map(repr, sg.values)))
+        e.set("interpolation", sg.interpolation)
+        if sg.rate_to:
+            e.set("rate_to", sg.rate_to)
     return bytes(etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True))
 
 

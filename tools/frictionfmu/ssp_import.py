@@ -182,6 +182,7 @@ def load_ssp(path: str | Path) -> Scenario:
     fx = _annotation(ssd.find(q("ssd", "DefaultExperiment")), FX_TYPE)
     fx_el = None if fx is None else next((e for e in fx if _local(e) == FX_LOCAL), None)
     tables: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {}
+    table_opts: dict[str, dict[str, str]] = {}
     if fx_el is not None:
         for i, s in enumerate(e for e in fx_el if _local(e) == "Signal"):
             key = f"DefaultExperiment/Annotations/Annotation[{FX_TYPE}]/Signal[{i}]"
@@ -193,6 +194,7 @@ def load_ssp(path: str | Path) -> Scenario:
             if not ts or len(ts) != len(vals) or any(b <= a for a, b in itertools.pairwise(ts)):
                 raise rd.err(key, "times must be strictly increasing, with one value per time")
             tables[s.get("to", "")] = (ts, vals)
+            table_opts[s.get("to", "")] = {k: s.get(k) for k in ("interpolation", "rate_to") if s.get(k)}
 
     # --- connections ---
     connections: list[Connection] = []
@@ -293,7 +295,8 @@ def load_ssp(path: str | Path) -> Scenario:
                      "step": step, "fmi_version": versions.pop()},
         "fmus": {i: {"fmu": f.fmu, "parameters": f.parameters} for i, f in fmus.items()},
         "connections": [{"from": c.src, "to": c.dst} for c in connections],
-        "signals": [{"to": sg.dst, "times": list(sg.times), "values": list(sg.values)} for sg in signals],
+        "signals": [{"to": sg.dst, "times": list(sg.times), "values": list(sg.values), **table_opts[sg.dst]}
+                    for sg in signals],
         "record": {"variables": record}, "checks": checks}
     return parse(data, file)
 

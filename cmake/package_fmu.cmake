@@ -1,10 +1,26 @@
-# Stage and zip one FMU archive: modelDescription.xml, binaries/ (already built into the stage),
+cmake_minimum_required(VERSION 3.20)
+# Stage and zip one FMU archive: modelDescription.xml, binaries/ of every platform in PLATFORMS (the native
+# and cross builds put the libraries there),
 # sources/ (flat, with buildDescription.xml for FMI 3), documentation/ (index.html and a result plot).
 file(REMOVE_RECURSE ${STAGE}/sources ${STAGE}/documentation)
 file(MAKE_DIRECTORY ${STAGE}/sources ${STAGE}/documentation)
 file(COPY ${GEN}/fmi${VER}/modelDescription.xml DESTINATION ${STAGE})
 string(REPLACE "|" ";" SOURCES "${SOURCES}")
 string(REPLACE "|" ";" HEADERS "${HEADERS}")
+string(REPLACE "|" ";" PLATFORMS "${PLATFORMS}")
+# binaries/ keeps exactly the platforms built now (a platform whose cross compiler went away leaves no stale library)
+file(GLOB present RELATIVE ${STAGE}/binaries ${STAGE}/binaries/*)
+foreach(p ${present})
+  if(NOT p IN_LIST PLATFORMS)
+    file(REMOVE_RECURSE ${STAGE}/binaries/${p})
+  endif()
+endforeach()
+foreach(p ${PLATFORMS})
+  file(GLOB libs ${STAGE}/binaries/${p}/*)
+  if(NOT libs)
+    message(FATAL_ERROR "${STAGE}/binaries/${p} is empty: the build for ${p} did not produce the library")
+  endif()
+endforeach()
 foreach(f ${SOURCES} ${HEADERS})
   file(COPY ${f} DESTINATION ${STAGE}/sources)
 endforeach()

@@ -75,11 +75,16 @@ typedef struct {
 Instance *fmu_instantiate(const char *name, const char *token, FmuLogFn log, void *log_env, FmuAllocFn alloc,
                           FmuFreeFn dealloc, void *mem_env, int logging_on);
 void fmu_free(Instance *in);
-void fmu_log(const Instance *in, FmuStatus status, LogCategory cat, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
+/* printf-checked format; under mingw the FMUs use mingw's C99 stdio (__USE_MINGW_ANSI_STDIO, see
+ * CMakeLists.txt), whose format rules are GNU's, not msvcrt's (which lacks %zu) */
+#if defined(__MINGW32__)
+#define FMU_PRINTF_FORMAT(f, a) __attribute__((format(gnu_printf, f, a)))
+#elif defined(__GNUC__)
+#define FMU_PRINTF_FORMAT(f, a) __attribute__((format(printf, f, a)))
+#else
+#define FMU_PRINTF_FORMAT(f, a)
 #endif
-    ;
+void fmu_log(const Instance *in, FmuStatus status, LogCategory cat, const char *fmt, ...) FMU_PRINTF_FORMAT(4, 5);
 FmuStatus fmu_set_debug_logging(Instance *in, int on, size_t n, const char *const categories[]);
 /* Check that `fn` may be called in the current state; the mask has bit (1 << LifeState) set for allowed states. */
 int fmu_allowed(Instance *in, const char *fn, unsigned mask);

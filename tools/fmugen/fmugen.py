@@ -352,7 +352,24 @@ def vars_header(model: Model) -> str:
     return "\n".join(lines)
 
 
-def doc_html(model: Model) -> str:
+PLATFORM_NAMES = {"linux64": "Linux x86_64", "x86_64-linux": "Linux x86_64", "win64": "Windows x86_64",
+                  "x86_64-windows": "Windows x86_64", "aarch64-linux": "Linux aarch64"}
+
+
+def _platforms_html(platforms: dict[int, list[str]]) -> str:
+    """The documentation's list of the binaries in each archive (the build decides which, see CMakeLists.txt)."""
+    if not platforms:
+        return ""
+    rows = []
+    for ver, folders in sorted(platforms.items()):
+        cells = ", ".join(f"<code>binaries/{html.escape(f)}</code> ({PLATFORM_NAMES.get(f, f)})" for f in folders)
+        rows.append(f"<tr><td>FMI {ver}.0</td><td>{cells}</td></tr>")
+    return ("<h2>Platforms</h2>\n<p>Each archive carries a compiled binary for the platforms below and the C sources "
+            "(<code>sources/</code>) for any other.</p>\n<table><tr><th>archive</th><th>binaries</th></tr>\n"
+            + "\n".join(rows) + "\n</table>\n")
+
+
+def doc_html(model: Model, platforms: dict[int, list[str]] | None = None) -> str:
     rows = []
     for v in model.variables:
         rng = ""
@@ -378,13 +395,13 @@ source of truth, <code>fmus/{model.name}/model.toml</code>.</p>
 <th>start</th><th>range</th><th>description</th></tr>
 {chr(10).join(rows)}
 </table>
-<h2>Result</h2>
+{_platforms_html(platforms or {})}<h2>Result</h2>
 <p><img src="result.png" alt="result plot of the default experiment"></p>
 </body></html>
 """
 
 
-def generate(spec: Path, out: Path) -> Model:
+def generate(spec: Path, out: Path, platforms: dict[int, list[str]] | None = None) -> Model:
     model = load(spec)
     (out / "fmi2").mkdir(parents=True, exist_ok=True)
     (out / "fmi3").mkdir(parents=True, exist_ok=True)
@@ -396,7 +413,7 @@ def generate(spec: Path, out: Path) -> Model:
         out / "model_vars.h": vars_header(model),
         out / "sources2.txt": ";".join(all_sources(model, 2)),
         out / "sources3.txt": ";".join(all_sources(model, 3)),
-        out / "documentation" / "index.html": doc_html(model),
+        out / "documentation" / "index.html": doc_html(model, platforms),
     }
     for p, text in files.items():
         if not p.exists() or p.read_text() != text:
@@ -408,9 +425,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("spec", type=Path, help="fmus/<Name>/model.toml")
     ap.add_argument("--out", type=Path, required=True, help="output directory")
+    ap.add_argument("--platforms2", default="", help="comma-separated binaries/ folders of the FMI 2.0 archive")
+    ap.add_argument("--platforms3", default="", help="comma-separated binaries/ folders of the FMI 3.0 archive")
     args = ap.parse_args(argv)
+    platforms = {v: [f for f in getattr(args, f"platforms{v}").split(",") if f] for v in (2, 3)}
     try:
-        generate(args.spec, args.out)
+        generate(args.spec, args.out, {v: f for v, f in platforms.items() if f})
     except SpecError as exc:
         print(f"fmugen: {exc}", file=sys.stderr)
         return 2

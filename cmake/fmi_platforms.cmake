@@ -1,0 +1,40 @@
+# The FMI binaries/ folder names of a target platform: the one place that maps (system, processor) to them.
+#   FMI 3.0: the platform tuple <arch>-<os> (FMI 3.0 sec. 2.5.1.4.1).
+#   FMI 2.0: win64 / linux64 for x86_64 (FMI 2.0 sec. 2.3); for any other platform FMI 2.0.4 sec. 2.3 says to
+#            use the FMI 3.0 platform tuple, so FMI 2.0 archives carry Linux aarch64 in aarch64-linux/ too.
+function(fmi_platforms system processor out2 out3 out_ext)
+  string(TOLOWER "${processor}" p)
+  if(p MATCHES "^(x86_64|amd64)$")
+    set(arch x86_64)
+  elseif(p MATCHES "^(aarch64|arm64)$")
+    set(arch aarch64)
+  else()
+    message(FATAL_ERROR "fmi_platforms: processor ${processor} has no FMI platform name here")
+  endif()
+  if(system STREQUAL "Linux")
+    set(os linux)
+    set(ext .so)
+    set(fmi2 linux64)
+  elseif(system STREQUAL "Windows")
+    set(os windows)
+    set(ext .dll)
+    set(fmi2 win64)
+  else()
+    message(FATAL_ERROR "fmi_platforms: system ${system} has no FMI platform name here")
+  endif()
+  if(NOT arch STREQUAL "x86_64")
+    set(fmi2 ${arch}-${os})
+  endif()
+  set(${out2} ${fmi2} PARENT_SCOPE)
+  set(${out3} ${arch}-${os} PARENT_SCOPE)
+  set(${out_ext} ${ext} PARENT_SCOPE)
+endfunction()
+
+# What a toolchain file declares, read without applying it to the calling project (include() in a function
+# sets the variables in the function's scope only).
+function(toolchain_facts file out_cc out_system out_processor)
+  include(${file})
+  set(${out_cc} ${CMAKE_C_COMPILER} PARENT_SCOPE)
+  set(${out_system} ${CMAKE_SYSTEM_NAME} PARENT_SCOPE)
+  set(${out_processor} ${CMAKE_SYSTEM_PROCESSOR} PARENT_SCOPE)
+endfunction()

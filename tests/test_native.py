@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import copy
+import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -246,7 +248,7 @@ def test_library_builds_into_a_fresh_cache(tmp_path: Path, monkeypatch: pytest.M
     try:
         lib = native.native_library()
         assert lib.path.is_relative_to(tmp_path) and lib.path.exists()
-        assert lib.lib.fmx_rows(10, 3) == 5 and lib.lib.fmx_rows(9, 3) == 4 and lib.lib.fmx_rows(0, 1) == 1
+        assert lib.lib.FMX_JACOBI == 1 and lib.lib.FMX_NOT_INTEGER == 3  # the header's constants, as cffi reads them
         assert native.native_library() is lib  # compiled once per process
     finally:
         native.native_library.cache_clear()
@@ -278,17 +280,20 @@ def test_run_scenario_is_the_engine_of_the_cli() -> None:
 SCENARIOS = sorted((Path(__file__).resolve().parents[1] / "scenarios").rglob("*.toml"))
 
 
+@pytest.mark.parametrize("version", VERSIONS)
 @pytest.mark.parametrize("path", SCENARIOS, ids=[f"{p.parent.name}/{p.stem}" for p in SCENARIOS])
-def test_every_scenario_file_agrees(path: Path) -> None:
-    """The project's own scenarios (first 300 communication points): same rows, or the same error."""
+def test_every_scenario_file_agrees(path: Path, version: int) -> None:
+    """The project's own scenarios in both FMI versions (first 2000 points; whole length: set
+    FRICTIONFMU_FULL_SCENARIOS=1, about 2.5 min): same rows, or the same error."""
     from frictionfmu.scenario import load
 
     sc = load(path)
-    stop = min(sc.stop, sc.start + 300 * sc.step)
-    stop = sc.start + round((stop - sc.start) / sc.step) * sc.step
     out: list[Any] = []
+    points = math.inf if os.environ.get("FRICTIONFMU_FULL_SCENARIOS") else 2000
+    stop = min(sc.stop, sc.start + points * sc.step)
+    stop = sc.start + round((stop - sc.start) / sc.step) * sc.step
     for cls in (Master, NativeMaster):
-        m = cls(sc)
+        m = cls(sc, fmi_version=version)
         try:
             out.append(m.run(stop=stop))
         except (FmuError, ValueError) as exc:
@@ -299,6 +304,56 @@ def test_every_scenario_file_agrees(path: Path) -> None:
         assert out[0] == out[1]
     else:
         assert_same(out[0], out[1])
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("path", SCENARIOS, ids=[f"{p.parent.name}/{p.stem}" for p in SCENARIOS])
+def test_every_scenario_file_agrees_in_jacobi_coupling(path: Path, version: int) -> None:
+    """The Jacobi reference (for libcosim): both engines agree on every scenario (first 300 points)."""
+    from frictionfmu.scenario import load
+
+    sc = load(path)
+    stop = min(sc.stop, sc.start + 300 * sc.step)
+    stop = sc.start + round((stop - sc.start) / sc.step) * sc.step
+    out: list[Any] = []
+    for cls in (Master, NativeMaster):
+        m = cls(sc, fmi_version=version, coupling="jacobi")
+        try:
+            out.append(m.run(stop=stop))
+        except (FmuError, ValueError) as exc:
+            out.append(f"{type(exc).__name__}: {exc}")
+        finally:
+            m.close()
+    if isinstance(out[0], str):
+        assert out[0] == out[1]
+    else:
+        assert_same(out[0], out[1])
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_jacobi_and_gauss_seidel_against_their_recurrences(version: int) -> None:
+    """Integrator x' = u under u = -kp x sampled every step (tau = h): Gauss-Seidel sets the controller's
+    input before reading its output, x_{n+1} = (1 - kp h) x_n; Jacobi reads every output first, so the
+    plant steps on the controller's previous output, x_{n+1} = x_n - kp h x_{n-1} (x_{-1} = x_0)."""
+    h, kp, x0, n = 1e-2, 3.0, 0.4, 60
+    d = {"scenario": {"name": "jac", "start": 0.0, "stop": n * h, "step": h, "fmi_version": version},
+         "fmus": {"plant": {"fmu": integrator(version), "parameters": {"x0": x0}},
+                  "ctrl": {"fmu": "SampledPController", "parameters": {"kp": kp, "tau": h}}},
+         "connections": [{"from": "plant.x", "to": "ctrl.x"}, {"from": "ctrl.u", "to": "plant.u"}],
+         "record": {"variables": ["plant.x"]}}
+    fmu_file("SampledPController", version)
+    sc = scenario(d)
+    gs = np.array([x0 * (1 - kp * h) ** k for k in range(n + 1)])
+    jac = [x0, x0 * (1 - kp * h)]
+    for _ in range(n - 1):
+        jac.append(jac[-1] - kp * h * jac[-2])
+    for coupling, expected in (("gauss-seidel", gs), ("jacobi", np.array(jac))):
+        for cls in (Master, NativeMaster):
+            m = cls(sc, coupling=coupling)
+            got = m.run()["plant.x"]
+            m.close()
+            np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-15, err_msg=f"{coupling} {cls.__name__}")
+    assert np.max(np.abs(gs - np.array(jac))) > 1e-3  # the two couplings are told apart
 
 
 @pytest.mark.parametrize("version", VERSIONS)
@@ -385,16 +440,74 @@ def test_boolean_and_integer_conversions_in_c(version: int) -> None:
     rec[0].slave, rec[0].vr, rec[0].type = 0, 2, 2
     rec[1].slave, rec[1].vr, rec[1].type = 0, 1, 0
     order = ffi.new("int[]", [0])
+    times = np.arange(5) * 0.1
+    steps = np.full(4, 0.1)
+    record_at = np.arange(5, dtype=np.int64)
     p = ffi.new("fmx_plan *")
     p.n_slaves, p.slaves, p.n_links, p.links, p.n_record, p.record = 1, s, 1, links, 2, rec
-    p.n_step, p.step_order, p.t0, p.h, p.n_steps, p.every = 1, order, 0.0, 0.1, 4, 1
+    p.n_step, p.step_order, p.n_steps, p.n_rows = 1, order, 4, 5
+    keep += [ffi.from_buffer("double[]", times), ffi.from_buffer("double[]", steps),
+             ffi.from_buffer("int64_t[]", record_at)]
+    p.times, p.steps, p.record_at = keep[-3:]
     out = np.zeros((5, 3))
     err = ffi.new("fmx_error *")
-    assert lib.fmx_run(p, ffi.from_buffer("double[]", out), 5, err) == 5
+    assert lib.fmx_run(p, ffi.from_buffer("double[]", out), err) == 5
     np.testing.assert_array_equal(out[:, 2], [0.0, 2.0, -1.0, 3.0, 0.25])
     np.testing.assert_array_equal(out[:, 1], [0.0, 1.0, 1.0, 1.0, 1.0])  # bool(x), read back as 0/1
     p.n_links = 2  # now also into the Integer input: 0.25 is refused at t = 0.4 before any call
     state.update({1: 0.0, 2: 0.0, 3: 0.0, "n": 0})
-    assert lib.fmx_run(p, ffi.from_buffer("double[]", out), 5, err) == -1
+    assert lib.fmx_run(p, ffi.from_buffer("double[]", out), err) == -1
     assert (err.kind, err.where, err.index, err.n, err.value) == (3, 2, 1, 4, 0.25)
     assert state[3] == 3.0
+
+
+_INF = float("inf")
+# value -> refused as (Real, Integer, Boolean): the rule written out, independent of both implementations
+_SET_RULE = {0.0: (False, False, False), 0.5: (False, True, False), 2147483647.0: (False, False, False),
+             2147483648.0: (False, True, False), -2147483648.0: (False, False, False),
+             -2147483649.0: (False, True, False), 1e300: (False, True, False), _INF: (True, True, False),
+             -_INF: (True, True, False), float("nan"): (True, True, False)}
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("value", list(_SET_RULE), ids=[repr(v) for v in _SET_RULE])
+def test_set_checks_are_one_rule_in_both_engines(version: int, value: float) -> None:
+    """What a master refuses to set (before any FMI call): fmu.refusal and the C loop's set_value."""
+    from frictionfmu.fmu import refusal
+
+    nat = native.native_library()
+    ffi, lib = nat.ffi, nat.lib
+    calls: list[float] = []
+
+    def setter(c: Any, vr: Any, nvr: int, val: Any, *rest: Any) -> int:
+        calls.append(float(val[0]))
+        return 0
+
+    s = ffi.new("fmx_slave *")
+    s.fmi_version, s.component = version, ffi.cast("void *", 1)
+    keep: list[Any] = []
+    names = (("set_real2", "fmx2_set_real_fn"), ("set_int2", "fmx2_set_int_fn"), ("set_bool2", "fmx2_set_int_fn"))
+    if version == 3:
+        names = (("set_f64", "fmx3_set_f64_fn"), ("set_i32", "fmx3_set_i32_fn"), ("set_bool3", "fmx3_set_bool_fn"))
+    for field, ctype in names:
+        keep.append(ffi.callback(ctype, setter))
+        setattr(s, field, keep[-1])
+    for k, typ in enumerate(("Real", "Integer", "Boolean")):
+        link = ffi.new("fmx_link *")
+        link.signal, link.dst.slave, link.dst.vr = 0, 0, 1
+        link.dst.type = (lib.FMX_REAL, lib.FMX_INTEGER, lib.FMX_BOOLEAN)[k]
+        table, times, rec_at = np.array([value]), np.array([0.0]), np.zeros(1, dtype=np.int64)
+        p = ffi.new("fmx_plan *")
+        p.n_slaves, p.slaves, p.n_links, p.links, p.n_signals, p.n_steps, p.n_rows = 1, s, 1, link, 1, 0, 1
+        bufs = [ffi.from_buffer("double[]", table), ffi.from_buffer("double[]", times),
+                ffi.from_buffer("int64_t[]", rec_at)]
+        p.signal_values, p.times, p.record_at = bufs
+        out = np.zeros((1, 1))
+        err = ffi.new("fmx_error *")
+        calls.clear()
+        c_refused = lib.fmx_run(p, ffi.from_buffer("double[]", out), err) == -1
+        assert c_refused == _SET_RULE[value][k], typ
+        assert bool(refusal(typ, value)) == _SET_RULE[value][k], typ
+        assert (not calls) == c_refused  # refused before any FMI call
+        if c_refused:
+            assert err.kind == (lib.FMX_NOT_FINITE if typ == "Real" else lib.FMX_NOT_INTEGER)

@@ -55,6 +55,57 @@ class VarRef:
 
 
 _TYPE_MAP = {"Real": "Real", "Float64": "Real", "Integer": "Integer", "Int32": "Integer", "Boolean": "Boolean"}
+INT32_MIN, INT32_MAX = -2147483648, 2147483647  # fmi2Integer / fmi3Int32
+
+
+def refusal(type_: str, value: float) -> str:
+    """Why a master refuses to set ``value`` on a variable of ``type_``, before any FMI call ("" = it may).
+
+    A Real must be finite; an Integer integral and within Int32; a Boolean takes any number (value != 0).
+    The C loop applies the same rule (``set_value`` in ``native_loop.c``; tests/test_native.py holds the two
+    to the same boundary values).
+    """
+    if type_ == "Real":
+        return "" if math.isfinite(value) else "not finite"
+    if type_ == "Integer":
+        ok = math.isfinite(value) and value == math.floor(value) and INT32_MIN <= value <= INT32_MAX
+        return "" if ok else "must be an integer"
+    return ""
+
+
+def refused(instance: str, name: str, value: float, why: str) -> ValueError:
+    """The error for a value :func:`refusal` refuses (the same text from both engines)."""
+    return ValueError(f"{instance}.{name} = {value}: {why}")
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """What a master needs of a modelDescription: the variables by name and the direct feedthrough."""
+
+    path: Path
+    md: Any  # fmpy's ModelDescription
+    fmi_version: int
+    model_name: str
+    vars: dict[str, VarRef]
+    feedthrough: dict[str, frozenset[str]]  # output -> the inputs it depends on directly
+
+
+_INFO: dict[tuple[str, int], ModelInfo] = {}
+
+
+def model_info(path: str | Path) -> ModelInfo:
+    """The :class:`ModelInfo` of an FMU file, read once per file version (path and mtime) per process."""
+    p = Path(path)
+    key = (str(p.resolve()), p.stat().st_mtime_ns)
+    info = _INFO.get(key)
+    if info is None:
+        md = read_model_description(str(p))
+        vs = {v.name: VarRef(v.name, v.valueReference, _TYPE_MAP[v.type], v.causality, v.variability,
+                             getattr(v, "unit", None)) for v in md.modelVariables if v.type in _TYPE_MAP}
+        feed = {k: frozenset(v) for k, v in outputs_with_feedthrough(md).items()}
+        info = ModelInfo(p, md, int(md.fmiVersion[0]), md.modelName, vs, feed)
+        _INFO[key] = info
+    return info
 
 
 class Slave:
@@ -73,18 +124,14 @@ class Slave:
         self.path = Path(path)
         if not self.path.exists():
             raise FileNotFoundError(f"FMU {self.path} does not exist (run 'make fmus' to build ours)")
-        self.md = read_model_description(str(self.path))
+        self.info = model_info(self.path)
+        self.md = self.info.md
         if self.md.coSimulation is None:
             raise FmuError(f"{self.path}: not a co-simulation FMU")
-        self.fmi_version = int(self.md.fmiVersion[0])
+        self.fmi_version = self.info.fmi_version
         self.name = instance_name
         self.unzipdir = unzipdir or (str(self.path) if self.path.is_dir() else extract(str(self.path)))
-        self.vars: dict[str, VarRef] = {}
-        for v in self.md.modelVariables:
-            t = _TYPE_MAP.get(v.type)
-            if t is not None:
-                self.vars[v.name] = VarRef(v.name, v.valueReference, t, v.causality, v.variability,
-                                           getattr(v, "unit", None))
+        self.vars: dict[str, VarRef] = self.info.vars
         self.log: list[tuple[str, str, str]] = []  # (status, category, message)
         kwargs: dict[str, Any] = dict(guid=self.md.guid, unzipDirectory=self.unzipdir,
                                       modelIdentifier=self.md.coSimulation.modelIdentifier,
@@ -144,18 +191,17 @@ class Slave:
                            f"{', '.join(sorted(self.vars))}") from None
 
     def set(self, name: str, value: float) -> None:
-        """Set one variable by name (Real, Integer or Boolean)."""
+        """Set one variable by name (Real, Integer or Boolean); :func:`refusal` decides what is refused."""
         v = self.var(name)
+        why = refusal(v.type, float(value))
+        if why:
+            raise refused(self.name, name, value, why)
         if v.type == "Real":
-            if not math.isfinite(float(value)):
-                raise ValueError(f"{self.name}.{name} = {value}: not finite")
             if self.fmi_version == 2:
                 self._call(lambda: self._fmu.setReal([v.vr], [float(value)]), f"set {name} = {value}")
             else:
                 self._call(lambda: self._fmu.setFloat64([v.vr], [float(value)]), f"set {name} = {value}")
         elif v.type == "Integer":
-            if float(value) != int(value):
-                raise ValueError(f"{self.name}.{name} = {value}: must be an integer")
             if self.fmi_version == 2:
                 self._call(lambda: self._fmu.setInteger([v.vr], [int(value)]), f"set {name} = {value}")
             else:

@@ -6,11 +6,6 @@
 
 #define FMX_WARNING 1 /* fmi2Warning == fmi3Warning; anything above fails, as fmpy's wrappers do */
 
-int64_t fmx_rows(int64_t n_steps, int64_t every) {
-    if (n_steps < 0 || every < 1) return -1;
-    return n_steps / every + 1 + (n_steps % every != 0 ? 1 : 0);
-}
-
 static int fail(fmx_error *err, int kind, int status, int where, int index, int64_t n, double t, double value) {
     err->kind = kind;
     err->status = status;
@@ -111,46 +106,46 @@ static int do_step(const fmx_slave *s, double t, double h) {
     return s->do_step3(s->component, t, h, true, &event, &terminate, &early, &last);
 }
 
-/* The held value of a signal at t, as frictionfmu.scenario.Signal.value: the last i with
- * t + 1e-12 max(1, |t|) >= times[i] (values[0] before the first). */
-static double signal_value(const fmx_signal *sg, double t) {
-    const double tt = t + 1e-12 * (fabs(t) > 1.0 ? fabs(t) : 1.0);
-    size_t lo = 0, hi = sg->n; /* first index with times[i] > tt */
-    while (lo < hi) {
-        const size_t mid = lo + (hi - lo) / 2;
-        if (tt >= sg->times[mid]) {
-            lo = mid + 1;
-        } else {
-            hi = mid;
-        }
-    }
-    return sg->values[lo > 0 ? lo - 1 : 0];
-}
-
 static int check_var(const fmx_plan *p, const fmx_var *v) {
     return v->slave >= 0 && v->slave < p->n_slaves && v->type >= FMX_REAL && v->type <= FMX_BOOLEAN;
 }
 
-static int check_plan(const fmx_plan *p, int64_t rows, fmx_error *err) {
-    if (p->n_steps < 0 || p->every < 1 || fmx_rows(p->n_steps, p->every) != rows || !(p->h > 0.0))
-        return fail(err, FMX_BAD_PLAN, 0, FMX_AT_NONE, -1, 0, p->t0, p->h);
+static int check_link(const fmx_plan *p, const fmx_link *ln) {
+    return check_var(p, &ln->dst) && (ln->signal >= 0 ? ln->signal < p->n_signals : check_var(p, &ln->src));
+}
+
+static int check_plan(const fmx_plan *p, fmx_error *err) {
+    if (p->n_steps < 0 || p->n_rows < 1 || p->times == NULL || (p->n_steps > 0 && p->steps == NULL) ||
+        (p->coupling != FMX_GAUSS_SEIDEL && p->coupling != FMX_JACOBI) ||
+        (p->coupling == FMX_JACOBI && p->n_links > 0 && p->scratch == NULL) ||
+        (p->n_signals > 0 && p->signal_values == NULL))
+        return fail(err, FMX_BAD_PLAN, 0, FMX_AT_NONE, -1, 0, 0.0, 0.0);
+    for (int64_t r = 0; r < p->n_rows; ++r)
+        if (p->record_at[r] < 0 || p->record_at[r] > p->n_steps || (r > 0 && p->record_at[r] <= p->record_at[r - 1]))
+            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_RECORD, -1, r, 0.0, 0.0);
     for (int i = 0; i < p->n_slaves; ++i) {
         const int v = p->slaves[i].fmi_version;
         if ((v != 2 && v != 3) || p->slaves[i].component == NULL)
-            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_DO_STEP, i, 0, p->t0, 0.0);
+            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_DO_STEP, i, 0, p->times[0], 0.0);
     }
-    for (int i = 0; i < p->n_links; ++i) {
-        const fmx_link *ln = &p->links[i];
-        if (!check_var(p, &ln->dst) || (ln->signal < 0 && !check_var(p, &ln->src)) ||
-            (ln->signal >= 0 && (ln->signal >= p->n_signals || p->signals[ln->signal].n == 0)))
-            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_LINK_SET, i, 0, p->t0, 0.0);
-    }
+    for (int i = 0; i < p->n_links; ++i)
+        if (!check_link(p, &p->links[i])) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_LINK_SET, i, 0, p->times[0], 0.0);
     for (int i = 0; i < p->n_record; ++i)
-        if (!check_var(p, &p->record[i])) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_RECORD, i, 0, p->t0, 0.0);
+        if (!check_var(p, &p->record[i]))
+            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_RECORD, i, 0, p->times[0], 0.0);
     for (int i = 0; i < p->n_step; ++i)
         if (p->step_order[i] < 0 || p->step_order[i] >= p->n_slaves)
-            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_DO_STEP, i, 0, p->t0, 0.0);
+            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_DO_STEP, i, 0, p->times[0], 0.0);
     return 0;
+}
+
+/* The source value of a link at point n: a signal's tabulated value, or a get. Returns the get's status. */
+static int link_source(const fmx_plan *p, const fmx_link *ln, int64_t n, double *val) {
+    if (ln->signal >= 0) {
+        *val = p->signal_values[(int64_t)ln->signal * (p->n_steps + 1) + n];
+        return 0;
+    }
+    return get_value(&p->slaves[ln->src.slave], &ln->src, val);
 }
 
 /* A status from get_value / set_value / do_step turned into an error record; 0 if the call succeeded. */
@@ -161,27 +156,38 @@ static int check_status(int st, fmx_error *err, int where, int index, int64_t n,
     return fail(err, FMX_FMI_STATUS, st, where, index, n, t, value);
 }
 
-int64_t fmx_run(const fmx_plan *p, double *out, int64_t rows, fmx_error *err) {
+/* Gauss-Seidel: get and set link by link. Jacobi: every source into scratch, then every set. */
+static int propagate(const fmx_plan *p, int64_t n, double t, fmx_error *err) {
+    const int jacobi = p->coupling == FMX_JACOBI;
+    for (int i = 0; i < p->n_links; ++i) {
+        double val = 0.0;
+        if (check_status(link_source(p, &p->links[i], n, &val), err, FMX_AT_LINK_GET, i, n, t, 0.0) != 0) return -1;
+        if (jacobi) {
+            p->scratch[i] = val;
+        } else if (check_status(set_value(&p->slaves[p->links[i].dst.slave], &p->links[i].dst, val), err,
+                                FMX_AT_LINK_SET, i, n, t, val) != 0) {
+            return -1;
+        }
+    }
+    if (jacobi)
+        for (int i = 0; i < p->n_links; ++i) {
+            const double val = p->scratch[i];
+            if (check_status(set_value(&p->slaves[p->links[i].dst.slave], &p->links[i].dst, val), err,
+                             FMX_AT_LINK_SET, i, n, t, val) != 0)
+                return -1;
+        }
+    return 0;
+}
+
+int64_t fmx_run(const fmx_plan *p, double *out, fmx_error *err) {
     err->kind = FMX_OK;
-    if (check_plan(p, rows, err) != 0) return -1;
+    if (check_plan(p, err) != 0) return -1;
     const int64_t cols = 1 + p->n_record;
     int64_t row = 0;
     for (int64_t n = 0; n <= p->n_steps; ++n) {
-        const double t = p->t0 + (double)n * p->h;
-        for (int i = 0; i < p->n_links; ++i) {
-            const fmx_link *ln = &p->links[i];
-            double val = 0.0;
-            if (ln->signal >= 0) {
-                val = signal_value(&p->signals[ln->signal], t);
-            } else if (check_status(get_value(&p->slaves[ln->src.slave], &ln->src, &val), err, FMX_AT_LINK_GET, i,
-                                    n, t, 0.0) != 0) {
-                return -1;
-            }
-            if (check_status(set_value(&p->slaves[ln->dst.slave], &ln->dst, val), err, FMX_AT_LINK_SET, i, n, t,
-                             val) != 0)
-                return -1;
-        }
-        if (n % p->every == 0 || n == p->n_steps) {
+        const double t = p->times[n];
+        if (propagate(p, n, t, err) != 0) return -1;
+        if (row < p->n_rows && p->record_at[row] == n) {
             double *r = out + row * cols;
             r[0] = t;
             for (int k = 0; k < p->n_record; ++k) {
@@ -193,9 +199,10 @@ int64_t fmx_run(const fmx_plan *p, double *out, int64_t rows, fmx_error *err) {
             ++row;
         }
         if (n == p->n_steps) break;
+        const double h = p->steps[n];
         for (int i = 0; i < p->n_step; ++i) {
             const int k = p->step_order[i];
-            if (check_status(do_step(&p->slaves[k], t, p->h), err, FMX_AT_DO_STEP, k, n, t, p->h) != 0) return -1;
+            if (check_status(do_step(&p->slaves[k], t, h), err, FMX_AT_DO_STEP, k, n, t, h) != 0) return -1;
         }
     }
     return row;
@@ -219,18 +226,16 @@ static int enter_init(const fmx_slave *s, const fmx_init_plan *ip, double t0, in
 
 int fmx_initialise(const fmx_plan *p, const fmx_init_plan *ip, fmx_error *err) {
     err->kind = FMX_OK;
-    const double t0 = p->t0;
+    if (p->times == NULL || (p->n_signals > 0 && p->signal_values == NULL))
+        return fail(err, FMX_BAD_PLAN, 0, FMX_AT_NONE, -1, 0, 0.0, 0.0);
+    const double t0 = p->times[0];
     for (int k = 0; k < ip->n_order; ++k)
         if (ip->order[k] < 0 || ip->order[k] >= p->n_slaves)
             return fail(err, FMX_BAD_PLAN, 0, FMX_AT_RESET, k, 0, t0, 0.0);
     for (int i = 0; i < ip->start_first[ip->n_order]; ++i)
         if (!check_var(p, &ip->starts[i])) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_START, i, 0, t0, 0.0);
-    for (int i = 0; i < ip->link_first[ip->n_order]; ++i) {
-        const fmx_link *ln = &ip->links[i];
-        if (!check_var(p, &ln->dst) || (ln->signal < 0 && !check_var(p, &ln->src)) ||
-            (ln->signal >= 0 && (ln->signal >= p->n_signals || p->signals[ln->signal].n == 0)))
-            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_INIT_LINK, i, 0, t0, 0.0);
-    }
+    for (int i = 0; i < ip->link_first[ip->n_order]; ++i)
+        if (!check_link(p, &ip->links[i])) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_INIT_LINK, i, 0, t0, 0.0);
     if (ip->do_reset)
         for (int k = 0; k < ip->n_order; ++k) {
             const int j = ip->order[k];
@@ -254,12 +259,8 @@ int fmx_initialise(const fmx_plan *p, const fmx_init_plan *ip, fmx_error *err) {
         for (int i = ip->link_first[k]; i < ip->link_first[k + 1]; ++i) {
             const fmx_link *ln = &ip->links[i];
             double val = 0.0;
-            if (ln->signal >= 0) {
-                val = signal_value(&p->signals[ln->signal], t0);
-            } else {
-                const int st = get_value(&p->slaves[ln->src.slave], &ln->src, &val);
-                if (st < 0 || st > FMX_WARNING) continue; /* not available yet: the input keeps its start value */
-            }
+            const int st = link_source(p, ln, 0, &val);
+            if (st < 0 || st > FMX_WARNING) continue; /* not available yet: the input keeps its start value */
             if (check_status(set_value(&p->slaves[ln->dst.slave], &ln->dst, val), err, FMX_AT_INIT_LINK, i, 0, t0,
                              val))
                 return -1;

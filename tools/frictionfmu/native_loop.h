@@ -1,17 +1,16 @@
-/* The master's fixed-step co-simulation loop in C, over FMUs that an importer (fmpy) has loaded,
- * instantiated and initialised.  Only the FMUs' own exported FMI 2.0 / 3.0 functions are called, through
- * function pointers taken from the loaded libraries; nothing here knows a model.
+/* The master's co-simulation loop in C, over FMUs that an importer (fmpy) has loaded and instantiated.
+ * Only the FMUs' own exported FMI 2.0 / 3.0 functions are called, through function pointers taken from the
+ * loaded libraries; nothing here knows a model, and nothing here decides anything: the plan
+ * (frictionfmu/plan.py, marshalled by frictionfmu/native.py) holds the order, the links, the time grid,
+ * the recorded points and the signal values. The call sequence is the one in plan.py's docstring:
+ *   at every communication point n (t = times[n]):
+ *     1. links: Gauss-Seidel: for each link in plan order, get the source (an output, or
+ *        signal_values[signal][n]) and set the destination; Jacobi: every source first, then every set;
+ *     2. if n is the next of record_at: row = t and the recorded variables, one get per variable;
+ *     3. unless n is the last point, every FMU in step order does doStep(t, steps[n]).
  *
- * At every communication point t_n = t0 + n h (from n, so no drift):
- *   1. the links are visited in plan order (the master's dependency order: an FMU whose outputs depend
- *      directly on an input comes after the FMU that drives it); each gets its source value (an output
- *      of another FMU, or a piecewise-constant signal) and sets it on the destination input;
- *   2. if n is a recorded point (n % every == 0, and the last point), row = t_n and the recorded
- *      variables, one get per variable;
- *   3. unless n is the last point, every FMU in step order does doStep(t_n, h).
- * This is exactly the call sequence of frictionfmu.master.Master.run (one variable per get/set call).
- *
- * This header is also the cffi cdef: the Python side drops the lines that start with '#'. */
+ * This header is also the cffi cdef: the Python side drops the lines that start with '#', and reads the
+ * enum constants below (error kinds and places, coupling, variable types) from it. */
 #ifndef FRICTIONFMU_NATIVE_LOOP_H
 #define FRICTIONFMU_NATIVE_LOOP_H
 
@@ -45,6 +44,9 @@ typedef int (*fmx3_set_bool_fn)(void *c, const uint32_t vr[], size_t nvr, const 
 
 /* Variable types (the master's "Real", "Integer", "Boolean"). */
 enum { FMX_REAL = 0, FMX_INTEGER = 1, FMX_BOOLEAN = 2 };
+
+/* Coupling of the loop (fmx_plan.coupling): the plan's "gauss-seidel" and "jacobi". */
+enum { FMX_GAUSS_SEIDEL = 0, FMX_JACOBI = 1 };
 
 /* Where an error happened (fmx_error.where): in the loop, then in the initialisation. */
 enum {
@@ -102,14 +104,7 @@ typedef struct {
     int type;
 } fmx_var;
 
-/* A piecewise-constant time table: values[i] holds for times[i] <= t < times[i+1] (values[0] before). */
-typedef struct {
-    size_t n;
-    const double *times;
-    const double *values;
-} fmx_signal;
-
-/* dst <- src (an output), or dst <- signals[signal] when signal >= 0 (src is then unused). */
+/* dst <- src (an output), or dst <- signal_values[signal][n] when signal >= 0 (src is then unused). */
 typedef struct {
     fmx_var src;
     int signal;
@@ -121,23 +116,27 @@ typedef struct {
     const fmx_slave *slaves;
     int n_links;
     const fmx_link *links;        /* in propagation order */
+    int coupling;                 /* FMX_GAUSS_SEIDEL or FMX_JACOBI */
+    double *scratch;              /* n_links doubles (the sources read first under Jacobi) */
     int n_signals;
-    const fmx_signal *signals;
+    const double *signal_values;  /* n_signals x (n_steps + 1), row-major: signal k at point n */
     int n_record;
     const fmx_var *record;
     int n_step;
     const int *step_order;        /* slave indices, in doStep order */
-    double t0;                    /* first communication point, s */
-    double h;                     /* communication step, s */
     int64_t n_steps;              /* communication points are n = 0 .. n_steps */
-    int64_t every;                /* record every this many points (and the last), >= 1 */
+    const double *times;          /* n_steps + 1 communication points, s */
+    const double *steps;          /* n_steps step sizes, s */
+    int64_t n_rows;
+    const int64_t *record_at;     /* the n_rows recorded points, increasing */
 } fmx_plan;
 
 /* The initialisation, as frictionfmu.master.Master.run does it: optionally reset every slave (in order);
  * then for each slave in order its start values (one set each) and fmi2SetupExperiment +
- * fmi2EnterInitializationMode, or fmi3EnterInitializationMode (no tolerance, start t0, stop if has_stop);
- * then for each slave in order its links (a source that cannot be read yet is skipped, keeping the input's
- * start value) and exitInitializationMode. The slaves, signals and t0 come from the loop's plan. */
+ * fmi2EnterInitializationMode, or fmi3EnterInitializationMode (no tolerance, start times[0], stop if
+ * has_stop); then for each slave in order its links (a source that cannot be read yet is skipped, keeping
+ * the input's start value; signals at point 0) and exitInitializationMode. The slaves, the signal values
+ * and the start time come from the loop's plan. */
 typedef struct {
     int do_reset;
     int n_order;
@@ -162,12 +161,9 @@ typedef struct {
     double value;
 } fmx_error;
 
-/* Rows the loop writes for a plan: n_steps / every + 1, plus the last point if every does not divide it. */
-int64_t fmx_rows(int64_t n_steps, int64_t every);
-
-/* Run the loop. out holds rows x (1 + n_record) doubles, row-major (time first). Returns the number of
+/* Run the loop. out holds n_rows x (1 + n_record) doubles, row-major (time first). Returns the number of
  * rows written, or -1 with *err filled in. */
-int64_t fmx_run(const fmx_plan *plan, double *out, int64_t rows, fmx_error *err);
+int64_t fmx_run(const fmx_plan *plan, double *out, fmx_error *err);
 
 /* Initialise (see fmx_init_plan). Returns 0, or -1 with *err filled in. */
 int fmx_initialise(const fmx_plan *plan, const fmx_init_plan *init, fmx_error *err);

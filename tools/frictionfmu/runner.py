@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from . import plan
 from .checks import CheckResult, evaluate_all
 from .scenario import Scenario, ScenarioError
 
@@ -121,19 +122,8 @@ def resolve_engine(name: str) -> tuple[Engine, str, str]:
 
 
 def default_record(sc: Scenario, fmi_version: int) -> list[str]:
-    """What the master records without a ``[record]`` table: every Real output of every instance."""
-    from fmpy import read_model_description
-
-    from .fmu import fmu_path
-
-    names = []
-    for inst, spec in sc.fmus.items():
-        p = fmu_path(spec.fmu, fmi_version)
-        if not p.exists():
-            raise ScenarioError(sc.file, f"fmus.{inst}.fmu", f"{p} does not exist (build ours with 'make fmus')")
-        names += [f"{inst}.{v.name}" for v in read_model_description(str(p)).modelVariables
-                  if v.causality == "output" and v.type in ("Real", "Float64")]
-    return names
+    """What the master records without a ``[record]`` table (the plan's rule: every Real output)."""
+    return plan.default_record(sc, plan.scenario_models(sc, fmi_version))
 
 
 def with_checked_variables(sc: Scenario, fmi_version: int) -> Scenario:
@@ -142,12 +132,8 @@ def with_checked_variables(sc: Scenario, fmi_version: int) -> Scenario:
     (A check on an Integer output such as ``ctrl.samples`` needs it recorded; the default records Real
     outputs only.)
     """
-    needed = []
-    for c in sc.checks:
-        needed.append(c.variable)
-        needed += [v for v in c.options.values() if isinstance(v, str)]
     record = list(sc.record) or default_record(sc, fmi_version)
-    missing = [r for r in dict.fromkeys(needed) if r not in record]
+    missing = [r for r in plan.checked_variables(sc) if r not in record]
     return replace(sc, record=[*record, *missing]) if missing else sc
 
 

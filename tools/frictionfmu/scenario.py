@@ -79,6 +79,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 CHECK_KINDS = ("at_time", "final", "max_abs", "min", "max", "equal")
 SWEEP_MODES = ("grid", "monte_carlo")
 METRIC_KINDS = ("final", "initial", "min", "max", "max_abs", "mean", "rms", "at", "checks_failed")
@@ -144,6 +146,11 @@ class Signal:
         if self.interpolation == "hold" or i < 0 or i + 1 >= len(self.times):
             return 0.0
         return (self.values[i + 1] - self.values[i]) / (self.times[i + 1] - self.times[i])
+
+    def values_at(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`value` at each of the times ``t`` [s]: the table a plan gives both engines
+        (:attr:`frictionfmu.plan.Plan.signal_values`), so the signal rule stays here, in one place."""
+        return np.array([self.value(float(x)) for x in np.asarray(t, dtype=np.float64)], dtype=np.float64)
 
     def breakpoints(self) -> tuple[float, ...]:
         """Where the signal (held) or its slope (linear) may jump: the table's times [s]."""

@@ -20,12 +20,12 @@ from frictionfmu.analyses.bk_runs import (
     MAP_SCENARIO,
     classify_point,
     loop_parameters,
-    resolve_engine,
-    run_scenario_with,
 )
 from frictionfmu.analytic import budai_kovacs as bk
 from frictionfmu.analytic import sampled_friction_sim as sim
 from frictionfmu.scenario import ScenarioError
+from frictionfmu.simulation import resolve_engine
+from frictionfmu.simulation import simulate_array as run_scenario_with
 from frictionfmu.tables import read_rows
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,7 +37,7 @@ P, EFF = bk.TABLE1, bk.TABLE1_EFFECTIVE
 PAPER_COULOMB = {"A": "stable", "B": "unstable", "C": "stable", "D": "stable", "E": "stable", "F": "stable"}
 PAPER_VISCOUS = {"A": "stable", "B": "stable", "C": "unstable", "D": "stable", "E": "stable", "F": "stable"}
 LOOPS = {"coulomb": ("plant", "ctrl"), "viscous": ("plant_eff", "ctrl_eff")}
-ENGINE = resolve_engine("auto")  # the C loop when it compiles here, else the fmpy master
+ENGINE = resolve_engine("auto")[0]  # the C loop when it compiles here, else the fmpy master
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -100,9 +100,9 @@ def test_run_exits_nonzero_when_a_check_fails(tmp_path: Path, capsys: pytest.Cap
 
 
 def test_native_engine_falls_back_with_a_message(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from frictionfmu.runner import resolve_engine
+    from frictionfmu.simulation import resolve_engine
 
-    _, name, msg = resolve_engine("native")
+    name, msg = resolve_engine("native")
     f = _loop(tmp_path)
     rc = cli.main(["run", str(f), "--out", str(tmp_path / "res"), "--engine", "native"])
     out = capsys.readouterr().out

@@ -19,13 +19,15 @@ import numpy as np
 import pytest
 from frictionfmu.analyses import AnalysisContext
 from frictionfmu.analyses import kim_singh as study
-from frictionfmu.analyses.ks_runs import cosim_point, cosimulate, native_available, settle
+from frictionfmu.analyses.ks_runs import cosim_point, settle
 from frictionfmu.analytic import kim_singh as ks
 from frictionfmu.analytic import kim_singh_stiction as kss
 from frictionfmu.scenario import load
+from frictionfmu.simulation import resolve_engine
+from frictionfmu.simulation import simulate as cosimulate
 
 SCEN = Path(__file__).resolve().parents[1] / "scenarios" / "kim_singh_2005"
-ENGINE = "native" if native_available() else "fmpy"
+ENGINE = resolve_engine("auto")[0]
 PLANT = kss.TABLE_1  # Table 1: m1 = 80 kg, m2 = 100 kg, omega = 50 rad/s, fc = 111 N, fs = 137 N, u_p = 1000 N
 MU = PLANT.m1 * PLANT.m2 / PLANT.total_mass
 

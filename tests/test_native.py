@@ -267,13 +267,14 @@ def test_broken_compiler_is_a_clear_error(tmp_path: Path, monkeypatch: pytest.Mo
 
 def test_run_scenario_is_the_engine_of_the_cli() -> None:
     from frictionfmu.master import run_scenario as fmpy_run
-    from frictionfmu.runner import resolve_engine
+    from frictionfmu.simulation import resolve_engine, simulate
 
     sc = scenario(budai_loop(3))
-    engine, name, note = resolve_engine("native")
+    name, note = resolve_engine("native")
     assert (name, note) == ("native", "")
-    assert_same(fmpy_run(sc, fmi_version=3, parameters={"ctrl.kp": 0.4}),
-                engine(sc, 3, {"ctrl.kp": 0.4}))
+    run = simulate(sc, 3, name, {"ctrl.kp": 0.4})
+    assert run.engine == "native"
+    assert_same(fmpy_run(sc, fmi_version=3, parameters={"ctrl.kp": 0.4}), run.res)
     assert_same(fmpy_run(sc, fmi_version=3), native.run_scenario(sc, fmi_version=3))
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from .fmu import REPO
 from .scenario import Scenario, ScenarioError, discover, load
+from .simulation import resolve_engine
 
 EXIT_OK, EXIT_FAIL, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3
 SCENARIOS = REPO / "scenarios"
@@ -88,9 +89,7 @@ def cmd_sweep(a: argparse.Namespace) -> int:
     if sc.sweep_spec is None:
         raise ScenarioError(sc.file, "sweep",
                             "the scenario has no [sweep] table (see 'frictionfmu sweep --help')")
-    from .runner import resolve_engine
-
-    _, engine, msg = resolve_engine(a.engine)
+    engine, msg = resolve_engine(a.engine)
     if msg:
         print(msg)
     so, rows = sweep_to_dir(sc, Path(a.out), fmi_version=a.fmi, scheduler=a.scheduler, workers=a.workers,
@@ -192,12 +191,12 @@ def cmd_export_ssp(a: argparse.Namespace) -> int:
 def cmd_demo(a: argparse.Namespace) -> int:
     from .charts import all_charts
     from .report import write_report
-    from .runner import Outcome, resolve_engine, run_to_dir, write_outcome
+    from .runner import Outcome, run_to_dir, write_outcome
     from .sweep_study import sweep_to_dir
 
     t0 = time.perf_counter()
     out = Path(a.out)
-    _, a.engine, msg = resolve_engine(a.engine)
+    a.engine, msg = resolve_engine(a.engine)
     if msg:
         print(msg)
     print(f"engine: {a.engine}")

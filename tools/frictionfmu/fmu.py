@@ -23,12 +23,26 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Slave
 
+from .scenario import ScenarioError
+
 REPO = Path(__file__).resolve().parents[2]
 STATUS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
 
 
 class FmuError(RuntimeError):
     """An FMI call failed; the message holds the call, the time and what the FMU logged."""
+
+
+class FmuNotBuiltError(ScenarioError):
+    """An FMU file that does not exist (ours not built yet, or a wrong path): the one such error.
+
+    ``file`` and ``key`` name the scenario entry that asked for it, when one did.
+    """
+
+    def __init__(self, path: Path, file: str | Path = "", key: str = "") -> None:
+        self.path = Path(path)
+        problem = f"{self.path} does not exist (build ours with 'make fmus')"
+        super().__init__(file or self.path, key or "fmu", problem)
 
 
 def fmu_path(ref: str, fmi_version: int, root: Path = REPO) -> Path:
@@ -123,7 +137,7 @@ class Slave:
                  logging_on: bool = False) -> None:
         self.path = Path(path)
         if not self.path.exists():
-            raise FileNotFoundError(f"FMU {self.path} does not exist (run 'make fmus' to build ours)")
+            raise FmuNotBuiltError(self.path)
         self.info = model_info(self.path)
         self.md = self.info.md
         if self.md.coSimulation is None:
@@ -156,6 +170,7 @@ class Slave:
             self._call(lambda: self._fmu.instantiate(loggingOn=logging_on, logMessage=self._log3), "instantiate")
         self._h_ok = True
         self.time = 0.0
+        self.used = False  # set up since instantiation or the last reset: a master resets it before a run
 
     # --- logging ---
     def _log2(self, env: Any, name: bytes, status: int, category: bytes, message: bytes) -> None:
@@ -230,6 +245,7 @@ class Slave:
     def setup(self, start: float, stop: float | None, parameters: dict[str, float]) -> None:
         """Set parameters (start values) and initialise: enter/exit initialization mode at ``start``."""
         self.time = start
+        self.used = True
         for k, val in parameters.items():
             self.set(k, val)
         if self.fmi_version == 2:
@@ -249,6 +265,7 @@ class Slave:
 
     def reset(self) -> None:
         self._call(self._fmu.reset, "reset")
+        self.used = False
 
     def terminate(self) -> None:
         self._call(self._fmu.terminate, "terminate")

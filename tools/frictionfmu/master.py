@@ -18,7 +18,7 @@ __all__ = ["AlgebraicLoopError", "Master", "dependency_order", "run_scenario"]
 
 
 class Master:
-    """Run one scenario.
+    """Run one scenario; reusable (a run after the first resets the FMUs first).
 
     Parameters
     ----------
@@ -66,9 +66,42 @@ class Master:
         """
         return self._run(self.plan.with_run(stop=stop, step=step, every=every))
 
+    def reset(self, parameters: dict[str, float] | None = None) -> None:
+        """FMI-reset every FMU (back to the instantiated state); optionally replace the parameter overrides.
+
+        Parameters
+        ----------
+        parameters : the new ``{"instance.name": value}`` overrides (applied after the scenario's), or
+            None to keep the current ones
+        """
+        if parameters is not None:
+            self.plan = self.plan.with_run(parameters=parameters)
+        for k in self.plan.order:
+            self._list[k].reset()
+
+    def rerun(self, parameters: dict[str, float], stop: float | None = None, *, step: float | None = None,
+              every: int | None = None) -> np.ndarray:
+        """Run again with new parameter overrides (the sweep form of :meth:`run`).
+
+        Parameters
+        ----------
+        parameters : ``{"instance.name": value}`` overrides, applied after the scenario's start values;
+            variables not named here get the scenario's (or the FMU's) start values again
+        stop, step, every : as for :meth:`run`
+        """
+        self.plan = self.plan.with_run(parameters=parameters)
+        return self.run(stop, step=step, every=every)
+
+    def _must_reset(self) -> bool:
+        """A run starts with an FMI reset of every FMU (in order) if any of them has been set up already."""
+        return any(s.used for s in self._list)
+
     def _run(self, p: Plan) -> np.ndarray:
         sl = self._list
         t0, t_end = p.start, p.stop
+        if self._must_reset():
+            for k in p.order:
+                sl[k].reset()
         for k, starts in zip(p.order, p.starts, strict=True):
             s = sl[k]
             s.setup(t0, t_end, {st.var.name: st.value for st in starts})

@@ -196,7 +196,6 @@ class NativeMaster(Master):
         super().__init__(scenario, fmi_version=fmi_version, parameters=parameters, slaves=slaves,
                          coupling=coupling, plan=plan)
         self._nat = native_library()
-        self._used = bool(slaves)  # instances handed in may have run already: reset them before the first run
         self._marshal_structure(self.plan)
 
     # --- marshalling: the structure once (links, record, order), the run's arrays per run ---------------------
@@ -263,34 +262,6 @@ class NativeMaster(Master):
         self._start_list = flat
         self._starts_of = p.starts
 
-    # --- life cycle ----------------------------------------------------------------------------------------
-    def reset(self, parameters: dict[str, float] | None = None) -> None:
-        """FMI-reset every FMU (back to the instantiated state); optionally replace the parameter overrides.
-
-        Parameters
-        ----------
-        parameters : the new ``{"instance.name": value}`` overrides (applied after the scenario's), or
-            None to keep the current ones
-        """
-        if parameters is not None:
-            self.plan = self.plan.with_run(parameters=parameters)
-        for inst in self.order:
-            self.slaves[inst].reset()
-        self._used = False
-
-    def rerun(self, parameters: dict[str, float], stop: float | None = None, *, step: float | None = None,
-              every: int | None = None) -> np.ndarray:
-        """Run again with new parameter overrides (the sweep form of :meth:`run`; resets the FMUs first).
-
-        Parameters
-        ----------
-        parameters : ``{"instance.name": value}`` overrides, applied after the scenario's start values;
-            variables not named here get the scenario's (or the FMU's) start values again
-        stop, step, every : as for :meth:`run`
-        """
-        self.plan = self.plan.with_run(parameters=parameters)
-        return self.run(stop, step=step, every=every)
-
     def _run(self, p: Plan) -> np.ndarray:
         """Initialise and run the plan in C (the calls of :meth:`Master._run`, in the same order)."""
         ffi, lib = self._nat.ffi, self._nat.lib
@@ -302,9 +273,10 @@ class NativeMaster(Master):
         c.times, c.steps, c.signal_values, c.record_at = keep
         c.n_steps, c.n_rows = p.n_steps, len(p.record_at)
         ip = self._c_init
-        ip.do_reset = 1 if self._used else 0
+        ip.do_reset = 1 if self._must_reset() else 0
         ip.has_stop, ip.t_stop = 1, p.stop
-        self._used = True
+        for s in self._list:
+            s.used = True
         self._p = p
         n_log = self._log_lengths()
         if lib.fmx_initialise(c, ip, self._err) != 0:

@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .fmu import ModelInfo, VarRef, fmu_path, model_info
+from .fmu import FmuNotBuiltError, ModelInfo, VarRef, fmu_path, model_info
 from .scenario import Scenario, ScenarioError, Signal
 
 COUPLINGS = ("gauss-seidel", "jacobi")
@@ -259,7 +259,7 @@ def scenario_models(sc: Scenario, fmi_version: int) -> dict[str, ModelInfo]:
     for inst, spec in sc.fmus.items():
         path = fmu_path(spec.fmu, fmi_version)
         if not path.exists():
-            raise ScenarioError(sc.file, f"fmus.{inst}.fmu", f"{path} does not exist (build ours with 'make fmus')")
+            raise FmuNotBuiltError(path, sc.file, f"fmus.{inst}.fmu")
         models[inst] = model_info(path)
     return models
 
@@ -267,7 +267,7 @@ def scenario_models(sc: Scenario, fmi_version: int) -> dict[str, ModelInfo]:
 def build_plan(sc: Scenario, fmi_version: int | None = None, parameters: dict[str, float] | None = None, *,
                stop: float | None = None, step: float | None = None, every: int = 1,
                coupling: str = "gauss-seidel", record: list[str] | None = None,
-               record_checks: bool = False) -> Plan:
+               record_extra: list[str] | None = None, record_checks: bool = False) -> Plan:
     """The plan of running ``sc`` (see the module docstring).
 
     Parameters
@@ -279,6 +279,7 @@ def build_plan(sc: Scenario, fmi_version: int | None = None, parameters: dict[st
     every : record every ``every``-th communication point (and the last)
     coupling : ``"gauss-seidel"`` or ``"jacobi"``
     record : the recorded variables (default: the scenario's ``[record]``, else every Real output)
+    record_extra : recorded besides those (e.g. a sweep's metric variables)
     record_checks : also record every variable the scenario's checks name
     """
     if coupling not in COUPLINGS:
@@ -296,8 +297,8 @@ def build_plan(sc: Scenario, fmi_version: int | None = None, parameters: dict[st
         _var(models, index, sc, sg.dst, f"signals[{i}].to")
         _need(sc, models, sg.dst, f"signals[{i}].to", "input")
     names = list(record if record is not None else (sc.record or default_record(sc, models)))
-    if record_checks:
-        names += [r for r in checked_variables(sc) if r not in names]
+    extra = [*(checked_variables(sc) if record_checks else []), *(record_extra or [])]
+    names += [r for r in dict.fromkeys(extra) if r not in names]
     rec = tuple(_var(models, index, sc, r, f"record.variables[{i}]") for i, r in enumerate(names))
     for inst, spec in sc.fmus.items():
         for k in spec.parameters:

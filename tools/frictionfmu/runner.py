@@ -20,18 +20,17 @@ import math
 import os
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from . import plan
+from .analyses import AnalysisContext, run_analysis
 from .checks import CheckResult, evaluate_all
+from .fmu import FmuError
+from .plots import time_series
 from .scenario import Scenario, ScenarioError
-
-Engine = Callable[[Scenario, int | None, dict[str, float] | None], np.ndarray]
-ENGINES = ("fmpy", "native")
+from .simulation import resolve_engine, simulate
+from .tables import write_array_csv
 
 
 @dataclass
@@ -88,55 +87,6 @@ def check_row(d: dict[str, Any]) -> str:
     return f"[{mark}] {d['name']}: expected {d['expected']}, got {got_s} ({d['tolerance']})"
 
 
-def fmpy_engine(sc: Scenario, fmi_version: int | None, parameters: dict[str, float] | None) -> np.ndarray:
-    """The Python master over fmpy."""
-    from .master import run_scenario
-
-    return run_scenario(sc, fmi_version=fmi_version, parameters=parameters)
-
-
-def resolve_engine(name: str) -> tuple[Engine, str, str]:
-    """The engine to use, its name, and a message when a fallback happened (else ``""``).
-
-    ``native`` is ``frictionfmu.native.run_scenario(scenario, fmi_version=..., parameters=...)`` (the C
-    stepping loop over the same FMUs); when that module or function is missing, the fmpy master runs.
-    """
-    if name not in ENGINES:
-        raise ValueError(f"engine {name!r}: must be one of {', '.join(ENGINES)}")
-    if name == "fmpy":
-        return fmpy_engine, "fmpy", ""
-    try:
-        from . import native  # type: ignore[attr-defined]
-    except Exception as exc:
-        return fmpy_engine, "fmpy", (f"engine 'native' is not available ({type(exc).__name__}: {exc}); "
-                                     "falling back to the fmpy master")
-    fn = getattr(native, "run_scenario", None)
-    if fn is None:
-        return fmpy_engine, "fmpy", ("engine 'native': frictionfmu.native has no run_scenario(scenario, "
-                                     "fmi_version, parameters); falling back to the fmpy master")
-
-    def native_engine(sc: Scenario, v: int | None, p: dict[str, float] | None) -> np.ndarray:
-        return fn(sc, fmi_version=v, parameters=p)
-
-    return native_engine, "native", ""
-
-
-def default_record(sc: Scenario, fmi_version: int) -> list[str]:
-    """What the master records without a ``[record]`` table (the plan's rule: every Real output)."""
-    return plan.default_record(sc, plan.scenario_models(sc, fmi_version))
-
-
-def with_checked_variables(sc: Scenario, fmi_version: int) -> Scenario:
-    """``sc`` recording, besides its ``[record]`` (or the default), every variable its checks name.
-
-    (A check on an Integer output such as ``ctrl.samples`` needs it recorded; the default records Real
-    outputs only.)
-    """
-    record = list(sc.record) or default_record(sc, fmi_version)
-    missing = [r for r in plan.checked_variables(sc) if r not in record]
-    return replace(sc, record=[*record, *missing]) if missing else sc
-
-
 def simulates(sc: Scenario) -> bool:
     """Whether a scenario has a time run of its own (see the module docstring)."""
     return not (sc.analysis and not sc.checks and not sc.record)
@@ -157,25 +107,24 @@ def run_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None, eng
     out.mkdir(parents=True, exist_ok=True)
     for stale in ("checks.json", "results.csv"):
         (out / stale).unlink(missing_ok=True)
-    eng, eng_name, msg = resolve_engine(engine)
+    eng_name, msg = resolve_engine(engine)
     if msg:
         say(msg)
     oc = Outcome(scenario=sc.name, file=str(sc.file), paper=sc.paper, description=sc.description,
                  fmi_version=v, engine=eng_name, simulated=simulates(sc))
     try:
+        run = None
         if oc.simulated:
-            from .plots import time_series
-            from .tables import write_array_csv
-
-            res = eng(with_checked_variables(sc, v), v, None)
+            run = simulate(sc, v, eng_name, record_checks=True)
+            if run.refused:
+                raise FmuError(run.refused)
+            res = run.res
             oc.tables.append(_rel(write_array_csv(res, out / "results.csv"), out))
             oc.plots += [_rel(p, out) for p in time_series(sc, res, out)]
             oc.checks += [check_dict(c, "scenario") for c in evaluate_all(sc, res)]
         if sc.analysis:
-            from .analyses import AnalysisContext, run_analysis
-
             ar = run_analysis(sc, AnalysisContext(out_dir=out, fmi_version=v, engine=eng_name,
-                                                  scheduler=scheduler, quick=quick))
+                                                  scheduler=scheduler, quick=quick, run=run))
             oc.checks += [check_dict(c, "analysis") for c in ar.checks]
             oc.plots += [_rel(p, out) for p in ar.plots]
             oc.tables += [_rel(p, out) for p in ar.tables]

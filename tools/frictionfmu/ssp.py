@@ -45,7 +45,7 @@ from typing import Any
 from fmpy import read_model_description
 from lxml import etree  # fmpy's dependency
 
-from .fmu import fmu_path, outputs_with_feedthrough
+from .fmu import FmuNotBuiltError, fmu_path, outputs_with_feedthrough
 from .scenario import Scenario, ScenarioError
 from .ssp_format import (
     FMU_MIME,
@@ -117,7 +117,7 @@ def export_ssp(sc: Scenario, out: Path, fmi_version: int | None = None, bindings
     for inst, spec in sc.fmus.items():
         p = fmu_path(spec.fmu, v).resolve()
         if not p.exists():
-            raise ScenarioError(sc.file, f"fmus.{inst}.fmu", f"{p} does not exist (build ours with 'make fmus')")
+            raise FmuNotBuiltError(p, sc.file, f"fmus.{inst}.fmu")
         if p not in by_path:
             by_path[p] = _Model(p)
             name = p.name

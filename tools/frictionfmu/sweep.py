@@ -1,24 +1,24 @@
 """The scenario-driven ``[sweep]`` study, on the generic map of :mod:`frictionfmu.parallel`.
 
 :func:`scenario_sweep` runs a scenario's ``[sweep]`` table (schema in :mod:`frictionfmu.scenario`). Its
-tasks are small dicts (the scenario file, the FMI version, the parameter values); a worker loads the
-scenario and extracts each FMU once, keeps the instances in a per-process cache keyed by FMU path and
-instance name, and reuses them through ``reset`` for every further point. FMU objects never travel.
+tasks are small dicts (the scenario file, the FMI version, the parameter values); a worker runs each
+through :func:`frictionfmu.simulation.simulate`, whose per-process pool extracts each FMU once and reuses
+the instances (FMI reset) for every further point. FMU objects never travel.
 """
 
 from __future__ import annotations
 
 import math
-import os
-from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from .checks import evaluate_all
+from .fmu import FmuError
 from .parallel import Point, Result, run_sweep
+from .plan import scenario_models
 from .scenario import Metric, Scenario, ScenarioError, SweepSpec
+from .simulation import load_scenario, pool_info, simulate
 
 
 # --------------------------------------------------------------------------------------------------
@@ -78,117 +78,42 @@ def metric_value(metric: Metric, res: np.ndarray, scenario: Scenario) -> float:
 
 
 # --------------------------------------------------------------------------------------------------
-# Worker side: scenario and FMU instance caches, one per worker process
+# Worker side: one point, through the process's simulation pool (frictionfmu.simulation)
 # --------------------------------------------------------------------------------------------------
-_SCENARIOS: dict[tuple[str, float], Scenario] = {}
-_UNZIPPED: dict[str, str] = {}
-_SLAVES: dict[tuple[str, str], Any] = {}
-
-
-def _scenario(path: str) -> Scenario:
-    from .scenario import load
-
-    key = (path, os.path.getmtime(path))
-    if key not in _SCENARIOS:
-        _SCENARIOS[key] = load(path)
-    return _SCENARIOS[key]
-
-
-def _slave(fmu: Path, instance: str) -> Any:
-    """A cached, reset instance of ``fmu`` (extracted once per process), or a new one."""
-    from fmpy import extract
-
-    from .fmu import Slave
-
-    key = (str(fmu), instance)
-    s = _SLAVES.get(key)
-    if s is not None:
-        try:
-            s.reset()
-            return s
-        except Exception:  # an instance left in error cannot be reset: replace it
-            _SLAVES.pop(key, None)
-    if str(fmu) not in _UNZIPPED:
-        _UNZIPPED[str(fmu)] = extract(str(fmu))
-    s = Slave(fmu, instance_name=instance, unzipdir=_UNZIPPED[str(fmu)])
-    _SLAVES[key] = s
-    return s
-
-
-def cache_info() -> dict[str, int]:
-    """How many FMUs this process has extracted and instances it holds (for tests and logs)."""
-    return {"extracted": len(_UNZIPPED), "instances": len(_SLAVES), "pid": os.getpid()}
-
-
-_RUN_SCENARIOS: dict[tuple[str, float, int], Scenario] = {}
-
-
-def _run_scenario_for(path: str, sc: Scenario, fmi_version: int) -> Scenario:
-    """``sc`` recording what its metrics (and, for ``checks_failed``, its checks) need; cached."""
-    from .runner import default_record, with_checked_variables
-
-    key = (path, os.path.getmtime(path), fmi_version)
-    if key not in _RUN_SCENARIOS:
-        spec = sc.sweep_spec
-        assert spec is not None
-        run_sc = with_checked_variables(sc, fmi_version) if any(
-            m.kind == "checks_failed" for m in spec.metrics) else sc
-        record = list(run_sc.record) or default_record(run_sc, fmi_version)
-        extra = [m.variable for m in spec.metrics if m.variable and m.variable not in record]
-        _RUN_SCENARIOS[key] = replace(run_sc, record=[*record, *dict.fromkeys(extra)]) if extra else run_sc
-    return _RUN_SCENARIOS[key]
-
-
 def scenario_point(task: Point) -> Result:
     """Run one point of a scenario sweep in this process and return its metrics.
 
     ``task`` holds ``scenario`` (the file), ``fmi_version``, ``parameters`` (``{"inst.var": value}``) and
-    optionally ``engine`` (``"fmpy"``, the default, or ``"native"``: the C stepping loop);
-    with ``cache_info = True`` the result also reports this worker's cache (``worker_pid``,
-    ``worker_extracted``: FMU files unpacked, ``worker_instances``: instances held).
+    optionally ``engine`` (``"fmpy"``, the default, ``"native"``: the C stepping loop, or ``"auto"``);
+    with ``cache_info = True`` the result also reports this worker's pool (``worker_pid``,
+    ``worker_extracted``: FMU files unpacked, ``worker_instances``: instances held, ``worker_masters``).
     """
-    from .fmu import fmu_path
-    from .master import Master
-
-    sc = _scenario(task["scenario"])
+    sc = load_scenario(task["scenario"])
     spec = sc.sweep_spec
     if spec is None:
         raise ScenarioError(sc.file, "sweep", "the scenario has no [sweep] table")
     v = int(task.get("fmi_version") or sc.fmi_version)
-    run_sc = _run_scenario_for(task["scenario"], sc, v)
-    slaves = {inst: _slave(fmu_path(f.fmu, v), inst) for inst, f in sc.fmus.items()}
-    master_cls: Any = Master
-    if task.get("engine", "fmpy") == "native":
-        from .native import NativeMaster
-
-        master_cls = NativeMaster
-    res = master_cls(run_sc, fmi_version=v, parameters=task["parameters"], slaves=slaves).run()
-    out: Result = {m.name: metric_value(m, res, sc) for m in spec.metrics}
+    extra = [m.variable for m in spec.metrics if m.variable]
+    run = simulate(sc, v, str(task.get("engine", "fmpy")), task["parameters"], record_extra=extra,
+                   record_checks=any(m.kind == "checks_failed" for m in spec.metrics))
+    if run.refused:
+        raise FmuError(run.refused)
+    out: Result = {m.name: metric_value(m, run.res, sc) for m in spec.metrics}
     if task.get("cache_info"):
-        out.update({f"worker_{k}": val for k, val in cache_info().items()})
+        out.update({f"worker_{k}": val for k, val in pool_info().items()})
     return out
 
 
 def check_parameter_names(sc: Scenario, fmi_version: int) -> None:
     """Fail early, naming the ``[sweep]`` key, when a swept or measured variable does not exist."""
-    from fmpy import read_model_description
-
-    from .fmu import fmu_path
-
     spec = sc.sweep_spec
     assert spec is not None
-    known: dict[str, set[str]] = {}
-    for inst, f in sc.fmus.items():
-        p = fmu_path(f.fmu, fmi_version)
-        if not p.exists():
-            raise ScenarioError(sc.file, f"fmus.{inst}.fmu",
-                                f"{p} does not exist (build ours with 'make fmus')")
-        known[inst] = {v.name for v in read_model_description(str(p)).modelVariables}
+    models = scenario_models(sc, fmi_version)
     refs = [(f'sweep.parameters."{p.ref}"', p.ref) for p in spec.parameters]
     refs += [(f"sweep.metrics[{i}]", m.variable) for i, m in enumerate(spec.metrics) if m.variable]
     for key, ref in refs:
         inst, var = ref.split(".")
-        if var not in known[inst]:
+        if var not in models[inst].vars:
             raise ScenarioError(sc.file, key, f"{sc.fmus[inst].fmu} ({inst}) has no variable {var!r}")
 
 
@@ -197,7 +122,7 @@ def scenario_sweep(sc: Scenario, fmi_version: int | None = None, scheduler: str 
     """Run a scenario's ``[sweep]``: one row per point with its parameters, metrics and ``error``.
 
     ``engine = "native"`` runs each point's stepping loop in C (:mod:`frictionfmu.native`); use
-    :func:`frictionfmu.runner.resolve_engine` first to fall back when it is not available.
+    :func:`frictionfmu.simulation.resolve_engine` first to report a fallback.
     """
     if sc.sweep_spec is None:
         raise ScenarioError(sc.file, "sweep", "the scenario has no [sweep] table")

@@ -3,7 +3,7 @@
 A study is a function ``(scenario, context) -> AnalysisResult`` registered under a name with
 :func:`register`; ``[analysis] kind = "<name>"`` selects it and its other keys are its options. Each
 study module lives in this package (one per paper or figure) and is imported by :func:`load_all`.
-The co-simulation itself goes through :mod:`frictionfmu.master`; the expected values come from
+The co-simulation itself goes through :mod:`frictionfmu.simulation`; the expected values come from
 :mod:`frictionfmu.analytic`.
 """
 
@@ -18,6 +18,7 @@ from typing import Any
 
 from ..checks import CheckResult
 from ..scenario import Scenario
+from ..simulation import Run, simulate
 
 
 @dataclass
@@ -29,6 +30,8 @@ class AnalysisContext:
     engine : "fmpy" (the Python master) or "native" (the C stepping loop), when a study co-simulates
     scheduler : a Dask scheduler address for sweeps, or None for a local cluster
     quick : smaller grids (for tests)
+    run : the runner's own run of the scenario (with this FMI version and engine), if it made one: a study
+        that needs exactly that run takes it through :func:`scenario_run` instead of running again
     """
 
     out_dir: Path
@@ -36,6 +39,7 @@ class AnalysisContext:
     engine: str = "fmpy"
     scheduler: str | None = None
     quick: bool = False
+    run: Run | None = None
 
 
 @dataclass
@@ -67,6 +71,13 @@ def load_all() -> dict[str, Study]:
     for m in pkgutil.iter_modules(__path__):
         importlib.import_module(f"{__name__}.{m.name}")
     return ANALYSES
+
+
+def scenario_run(sc: Scenario, ctx: AnalysisContext) -> Run:
+    """The scenario's own run: the runner's (``ctx.run``) when it made one, else one now, as the runner would."""
+    if ctx.run is not None:
+        return ctx.run
+    return simulate(sc, ctx.fmi_version, ctx.engine, record_checks=True)
 
 
 def run_analysis(scenario: Scenario, ctx: AnalysisContext) -> AnalysisResult:

@@ -9,40 +9,33 @@ co-simulated trajectory (:func:`frictionfmu.analyses.bk_events.reconstruct` then
 the exact reference simulator. Both are module-level functions of plain values, so a sweep (Dask) can
 ship them to worker processes; a worker keeps its FMU instances between points (FMI reset).
 
-Engines: ``"fmpy"`` (:class:`frictionfmu.master.Master`, the Python loop) and ``"native"``
-(:class:`frictionfmu.native.NativeMaster`, the same loop in C; results agree to the last bit).
+Runs go through :func:`frictionfmu.simulation.simulate` (either engine; a worker keeps one master and its
+instances per scenario and re-runs it, FMI reset, for each point).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..analytic import sampled_friction_sim as sim
-from ..fmu import REPO, Slave, fmu_path
-from ..master import Master
-from ..scenario import Scenario, ScenarioError, load
+from ..fmu import REPO
+from ..scenario import Scenario
+from ..simulation import load_scenario, simulate_array
 from .bk_events import LoopRun, reconstruct
 
 __all__ = [
-    "ENGINES",
     "MAP_SCENARIO",
     "LoopParameters",
     "PointVerdict",
     "classify_point",
     "loop_parameters",
     "map_task",
-    "native_available",
     "reference_point",
-    "resolve_engine",
-    "run_scenario_with",
 ]
 
-ENGINES = ("fmpy", "native")
 MAP_SCENARIO = REPO / "scenarios" / "budai_kovacs_2017" / "stability_map.toml"
 
 
@@ -108,71 +101,6 @@ def loop_parameters(sc: Scenario, plant: str = "plant", ctrl: str = "ctrl",
     return lp
 
 
-def native_available() -> bool:
-    """True if :mod:`frictionfmu.native` imports and its C loop compiles on this machine."""
-    try:
-        from .. import native
-    except ImportError:
-        return False
-    try:
-        native.native_library()
-    except Exception:  # no compiler, or it rejected the source
-        return False
-    return True
-
-
-def resolve_engine(requested: str) -> str:
-    """``"native"`` if asked for (or ``"auto"``) and available, else ``"fmpy"``.
-
-    Raises
-    ------
-    ValueError
-        If ``requested`` is not one of ``"auto"``, ``"fmpy"``, ``"native"``.
-    """
-    if requested not in ("auto", *ENGINES):
-        raise ValueError(f"engine = {requested!r}: must be 'auto', 'fmpy' or 'native'")
-    if requested == "fmpy":
-        return "fmpy"
-    return "native" if native_available() else "fmpy"
-
-
-def _new_master(sc: Scenario, fmi_version: int, engine: str, parameters: dict[str, float],
-                slaves: dict[str, Slave] | None = None) -> Master:
-    if engine == "native":
-        from ..native import NativeMaster
-
-        return NativeMaster(sc, fmi_version=fmi_version, parameters=parameters, slaves=slaves)
-    if engine != "fmpy":
-        raise ValueError(f"engine = {engine!r}: must be 'fmpy' or 'native'")
-    return Master(sc, fmi_version=fmi_version, parameters=parameters, slaves=slaves)
-
-
-def run_scenario_with(sc: Scenario, fmi_version: int | None = None, engine: str = "fmpy",
-                      parameters: dict[str, float] | None = None, step: float | None = None,
-                      stop: float | None = None) -> np.ndarray:
-    """Instantiate, run and free a scenario with the chosen engine, optionally with another step or stop.
-
-    Parameters
-    ----------
-    sc : Scenario
-    fmi_version : 2, 3 or None (the scenario's)
-    engine : ``"fmpy"`` or ``"native"``
-    parameters : ``{"inst.var": value}`` start-value overrides
-    step, stop : communication step and stop time, s (default: the scenario's)
-
-    Returns
-    -------
-    numpy structured array of :meth:`frictionfmu.master.Master.run`.
-    """
-    run_sc = replace(sc, step=float(step if step is not None else sc.step),
-                     stop=float(stop if stop is not None else sc.stop))
-    m = _new_master(run_sc, fmi_version or sc.fmi_version, engine, dict(parameters or {}))
-    try:
-        return m.run()
-    finally:
-        m.close()
-
-
 # --------------------------------------------------------------------------------------------------
 # One point of the map
 # --------------------------------------------------------------------------------------------------
@@ -228,31 +156,6 @@ def _samples(tau: float, horizon: float) -> int:
     return max(1, round(horizon / tau))
 
 
-_SCENARIOS: dict[str, Scenario] = {}
-_MASTERS: dict[tuple[str, int, str], tuple[Master, dict[str, Slave]]] = {}
-
-
-def _point_master(scenario: str, fmi_version: int, engine: str) -> tuple[Scenario, Master | None,
-                                                                           dict[str, Slave]]:
-    """This process's cached scenario and FMU instances for a (scenario, FMI version, engine)."""
-    if scenario not in _SCENARIOS:
-        _SCENARIOS[scenario] = load(scenario)
-    sc = _SCENARIOS[scenario]
-    key = (scenario, fmi_version, engine)
-    if key in _MASTERS:
-        m, slaves = _MASTERS[key]
-        return sc, m, slaves
-    from fmpy import extract
-
-    slaves = {}
-    for inst, spec in sc.fmus.items():
-        path = fmu_path(spec.fmu, fmi_version)
-        if not path.exists():
-            raise ScenarioError(sc.file, f"fmus.{inst}.fmu", f"{path} does not exist (build ours with 'make fmus')")
-        slaves[inst] = Slave(path, instance_name=inst, unzipdir=extract(str(path)))
-    return sc, None, slaves
-
-
 def classify_point(tau: float, kp: float, fmi_version: int = 2, engine: str = "fmpy", *,
                    scenario: str | Path = MAP_SCENARIO, horizon: float = 2.0, steps_per_sample: int = 1,
                    plant: str = "plant", ctrl: str = "ctrl") -> PointVerdict:
@@ -284,25 +187,10 @@ def classify_point(tau: float, kp: float, fmi_version: int = 2, engine: str = "f
     if int(steps_per_sample) != steps_per_sample or steps_per_sample < 1:
         raise ValueError(f"steps_per_sample = {steps_per_sample!r}: must be an integer >= 1")
     n = _samples(tau, horizon)
-    path = str(Path(scenario).resolve())
-    sc, master, slaves = _point_master(path, int(fmi_version), engine)
+    sc = load_scenario(scenario)
     params = {f"{ctrl}.tau": float(tau), f"{ctrl}.kp": float(kp)}
     lp = loop_parameters(sc, plant, ctrl, params)
-    h = tau / steps_per_sample
-    stop = n * tau
-    if engine == "native":
-        if master is None:
-            master = _new_master(sc, fmi_version, engine, params, slaves)
-            _MASTERS[(path, int(fmi_version), engine)] = (master, slaves)
-        res = master.rerun(params, stop=stop, step=h)  # type: ignore[attr-defined]
-    else:
-        if master is not None:
-            for s in slaves.values():
-                s.reset()
-        run_sc = replace(sc, step=h, stop=stop)
-        master = _new_master(run_sc, fmi_version, engine, params, slaves)
-        _MASTERS[(path, int(fmi_version), engine)] = (master, slaves)
-        res = master.run()
+    res = simulate_array(sc, int(fmi_version), engine, params, step=tau / steps_per_sample, stop=n * tau)
     loop: LoopRun = reconstruct(res, lp.m, lp.b, lp.fc, lp.kp, lp.tau, plant, ctrl)
     return _verdict(loop.run, loop.residual)
 
@@ -337,6 +225,6 @@ def map_task(point: dict[str, Any]) -> dict[str, Any]:
     got = classify_point(tau, kp, int(point.get("fmi_version", 2)), str(point.get("engine", "fmpy")),
                          scenario=scenario, horizon=horizon,
                          steps_per_sample=int(point.get("steps_per_sample", 1)))
-    sc = _SCENARIOS[str(Path(scenario).resolve())]
+    sc = load_scenario(scenario)
     ref = reference_point(tau, kp, loop_parameters(sc), horizon)
     return {**got.as_dict("sim_"), **ref.as_dict("ref_")}

@@ -22,17 +22,17 @@ import numpy as np
 from ..analytic import budai_kovacs as bk
 from ..analytic import sampled_friction_sim as sim
 from ..checks import CheckResult
+from ..fmu import FmuError
 from ..parallel import run_serial, run_sweep
 from ..scenario import Scenario
-from . import AnalysisContext, AnalysisResult, register
+from ..simulation import resolve_engine, simulate
+from . import AnalysisContext, AnalysisResult, register, scenario_run
 from .bk_events import LoopRun, reconstruct
 from .bk_runs import (
     LoopParameters,
     loop_parameters,
     map_task,
     reference_point,
-    resolve_engine,
-    run_scenario_with,
 )
 
 VERDICTS = ("stable", "unstable")
@@ -80,9 +80,8 @@ def _fmt(a: np.ndarray, n: int = 8, digits: int = 5) -> str:
 
 
 def _engine(ctx: AnalysisContext) -> tuple[str, list[str]]:
-    eng = resolve_engine(ctx.engine)
-    notes = [] if eng == ctx.engine else [f"engine {ctx.engine!r} is not available here; used {eng!r}"]
-    return eng, notes
+    eng, msg = resolve_engine(ctx.engine)
+    return eng, [msg] if msg else []
 
 
 # --------------------------------------------------------------------------------------------------
@@ -149,7 +148,10 @@ def bk_point(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         if not (math.isclose(lp.tau, pt.tau, rel_tol=1e-12) and math.isclose(lp.kp, pt.kp, rel_tol=1e-12)):
             raise sc.error(f"fmus.{loops[m][1]}.parameters", f"tau = {lp.tau} s, kp = {lp.kp} N m/rad are not "
                                                             f"point {point} of Table 2 ({pt.tau} s, {pt.kp} N m/rad)")
-    res = run_scenario_with(sc, ctx.fmi_version, eng)
+    run = scenario_run(sc, ctx) if eng == ctx.engine else simulate(sc, ctx.fmi_version, eng, record_checks=True)
+    if run.refused:
+        raise FmuError(run.refused)
+    res = run.res
     tag = f"point {point} (tau = {pt.tau * 1e3:g} ms, kp = {pt.kp:g} N m/rad)"
     lc, lv = params["coulomb"], params["viscous"]
     b_c = float(bk.coulomb_effective_damping(lc.fc, lv.v0))
@@ -426,7 +428,7 @@ def bk_stability_map(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     taus, kps, opts = map_grid(sc, ctx.quick)
     lp = loop_parameters(sc)
     out = AnalysisResult()
-    eng = resolve_engine("native" if ctx.engine == "native" else opts["engine"])
+    eng = resolve_engine("native" if ctx.engine == "native" else opts["engine"])[0]
     scenario_file = str(Path(sc.file).resolve())
     points = [{"tau": float(t), "kp": float(k), "fmi_version": ctx.fmi_version, "engine": eng,
                "scenario": scenario_file, "horizon": opts["horizon"], "steps_per_sample": opts["steps_per_sample"]}

@@ -35,9 +35,10 @@ from ..analytic import kim_singh_stiction as kss
 from ..checks import CheckResult
 from ..parallel import run_sweep
 from ..scenario import Scenario, parse
-from . import AnalysisContext, AnalysisResult, register
+from ..simulation import Run, resolve_engine, simulate
+from . import AnalysisContext, AnalysisResult, register, scenario_run
 from . import ks_plots as plots
-from .ks_runs import Run, cosim_point, cosimulate, parameter, resolve_engine, settle
+from .ks_runs import cosim_point, parameter, settle
 
 __all__ = ["fig3_5", "fig6", "fig7", "fig8_9", "map_grid", "sec8", "successive", "uncompensated_scenario"]
 
@@ -116,7 +117,7 @@ def fig3_5(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     stick/slip events only (breakaway at 0, rest at Tf: v1 never reaches zero in between).
     """
     out = AnalysisResult()
-    res = _need(cosimulate(sc, ctx.fmi_version, ctx.engine), "Figs. 3-5")
+    res = _need(scenario_run(sc, ctx), "Figs. 3-5")
     model, plant = _model(sc, "ctrl"), _model(sc, "plant")
     d, T = parameter(sc, "ctrl.d"), _times(sc)
     des = ks.design_three_pulse(model, d, T)
@@ -471,7 +472,7 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     model, plant = _model(sc, "ctrl"), _model(sc, "plant")
     d, T = parameter(sc, "ctrl.d"), _times(sc, 4)
     comp = int(parameter(sc, "ctrl.compensation"))
-    res = _need(cosimulate(sc, ctx.fmi_version, ctx.engine), "Sec. 8")
+    res = _need(scenario_run(sc, ctx), "Sec. 8")
     tau, tf = _final(res, "ctrl.tau"), _final(res, "ctrl.t_final")
     des = kss.design_stiction_profile(_stiction_model(model), d, *T)
     out.checks.append(_check("tau: FMU design vs Python design", abs(tau - des.tau), 1e-9, "|d tau| [s]"))
@@ -480,7 +481,7 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     tag = f"d = {d:g} m, T = {', '.join(f'{x:g}' for x in T)} s"
     if comp != 0:
         unc_sc = uncompensated_scenario(sc, res)
-        r_unc = _need(cosimulate(unc_sc, ctx.fmi_version, ctx.engine), "Sec. 8 without compensation")
+        r_unc = _need(simulate(unc_sc, ctx.fmi_version, ctx.engine), "Sec. 8 without compensation")
         unc = _sec8_case("co-simulation, no compensation (signal table)", r_unc, d, plant, tau, T[2])
         ref = kss.evaluate_profile(des, kss.stiction_profile(des, "none"))
         cases += [unc, {"case": "Python exact simulation, no compensation", "error1": ref.x1_error,
@@ -492,7 +493,7 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
                                  abs(unc["residual_vibration"] - ref.residual_vibration), 1e-12, "|d R| [m]"))
         out.checks.append(_true("no compensation: mass 1 slides backward (Fig. 15)", unc["v1_min"] < 0.0,
                                 "v1_min < 0", unc["v1_min"]))
-        own = cosimulate(sc, ctx.fmi_version, ctx.engine, {"ctrl.compensation": 0.0})
+        own = simulate(sc, ctx.fmi_version, ctx.engine, {"ctrl.compensation": 0.0})
         warn = [m for m in own.messages.get("ctrl", []) if "Eq. 44" in m and m.startswith("WARNING")]
         out.checks.append(_true("the FMU plays compensation = 0 here with a warning naming Eq. 44 and fs",
                                 not own.refused and bool(warn) and "fs" in warn[0], "FMI warning naming Eq. 44"))
@@ -509,11 +510,11 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
                                  main["backward_samples"], 1.0, "samples with mode = -1"))
         runs = [main]
         steps = [float(x) for x in _option(sc, "steps", [])]
-        if resolve_engine(ctx.engine) == "native":
+        if resolve_engine(ctx.engine)[0] == "native":
             steps += [float(x) for x in _option(sc, "steps_native", [])]
         for hs in ([] if ctx.quick else steps):
             stop = hs * math.ceil((tf + 0.01) / hs)  # at rest for good shortly after Tf
-            rs = _need(cosimulate(sc, ctx.fmi_version, ctx.engine, step=hs, stop=stop), f"Sec. 8, step {hs}")
+            rs = _need(simulate(sc, ctx.fmi_version, ctx.engine, step=hs, stop=stop), f"Sec. 8, step {hs}")
             c = _sec8_case(f"co-simulation, compensation = {comp}, step {hs:g} s", rs, d, plant, tau, T[2])
             c["onset_delay"] = math.ceil((tau - 1e-12) / hs) * hs - tau
             cases.append(c)
@@ -626,7 +627,7 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     T = _times(sc)
     rows: list[dict[str, Any]] = []
     for e in errs:
-        run = cosimulate(sc, ctx.fmi_version, ctx.engine, {"ctrl.fc": fc_true * (1.0 + e)})
+        run = simulate(sc, ctx.fmi_version, ctx.engine, {"ctrl.fc": fc_true * (1.0 + e)})
         res = _need(run, f"successive application, fc error {e:+g}")
         target = _final(res, "ctrl.target")
         mv = _moves(res, plant.k, plant.m2)
@@ -660,7 +661,7 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         # stall near 1 mm for the reasons in the notes (tests/test_kim_singh_cosim.py keeps a strict xfail).
         out.notes.append(f"{label}, no adaptation: the paper's |error| <= {tol:g} m is NOT reached: final error "
                          f"{abs(final_err):.3g} m")
-        adapt = cosimulate(sc, ctx.fmi_version, ctx.engine, {"ctrl.fc": fc_true * (1.0 + e), "ctrl.adapt_fc": 1.0})
+        adapt = simulate(sc, ctx.fmi_version, ctx.engine, {"ctrl.fc": fc_true * (1.0 + e), "ctrl.adapt_fc": 1.0})
         ares = _need(adapt, f"successive application with adapt_fc, fc error {e:+g}")
         a_err = target - _final(ares, "plant.x1")
         a_moves = int(_final(ares, "ctrl.moves"))

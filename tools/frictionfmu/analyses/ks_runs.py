@@ -1,66 +1,24 @@
 """Running Kim & Singh (2005) co-simulations: PulseSequencer ``ctrl`` -> FloatingOscillator ``plant``.
 
 A loop is the pair of instances of the scenarios in ``scenarios/kim_singh_2005/`` (``ctrl.u -> plant.u``,
-``plant.x1 -> ctrl.x1``, ``plant.v1 -> ctrl.v1``). :func:`cosimulate` runs one scenario (optionally with
-parameter overrides, another communication step or stop time) with either engine and keeps what the FMUs
-logged; :func:`settle` measures the state the plant comes to rest in; :func:`cosim_point` is the same as a
-plain function of plain values, so a Dask sweep can ship it to worker processes (each process extracts an
-FMU archive once and creates fresh instances per point).
-
-Engines: ``"fmpy"`` (:class:`frictionfmu.master.Master`) and ``"native"``
-(:class:`frictionfmu.native.NativeMaster`, the same loop in C, bit-identical results).
+``plant.x1 -> ctrl.x1``, ``plant.v1 -> ctrl.v1``); runs go through :func:`frictionfmu.simulation.simulate`
+(either engine, pooled instances, what the FMUs logged). :func:`settle` measures the state the plant comes
+to rest in; :func:`cosim_point` is one run as a plain function of plain values, so a Dask sweep can ship it
+to worker processes.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from .. import fmu as _fmu
-from ..fmu import FmuError, Slave
-from ..master import Master
-from ..scenario import Scenario, load
+from ..scenario import Scenario
+from ..simulation import load_scenario, simulate
 
-__all__ = [
-    "ENGINES",
-    "Run",
-    "Settled",
-    "cosim_point",
-    "cosimulate",
-    "native_available",
-    "parameter",
-    "resolve_engine",
-    "settle",
-]
-
-ENGINES = ("fmpy", "native")
-_UNZIPPED: dict[str, str] = {}
-_SCENARIOS: dict[tuple[str, float], Scenario] = {}
-
-
-def native_available() -> bool:
-    """True if :mod:`frictionfmu.native` imports and its C loop compiles here."""
-    try:
-        from .. import native
-
-        native.native_library()
-    except Exception:  # no compiler, or no cffi: the fmpy master does the same work, slower
-        return False
-    return True
-
-
-def resolve_engine(requested: str) -> str:
-    """``requested`` if it can run here, else ``"fmpy"`` (the native engine needs a C compiler)."""
-    if requested not in ENGINES:
-        raise ValueError(f"engine = {requested!r}, allowed: {', '.join(ENGINES)}")
-    if requested == "native" and not native_available():
-        return "fmpy"
-    return requested
-
+__all__ = ["Settled", "cosim_point", "parameter", "settle"]
 
 def parameter(sc: Scenario, ref: str, overrides: dict[str, float] | None = None) -> float:
     """Start value ``"instance.name"`` as a run sets it: the override, else the scenario's value.
@@ -79,88 +37,6 @@ def parameter(sc: Scenario, ref: str, overrides: dict[str, float] | None = None)
     if name not in p:
         raise sc.error(f"fmus.{inst}.parameters.{name}", "must be given (the study reads it)")
     return float(p[name])
-
-
-@dataclass
-class Run:
-    """One co-simulation: the recorded array and the warnings/errors each FMU logged.
-
-    Attributes
-    ----------
-    res : numpy structured array
-        ``time`` [s] and one field per recorded ``"instance.variable"``; empty if ``refused``.
-    messages : dict
-        Instance -> list of ``"STATUS: message"`` (warnings and errors only).
-    refused : str
-        The FMI error text if initialization or a step failed (e.g. an infeasible design), else ``""``.
-    """
-
-    res: np.ndarray
-    messages: dict[str, list[str]]
-    refused: str = ""
-
-
-def _unzipdir(path: Path) -> str:
-    from fmpy import extract
-
-    key = str(path)
-    if key not in _UNZIPPED:
-        _UNZIPPED[key] = extract(key)
-    return _UNZIPPED[key]
-
-
-def _slaves(sc: Scenario, fmi_version: int) -> dict[str, Slave]:
-    out: dict[str, Slave] = {}
-    for inst, spec in sc.fmus.items():
-        path = _fmu.fmu_path(spec.fmu, fmi_version)
-        if not path.exists():
-            raise FileNotFoundError(f"{path} is missing: run 'make fmus'")
-        out[inst] = Slave(path, instance_name=inst, unzipdir=_unzipdir(path))
-    return out
-
-
-def cosimulate(sc: Scenario, fmi_version: int | None = None, engine: str = "fmpy",
-               parameters: dict[str, float] | None = None, step: float | None = None,
-               stop: float | None = None, record: list[str] | None = None) -> Run:
-    """Co-simulate ``sc`` once; an FMI error (a refused design) is returned, not raised.
-
-    Parameters
-    ----------
-    sc : Scenario
-    fmi_version : 2 or 3 (default: the scenario's)
-    engine : ``"fmpy"`` or ``"native"`` (falls back to ``"fmpy"`` if the C loop cannot be built)
-    parameters : start-value overrides ``{"instance.name": value}``
-    step, stop : communication step and stop time [s] (default: the scenario's)
-    record : variables to record (default: the scenario's ``[record]``)
-    """
-    v = int(fmi_version or sc.fmi_version)
-    run_sc = replace(sc, step=step or sc.step, stop=stop or sc.stop,
-                     record=list(record) if record is not None else list(sc.record), checks=[])
-    slaves = _slaves(run_sc, v)
-    eng = resolve_engine(engine)
-    master: Master
-    try:
-        if eng == "native":
-            from ..native import NativeMaster
-
-            master = NativeMaster(run_sc, fmi_version=v, parameters=parameters, slaves=slaves)
-        else:
-            master = Master(run_sc, fmi_version=v, parameters=parameters, slaves=slaves)
-    except Exception:
-        for s in slaves.values():
-            s.free()
-        raise
-    refused = ""
-    res = np.zeros(0, dtype=[("time", "f8")])
-    try:
-        res = master.run()
-    except FmuError as exc:
-        refused = str(exc)
-    finally:
-        messages = {i: [f"{st}: {m}" for st, _, m in s.log if st in ("WARNING", "ERROR", "FATAL")]
-                    for i, s in slaves.items()}
-        master.close()
-    return Run(res, messages, refused)
 
 
 @dataclass(frozen=True)
@@ -228,15 +104,6 @@ POINT_RECORD = ["ctrl.A0", "ctrl.A1", "ctrl.A2", "ctrl.A3", "ctrl.Tf", "ctrl.t_f
                 "plant.events", "plant.t_event"]
 
 
-def _scenario(path: str) -> Scenario:
-    import os
-
-    key = (path, os.path.getmtime(path))
-    if key not in _SCENARIOS:
-        _SCENARIOS[key] = load(path)
-    return _SCENARIOS[key]
-
-
 def cosim_point(task: dict[str, Any]) -> dict[str, Any]:
     """One point of a Kim & Singh sweep, as plain values (runs in a Dask worker or in this process).
 
@@ -253,10 +120,10 @@ def cosim_point(task: dict[str, Any]) -> dict[str, Any]:
         ``A0..A3`` [N], ``Tf`` [s], ``cond``, the :class:`Settled` fields of the plant's final state, and
         ``x2_dev_max``, the largest ``|x2 - target|`` sampled from ``t_final`` on [m].
     """
-    sc = _scenario(str(task["scenario"]))
+    sc = load_scenario(str(task["scenario"]))
     params = {str(k): float(v) for k, v in dict(task.get("parameters", {})).items()}
-    run = cosimulate(sc, int(task.get("fmi_version") or sc.fmi_version), str(task.get("engine", "fmpy")),
-                     params, stop=task.get("stop"), record=POINT_RECORD)
+    run = simulate(sc, int(task.get("fmi_version") or sc.fmi_version), str(task.get("engine", "fmpy")),
+                   params, stop=task.get("stop"), record=POINT_RECORD)
     if run.refused:
         return {"refused": run.refused}
     res = run.res

@@ -13,9 +13,17 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from . import design_text
+from .charts import all_charts
 from .fmu import REPO
+from .report import collect, write_report
+from .runner import Outcome, check_row, run_to_dir, write_outcome
 from .scenario import Scenario, ScenarioError, discover, load
 from .simulation import resolve_engine
+from .ssp import export_ssp
+from .ssp_import import load_ssp
+from .sweep_study import summary_lines, sweep_to_dir
+from .validation import built_fmus, validate
 
 EXIT_OK, EXIT_FAIL, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3
 SCENARIOS = REPO / "scenarios"
@@ -44,7 +52,6 @@ def resolve_scenario(arg: str) -> Path:
 
 def _load(arg: str) -> Scenario:
     if arg.endswith(".ssp"):  # an SSP archive, ours or another tool's (frictionfmu.ssp_import)
-        from .ssp_import import load_ssp
 
         return load_ssp(arg)
     return load(resolve_scenario(arg))
@@ -54,7 +61,6 @@ def _load(arg: str) -> Scenario:
 # run
 # --------------------------------------------------------------------------------------------------
 def cmd_run(a: argparse.Namespace) -> int:
-    from .runner import check_row, run_to_dir
 
     sc = _load(a.scenario)
     if a.scenario.endswith(".ssp") and a.fmi not in (None, sc.fmi_version):
@@ -83,7 +89,6 @@ def cmd_run(a: argparse.Namespace) -> int:
 # sweep
 # --------------------------------------------------------------------------------------------------
 def cmd_sweep(a: argparse.Namespace) -> int:
-    from .sweep_study import summary_lines, sweep_to_dir
 
     sc = _load(a.scenario)
     if sc.sweep_spec is None:
@@ -104,7 +109,6 @@ def cmd_sweep(a: argparse.Namespace) -> int:
 # design
 # --------------------------------------------------------------------------------------------------
 def cmd_design(a: argparse.Namespace) -> int:
-    from . import design_text
 
     if a.k is not None and a.omega is not None:
         raise _UsageError("give one of --k (spring constant, N/m) and --omega (flexible frequency, rad/s)")
@@ -133,7 +137,6 @@ def cmd_design(a: argparse.Namespace) -> int:
 # chart, validate, report, export-ssp
 # --------------------------------------------------------------------------------------------------
 def cmd_chart(a: argparse.Namespace) -> int:
-    from .charts import all_charts
 
     for p in all_charts(Path(a.out) / "charts"):
         print(p)
@@ -141,7 +144,6 @@ def cmd_chart(a: argparse.Namespace) -> int:
 
 
 def cmd_validate(a: argparse.Namespace) -> int:
-    from .validation import built_fmus, validate
 
     paths = [Path(p) for p in a.fmus] if a.fmus else built_fmus()
     if not paths:
@@ -158,7 +160,6 @@ def cmd_validate(a: argparse.Namespace) -> int:
 
 
 def cmd_report(a: argparse.Namespace) -> int:
-    from .report import collect, write_report
 
     path = write_report(Path(a.out))
     entries = collect(Path(a.out))
@@ -167,7 +168,6 @@ def cmd_report(a: argparse.Namespace) -> int:
 
 
 def cmd_export_ssp(a: argparse.Namespace) -> int:
-    from .ssp import export_ssp
 
     sc = _load(a.scenario)
     out = Path(a.out)
@@ -189,10 +189,6 @@ def cmd_export_ssp(a: argparse.Namespace) -> int:
 # demo
 # --------------------------------------------------------------------------------------------------
 def cmd_demo(a: argparse.Namespace) -> int:
-    from .charts import all_charts
-    from .report import write_report
-    from .runner import Outcome, run_to_dir, write_outcome
-    from .sweep_study import sweep_to_dir
 
     t0 = time.perf_counter()
     out = Path(a.out)

@@ -10,6 +10,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from .analytic import kim_singh as ks
+from .analytic import kim_singh_stiction as kss
+
 
 def _mark(ok: bool) -> str:
     return "PASS" if ok else "FAIL"
@@ -24,7 +27,6 @@ def three_pulse(m1: float, m2: float, k: float | None, omega: float | None, fc: 
                 u_max: float, d: float, times: tuple[float, float, float],
                 feasible_only: bool = False) -> tuple[list[str], bool]:
     """The least-coast-time three-pulse design for the move ``0 -> d`` [m]."""
-    from .analytic import kim_singh as ks
 
     w = float(omega or 0.0)
     plant = (ks.FloatingOscillator(m1, m2, k, fc, fs, u_max) if k is not None
@@ -67,7 +69,6 @@ def three_pulse(m1: float, m2: float, k: float | None, omega: float | None, fc: 
 def stiction(m1: float, m2: float, k: float | None, omega: float | None, fc: float, fs: float,
              u_max: float, d: float, times: tuple[float, float, float, float]) -> tuple[list[str], bool]:
     """The stiction-aware four-switch-time profile (Sec. 7) for the move ``0 -> d`` [m]."""
-    from .analytic import kim_singh_stiction as kss
 
     w = float(omega or 0.0)
     plant = (kss.FloatingOscillator(m1, m2, k, fc, fs, u_max) if k is not None

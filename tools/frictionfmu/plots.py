@@ -17,6 +17,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.colors import LogNorm, SymLogNorm
 
 from .scenario import Scenario
 
@@ -80,7 +81,6 @@ def time_series(sc: Scenario, res: np.ndarray, out_dir: Path) -> list[Path]:
 
 def _norm(values: np.ndarray) -> Any:
     """A colour norm: logarithmic when the finite values span more than four decades, else linear."""
-    from matplotlib.colors import LogNorm, SymLogNorm
 
     v = values[np.isfinite(values)]
     if v.size == 0:

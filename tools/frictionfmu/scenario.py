@@ -71,6 +71,7 @@ from __future__ import annotations
 
 import bisect
 import csv
+import difflib
 import io
 import itertools
 import math
@@ -272,7 +273,6 @@ class _Reader:
     def only(self, *keys: str) -> None:
         unknown = sorted(set(self.table) - set(keys))
         if unknown:
-            import difflib
 
             hints = []
             for u in unknown:

@@ -13,7 +13,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .plots import sweep_map
 from .scenario import Scenario, ScenarioError
+from .sweep import scenario_sweep
+from .tables import write_rows
 
 
 @dataclass
@@ -36,9 +39,6 @@ def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
                  scheduler: str | None = None, workers: int | None = None,
                  progress: bool = True, engine: str = "fmpy") -> tuple[SweepOutcome, list[dict[str, Any]]]:
     """Run ``sc``'s sweep and write its files; returns the summary and the rows."""
-    from .plots import sweep_map
-    from .sweep import scenario_sweep
-    from .tables import write_rows
 
     spec = sc.sweep_spec
     if spec is None:

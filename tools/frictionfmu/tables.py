@@ -48,7 +48,7 @@ def write_rows(rows: list[dict[str, Any]], columns: list[str], path: Path) -> li
         for r in rows:
             w.writerow([_cell(r.get(c, "")) for c in columns])
     files = [path]
-    try:
+    try:  # lazy: pyarrow is a heavy optional dependency (the Parquet copy), ~0.3 s to import
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from fmpy.validation import validate_fmu
+
 from .fmu import REPO
 
 
@@ -14,7 +16,6 @@ def built_fmus(root: Path = REPO) -> list[Path]:
 
 def validate(paths: list[Path]) -> dict[Path, list[str]]:
     """The problems fmpy finds in each FMU (an empty list: none). A file fmpy cannot open is a problem."""
-    from fmpy.validation import validate_fmu
 
     out: dict[Path, list[str]] = {}
     for p in paths:

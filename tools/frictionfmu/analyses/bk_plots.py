@@ -15,6 +15,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.colors import ListedColormap
 
 from ..analytic import budai_kovacs as bk
 from ..analytic import sampled_friction_sim as sim
@@ -196,7 +197,6 @@ def map_figure(rows: list[dict[str, Any]], taus: np.ndarray, kps: np.ndarray, lp
     code = {"stable": 0.0, "undecided": 1.0, "unstable": 2.0}
     z = np.array([code.get(str(r.get("sim_verdict")), np.nan) for r in rows]).reshape(taus.size, kps.size).T
     fig, ax = plt.subplots(figsize=(7.2, 5.4))
-    from matplotlib.colors import ListedColormap
 
     cmap = ListedColormap(["#9fd8a4", "0.8", "#f2a6a0"])
     ax.pcolormesh(taus * 1e3, kps, z, cmap=cmap, vmin=-0.5, vmax=2.5, shading="nearest")

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ..analytic import budai_kovacs as bk
 from ..analytic import sampled_friction_sim as sim
@@ -26,10 +27,13 @@ from ..fmu import FmuError
 from ..parallel import run_serial, run_sweep
 from ..scenario import Scenario
 from ..simulation import resolve_engine, simulate
+from ..tables import write_array_csv, write_rows
 from . import AnalysisContext, AnalysisResult, register, scenario_run
 from .bk_events import LoopRun, reconstruct
+from .bk_plots import fig1, fig3, fig4, map_figure, point_figure
 from .bk_runs import (
     LoopParameters,
+    classify_point,
     loop_parameters,
     map_task,
     reference_point,
@@ -131,8 +135,6 @@ def bk_point(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     one of ``exponential``, ``linear``, ``concave``, ``convex``), ``plant``, ``ctrl``, ``plant_eff``,
     ``ctrl_eff`` (instance names; defaults ``plant``, ``ctrl``, ``plant_eff``, ``ctrl_eff``).
     """
-    from ..tables import write_array_csv, write_rows
-    from .bk_plots import point_figure
 
     o = _Options(sc, ("point", "coulomb", "viscous", "envelope", "plant", "ctrl", "plant_eff", "ctrl_eff"))
     point = o.get("point", str, allowed=tuple(bk.TABLE2_POINTS))
@@ -230,7 +232,6 @@ def bk_point(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
 
 def boundary_crossing(tau_lo: float, tau_hi: float) -> tuple[float, float]:
     """``(tau, kp)`` where the Eq. 24 and describing-function limits of Fig. 4 cross (s, N m/rad)."""
-    from scipy.optimize import brentq
 
     def diff(tau: float) -> float:
         f = bk.fig4_boundaries(np.array([tau * 1e3]))
@@ -247,8 +248,6 @@ def bk_charts(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     Options: ``theta_max``, ``p_max`` (axes of Figs. 1 and 3), ``sigma_over_x0`` (Fig. 3, default 1),
     ``tau_max_ms``, ``kp_max`` (axes of Fig. 4, ms and N m/rad), ``n`` (samples per curve).
     """
-    from ..tables import write_rows
-    from .bk_plots import fig1, fig3, fig4
 
     o = _Options(sc, ("theta_max", "p_max", "sigma_over_x0", "tau_max_ms", "kp_max", "n"))
     theta_max = o.get("theta_max", float, 5.0, positive=True)
@@ -422,8 +421,6 @@ def bk_stability_map(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     mode), ``verify`` (disagreeing points re-simulated by the reference with a 5 times longer horizon),
     ``engine`` (``auto``: native if available, else ``fmpy``).
     """
-    from ..tables import write_rows
-    from .bk_plots import map_figure
 
     taus, kps, opts = map_grid(sc, ctx.quick)
     lp = loop_parameters(sc)
@@ -506,7 +503,6 @@ def bk_stability_map(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
 def _refinements(opts: dict[str, Any], lp: LoopParameters, ctx: AnalysisContext, eng: str, scenario_file: str,
                  notes: list[str]) -> list[CheckResult]:
     """The co-simulated stability limit bisected at ``refine_taus``, against Eq. 24 and the reference."""
-    from .bk_runs import classify_point
 
     checks = []
     h, steps = opts["refine_horizon"], opts["refine_steps"]

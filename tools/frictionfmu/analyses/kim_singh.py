@@ -36,6 +36,7 @@ from ..checks import CheckResult
 from ..parallel import run_sweep
 from ..scenario import Scenario, parse
 from ..simulation import Run, resolve_engine, simulate
+from ..tables import write_array_csv, write_rows
 from . import AnalysisContext, AnalysisResult, register, scenario_run
 from . import ks_plots as plots
 from .ks_runs import cosim_point, parameter, settle
@@ -93,13 +94,11 @@ def _sweep(tasks: list[dict[str, Any]], ctx: AnalysisContext, workers: int) -> l
 
 
 def _rows_table(rows: list[dict[str, Any]], columns: list[str], path: Path) -> list[Path]:
-    from ..tables import write_rows
 
     return write_rows(rows, columns, path)
 
 
 def _array_table(res: np.ndarray, path: Path) -> Path:
-    from ..tables import write_array_csv
 
     return write_array_csv(res, path)
 

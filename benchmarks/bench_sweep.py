@@ -22,6 +22,8 @@ import numpy as np
 from common import ROOT, TABLE1, budai_loop, rss_kib
 from frictionfmu.fmu import FmuError, Slave
 from frictionfmu.native import NativeMaster
+from frictionfmu.scenario import Scenario
+from frictionfmu.simulation import simulate_array
 
 HORIZON = 2.0
 TAUS = np.linspace(0.1e-3, 5e-3, 100)
@@ -29,16 +31,17 @@ KPS = np.linspace(0.05, 1.0, 100)
 
 
 @functools.lru_cache(maxsize=2)
-def _master(fmi_version: int) -> NativeMaster:
-    """One closed loop per process (and FMI version), reused for every point."""
-    return NativeMaster(budai_loop(fmi_version, record=["plant.x"]), fmi_version=fmi_version)
+def _loop(fmi_version: int) -> Scenario:
+    return budai_loop(fmi_version, record=["plant.x"])
 
 
 def point(tau: float, kp: float, fmi_version: int = 2) -> float:
     """Amplitude ratio max |x| / x0 over the last 10 % of a >= 2 s run (inf if the FMU gave up)."""
     n = math.ceil(HORIZON / tau - 1e-9)
     try:
-        x = _master(fmi_version).rerun({"ctrl.tau": tau, "ctrl.kp": kp}, stop=n * tau, step=tau)["plant.x"]
+        # the simulation service: one closed loop per process (and FMI version), re-run for every point
+        x = simulate_array(_loop(fmi_version), fmi_version, "native", {"ctrl.tau": tau, "ctrl.kp": kp},
+                           stop=n * tau, step=tau)["plant.x"]
     except FmuError:
         return math.inf
     return float(np.max(np.abs(x[int(0.9 * n):])) / TABLE1["x0"])
@@ -117,7 +120,7 @@ def _memory_here(fmi_version: int, n: int) -> dict[str, float]:
         s.exit_init()
         keep.append(s)
     r1 = rss_kib()
-    m0 = _master(fmi_version)  # a closed loop: 2 instances + the C plan
+    m0 = NativeMaster(_loop(fmi_version), fmi_version=fmi_version)  # a closed loop: 2 instances + the C plan
     m0.run()
     dirs = {i: s.unzipdir for i, s in m0.slaves.items()}
     r2 = rss_kib()

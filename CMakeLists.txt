@@ -45,6 +45,7 @@ if(NOT FRICTIONFMU_STAGE_ROOT AND FRICTIONFMU_CROSS AND NOT FRICTIONFMU_SANITIZE
     string(REPLACE "toolchain-" "" tag ${tag})
     toolchain_facts(${tc} cc sys proc)
     fmi_platforms(${sys} ${proc} p2 p3 ext)
+    unset(CROSS_CC_${tag} CACHE)  # look again at every configure: a compiler may come or go
     find_program(CROSS_CC_${tag} ${cc})
     if(CROSS_CC_${tag})
       list(APPEND CROSS_TAGS ${tag})

@@ -4,10 +4,12 @@
   in the archive once, the annotations state the FMI version of the FMUs, every Connection joins two
   elements, and each Component's binding holds exactly that instance's parameters, names relative.
 - libcosim 0.0.6 loads the archive unmodified (``from_ssp_file(path)``: the step comes from the SSD) and
-  applies every parameter: each is read back from the running FMUs. Its results equal our master's
-  Jacobi-coupled run, the scheme libcosim implements.
-- fmpy's ``simulate_ssp`` runs the same archive with the archive's bindings as its parameter set; for
-  bk_point_A its rows equal libcosim's.
+  applies every parameter: each is read back from the running FMUs. Its run is, to the bit, what its
+  fixed-step algorithm computes (written out in ssp_engines), and its motion equals our master's
+  Jacobi-coupled run (the scheme libcosim implements) on libcosim's time grid, to the bit.
+- fmpy's ``simulate_ssp`` runs the same archive with the archive's bindings (read by fmpy) as its parameter
+  set, every one read back from its FMUs; its results equal our Jacobi master on fmpy's grid (bk_point_A:
+  bit for bit; ks_fig3_5: up to the first step's input, which fmpy leaves at 0.0).
 - Where a connection feeds a direct-feedthrough input, the export warns and the SSD says so.
 """
 
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import zipfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -24,7 +27,16 @@ from frictionfmu.scenario import Scenario, load
 from frictionfmu.ssp import export_ssp
 from frictionfmu.ssp_format import FX_NS, NS, OSP_NS, schema_errors
 from lxml import etree
-from ssp_engines import run_fmpy, run_libcosim
+from ssp_engines import (
+    archive_parameters,
+    compared,
+    fmpy_grid,
+    jacobi_master,
+    libcosim_algorithm,
+    libcosim_grid,
+    run_fmpy,
+    run_libcosim,
+)
 
 SCENARIOS = ("bk_point_A", "ks_fig3_5")
 MODELS = ("FrictionMass", "SampledPController", "PulseSequencer", "FloatingOscillator")
@@ -102,28 +114,85 @@ def test_gauss_seidel_connections_are_reported(archives: dict[tuple[str, int], P
     assert "warning:" in err and "plant.x -> ctrl.x" in err and "Gauss-Seidel" in err
 
 
+def _params(sc: Scenario) -> dict[str, float]:
+    return {f"{i}.{k}": v for i, f in sc.fmus.items() for k, v in f.parameters.items()}
+
+
+@pytest.fixture(scope="module")
+def libcosim_runs(archives: dict[tuple[str, int], Path],
+                  tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict[str, object]]:
+    """Each scenario's archive as libcosim runs it (a child process), every recorded variable, every
+    connected input and every parameter read back."""
+    out = {}
+    for name in SCENARIOS:
+        sc = _scenario(name)
+        cols = list(dict.fromkeys([*sc.record, *(c.dst for c in sc.connections)]))
+        n = round((sc.stop - sc.start) / sc.step)
+        out[name] = run_libcosim(archives[name, 2], cols, list(_params(sc)), n, tmp_path_factory.mktemp(name))
+    return out
+
+
 @pytest.mark.parametrize("name", SCENARIOS)
-def test_libcosim_loads_as_exported_with_every_parameter(archives: dict[tuple[str, int], Path], name: str,
-                                                          tmp_path: Path) -> None:
+def test_libcosim_loads_as_exported_and_applies_every_parameter(libcosim_runs: dict[str, dict[str, Any]],
+                                                                 name: str) -> None:
+    """Read back from the running FMUs, every parameter has the scenario's value; the run is what libcosim's
+    fixed-step algorithm computes for the scenario (its source, written out in ssp_engines), to the bit."""
     sc = _scenario(name)
-    n = round((sc.stop - sc.start) / sc.step)
-    params = {f"{i}.{k}": v for i, f in sc.fmus.items() for k, v in f.parameters.items()}
-    got = run_libcosim(archives[name, 2], list(sc.record), list(params), n, tmp_path)
+    got = libcosim_runs[name]
     assert got["slaves"] == sorted(sc.fmus)
-    assert got["params"] == params  # read back from the running FMUs
+    assert got["params"] == _params(sc)
     assert got["time"][-1] == pytest.approx(sc.stop, abs=1e-9)  # the SSD's step: n steps reach stopTime
+    ref = libcosim_algorithm(sc, list(got["values"]))
+    for var, col in got["values"].items():
+        assert np.array_equal(np.asarray(col), ref[var]), var
 
 
-def test_fmpy_runs_the_archive_with_its_bindings(archives: dict[tuple[str, int], Path], tmp_path: Path) -> None:
-    """fmpy's simulate_ssp and libcosim, both Jacobi engines, agree on bk_point_A (both start the loop
-    from the controller's input 0: the plant's x0 reaches the controller only after the first step)."""
-    sc = _scenario("bk_point_A")
-    n = round((sc.stop - sc.start) / sc.step)
-    params = {f"{i}.{k}": v for i, f in sc.fmus.items() for k, v in f.parameters.items()}
-    fm = run_fmpy(archives["bk_point_A", 2], params, sc.start, sc.stop, sc.step)
-    lc = run_libcosim(archives["bk_point_A", 2], list(sc.record), [], n, tmp_path)
-    assert len(fm) >= n
-    for var in sc.record:
-        scale = max(1.0, float(np.max(np.abs(fm[var][:n]))))
-        diff = float(np.max(np.abs(np.asarray(lc["values"][var]) - fm[var][:n])))
-        assert diff <= 1e-8 * scale, (var, diff)
+@pytest.mark.parametrize("name", ["ks_fig3_5"])  # bk_point_A: once the plant's outputs are valid in Initialization
+# Mode (issue 12); until then libcosim's initialization reads x = 0 from it and the controller starts on x = 0
+def test_libcosim_equals_our_jacobi_master(libcosim_runs: dict[str, dict[str, Any]], name: str) -> None:
+    """libcosim's rows are the points after each step: an input holds what it used during that step (our
+    master's row before), an output what it gave after it (our master's row after). The reference is our
+    master with coupling = "jacobi" on libcosim's grid (integer nanoseconds), initial values propagated.
+
+    Not compared: the plant's event bookkeeping (events, t_event). libcosim iterates Initialization Mode
+    to a fixed point, so the plant leaves it with u = u(t0); our master's single ordered pass leaves the
+    plant before the controller has computed u(t0), and sets it at t0 in Step Mode, which the plant counts
+    as an event at t = 0 (the motion is the same)."""
+    sc = _scenario(name)
+    got = libcosim_runs[name]
+    cols = [c for c in compared(sc) if c.split(".")[1] not in ("events", "t_event")]
+    ref = jacobi_master(sc, libcosim_grid(sc.start, sc.stop, sc.step), cols, propagate_init=True)
+    inputs = {c.dst for c in sc.connections}
+    for var in cols:
+        want = ref[var][:-1] if var in inputs else ref[var][1:]
+        diff = float(np.max(np.abs(np.asarray(got["values"][var]) - want)))
+        assert diff == 0.0, (var, diff)
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_fmpy_runs_the_archive_with_its_bindings(archives: dict[tuple[str, int], Path], name: str) -> None:
+    """fmpy's rows are its points t_k with the values after the step from t_k; every connector starts at
+    0.0 and nothing reaches an input before the first step (no initial propagation), so the reference is
+    our Jacobi master on fmpy's grid (t += h) without it. For bk_point_A that is all; in ks_fig3_5 the
+    plant's first step also gets the connector's 0.0 where our master's loop gives it u(t0) = A0, the
+    impulse P = A0 h missing (bound as in test_ssp.py)."""
+    sc = _scenario(name)
+    params = archive_parameters(archives[name, 2])
+    assert params == _params(sc)
+    res, read_back = run_fmpy(archives[name, 2], params, sc.start, sc.stop, sc.step)
+    assert read_back == params  # every parameter, read back from fmpy's FMU instances
+    cols = [c for c in compared(sc) if c in res.dtype.names]  # fmpy records the connectors
+    ref = jacobi_master(sc, fmpy_grid(sc.start, sc.stop, sc.step), cols, propagate_init=False)
+    assert len(ref) == len(res) + 1
+    diffs = {v: float(np.max(np.abs(res[v] - ref[v][1:]))) for v in cols}
+    if name == "bk_point_A":
+        assert diffs == dict.fromkeys(cols, 0.0)
+        return
+    inputs = {c.dst for c in sc.connections}
+    exact = [v for v in cols if v.startswith("ctrl.") and v not in inputs] + ["plant.u"]  # design, input
+    assert {v: diffs[v] for v in exact} == dict.fromkeys(exact, 0.0)
+    m1, m2, k, fc = (sc.fmus["plant"].parameters[x] for x in ("m1", "m2", "k", "fc"))
+    mass, omega = m1 + m2, (k * (m1 + m2) / (m1 * m2)) ** 0.5
+    impulse = float(res["ctrl.A0"][0]) * sc.step
+    bound = impulse * sc.stop / mass + (m2 / m1) * impulse / (mass * omega) + impulse**2 / (mass * fc)
+    assert 0.0 < diffs["plant.x1"] <= bound, (diffs["plant.x1"], bound)

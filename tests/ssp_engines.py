@@ -15,13 +15,20 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
 from pathlib import Path
 from typing import Any
 
+import fmpy.ssp.simulation as sim
 import numpy as np
+from fmpy import read_model_description
+from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
+from frictionfmu.fmu import FmuError, Slave, fmu_path, outputs_with_feedthrough
+from frictionfmu.master import Master
+from frictionfmu.plan import build_plan
 
 
 def run_libcosim(archive: Path, record: list[str], read_back: list[str], n_steps: int, work: Path,
@@ -40,6 +47,7 @@ def run_libcosim(archive: Path, record: list[str], read_back: list[str], n_steps
 
 
 def _libcosim_child(archive: str, spec_file: str, out_file: str) -> None:
+    # libcosim is loaded only in the child process it may crash (never in the pytest process)
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
@@ -81,8 +89,6 @@ def _libcosim_child(archive: str, spec_file: str, out_file: str) -> None:
 def archive_parameters(archive: Path) -> dict[str, float]:
     """Every Component binding of the archive as ``instance.variable`` -> value, read by fmpy's own SSD reader
     (``read_ssd`` validates against the SSP 1.0 schema and loads each binding's .ssv)."""
-    from fmpy.ssp.ssd import read_ssd
-
     words = {"true": 1.0, "false": 0.0}
     ssd = read_ssd(str(archive))
     return {f"{c.name}.{p.name}": words.get(str(p.value), None) or float(p.value)
@@ -94,9 +100,6 @@ def run_fmpy(archive: Path, parameters: dict[str, float], start: float, stop: fl
              step: float) -> tuple[np.ndarray, dict[str, float]]:
     """fmpy's ``simulate_ssp`` on the archive with ``parameters`` (``instance.variable``) as its parameter set;
     also every parameter read back from the FMU instances right after fmpy set them."""
-    import fmpy.ssp.simulation as sim
-    from fmpy.ssp.ssd import Parameter, ParameterSet
-
     ps = ParameterSet(name="archive bindings",
                       parameters=[Parameter(name=k, type="Real", value=v) for k, v in parameters.items()])
     original_set, original_instantiate = sim.set_parameters, sim.instantiate_fmu
@@ -145,11 +148,6 @@ def jacobi_master(sc: Any, grid: tuple[np.ndarray, np.ndarray], record: list[str
                   propagate_init: bool = True) -> np.ndarray:
     """Our master, Jacobi-coupled, on an engine's own time grid (points, step sizes), recording ``record``;
     ``propagate_init=False``: no output reaches an input before the loop (fmpy's connectors start at 0.0)."""
-    import dataclasses
-
-    from frictionfmu.master import Master
-    from frictionfmu.plan import build_plan
-
     plan = build_plan(sc, coupling="jacobi", record=record)
     assert not plan.signals, "signals would need their table on the new grid"
     times, steps = grid
@@ -172,9 +170,6 @@ def compared(sc: Any, fmi_version: int = 2) -> list[str]:
     are set. An output with direct feedthrough may change when its input is set (SampledPController takes
     the sample due at t_j at the first get after its input changed), so at such rows the two records differ
     while the system does not: that output is compared where it arrives, at the input it is connected to."""
-    from fmpy import read_model_description
-    from frictionfmu.fmu import fmu_path, outputs_with_feedthrough
-
     feed = {}
     for inst, f in sc.fmus.items():
         deps = outputs_with_feedthrough(read_model_description(str(fmu_path(f.fmu, fmi_version))))
@@ -189,8 +184,6 @@ def libcosim_algorithm(sc: Any, record: list[str]) -> dict[str, np.ndarray]:
     in Initialization Mode, N = number of FMUs rounds of (every connection: get the source, set the input),
     exit, one more transfer; then per step k every FMU does doStep(t_k, h_k) on libcosim's grid, the
     observed values are read right after, and every connection transfers. Rows: after each step."""
-    from frictionfmu.fmu import FmuError, Slave, fmu_path
-
     sl = {i: Slave(fmu_path(f.fmu, sc.fmi_version), instance_name=i) for i, f in sc.fmus.items()}
     try:
         for i, f in sc.fmus.items():

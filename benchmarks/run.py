@@ -3,7 +3,10 @@
 a. native loop vs the fmpy master, per coupled macro step (target >= 50x);
 b. native loop vs an event-driven scipy solve_ivp simulation at equal or better accuracy (>= 200x);
 c. FrictionMass doStep vs the trivial Integrator FMU (within 5x);
-d. a 100 x 100 stability-map sweep serially and on Dask with 2 workers (< 60 s), memory per instance.
+d. a 100 x 100 stability-map sweep serially and on Dask with 2 workers (< 60 s), memory per instance;
+e. the floor (benchmarks/floor.c, a plain-C importer): native loop / floor (<= 1.1x), scalar get/set against a
+   plain pointer copy (<= 4x), FrictionMass / FloatingOscillator doStep against the Integrator (<= 2x, 3x),
+   callgrind instructions per call; with --before BUILD_DIR also against an earlier commit's binaries.
 
 Prints a table and writes build/bench/results.json and build/bench/results.md.
 """
@@ -23,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import bench_dostep
+import bench_floor
 import bench_loop
 import bench_scipy
 import bench_sweep
@@ -30,7 +34,7 @@ from common import ROOT
 from frictionfmu.native import native_library
 
 
-def _rows(res: dict[str, dict[str, Any]]) -> list[tuple[str, str, str, str, str, str]]:
+def _rows(res: dict[str, dict[str, Any]], fmi_version: int) -> list[tuple[str, str, str, str, str, str]]:
     a, b, c, d = res["a"], res["b"], res["c"], res["d"]
     sp_all = b["scipy"]
     rows = [
@@ -49,6 +53,8 @@ def _rows(res: dict[str, dict[str, Any]]) -> list[tuple[str, str, str, str, str,
         ("   memory per FMU instance", f"{d['kib_per_instance']:.0f} KiB",
          f"{d['kib_per_closed_loop']:.0f} KiB/loop", "", "", ""),
     ]
+    rows += [(*r[:5], _ok(r[5]) if r[4] else "")
+             for r in bench_floor.rows(res["e"], fmi_version, a["native_us_per_step"])]
     return rows
 
 
@@ -69,7 +75,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
     ap.add_argument("--quick", action="store_true", help="shorter runs (a smoke test, not the numbers)")
-    ap.add_argument("--only", default="abcd", help="which benchmarks to run, e.g. 'ab'")
+    ap.add_argument("--only", default="abcde", help="which benchmarks to run, e.g. 'ab'")
+    ap.add_argument("--before", type=Path, default=os.environ.get("FRICTIONFMU_BENCH_BEFORE") or None,
+                    help="build directory of an earlier commit: the floor (e) measures its FMUs beside ours")
     ap.add_argument("--out", type=Path, default=ROOT / "build" / "bench")
     args = ap.parse_args(argv)
     native_library()  # compile before anything is timed
@@ -77,12 +85,13 @@ def main(argv: list[str] | None = None) -> int:
     if load0 > 1.0:
         print(f"note: load average {load0:.1f} on {os.cpu_count()} CPUs before the run: other processes "
               "compete; ratios are measured side by side, absolute times and the Dask speed-up suffer")
-    mods = {"a": bench_loop, "b": bench_scipy, "c": bench_dostep, "d": bench_sweep}
+    mods = {"a": bench_loop, "b": bench_scipy, "c": bench_dostep, "d": bench_sweep, "e": bench_floor}
     res: dict[str, dict[str, Any]] = {}
     t0 = time.perf_counter()
     for key in args.only:
         t = time.perf_counter()
-        res[key] = mods[key].run(fmi_version=args.fmi_version, quick=args.quick)
+        kw = {"before": args.before} if key == "e" else {}
+        res[key] = mods[key].run(fmi_version=args.fmi_version, quick=args.quick, **kw)
         res[key].pop("ratios", None)
         dt = time.perf_counter() - t
         print(f"[{res[key]['name']}: {dt:.1f} s] {res[key].get('detail', '')}", flush=True)
@@ -91,12 +100,14 @@ def main(argv: list[str] | None = None) -> int:
             "total_s": time.perf_counter() - t0}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.json").write_text(json.dumps({"meta": meta, "results": res}, indent=2) + "\n")
-    if set(args.only) == set("abcd"):
-        table = _table(_rows(res))
+    if "e" in res:
+        print(f"\nfloor (benchmarks/floor.c), per call:\n{bench_floor.breakdown(res['e'])}")
+    if set(args.only) == set("abcde"):
+        table = _table(_rows(res, args.fmi_version))
         print()
         print(table)
         (args.out / "results.md").write_text(f"# make bench ({meta['platform']}, FMI {args.fmi_version})\n\n"
-                                             f"{table}\n")
+                                             f"{table}\n\nfloor per call:\n\n{bench_floor.breakdown(res['e'])}\n")
     print(f"\nwrote {args.out / 'results.json'} ({meta['total_s']:.0f} s)")
     return 0
 

@@ -1,0 +1,198 @@
+"""(e) The floor: what the FMUs' own FMI layer costs, measured by a minimal plain-C importer (``floor.c``).
+
+``floor.c`` dlopens the built binaries and drives the Budai & Kovacs point-A loop with nothing but the FMI
+calls (see its header for every figure). This module compiles it, unpacks the FMUs' binaries, runs it for
+FMI 2 and 3 and, for the per-call instruction counts, once under callgrind (valgrind). With ``before`` (the
+build directory of an earlier commit, e.g. ``git archive <commit> | tar -x -C /tmp/b && cmake ... -B
+/tmp/b/build``) the same program runs on those binaries too, alternately with ours, so both are measured
+side by side and the loop's final state is compared bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import fmpy
+from common import POINT_A, ROOT, TABLE1
+from fmpy import read_model_description
+
+SOURCE = Path(__file__).with_name("floor.c")
+PLATFORM = {2: "linux64", 3: "x86_64-linux"}
+#: instance role -> (FMU name, folder under the build directory, start values)
+INSTANCES: dict[str, tuple[str, str, dict[str, float]]] = {
+    "plant": ("FrictionMass", "fmus", dict(TABLE1)),
+    "ctrl": ("SampledPController", "fmus", dict(POINT_A)),
+    # sliding forward under u > fc from v0 > 0: accelerates towards (u - fc)/b, never reaches v = 0
+    "slide": ("FrictionMass", "fmus", {"m": 7.58e-5, "b": 1e-4, "fc": 1.05e-2, "x0": 0.0, "v0": 1.0, "u": 0.02}),
+    "integ": ("Integrator", "bench-fmus", {"u": 1.0}),
+    # both masses sliding at 10 m/s under a large force: mass 1 never comes near v1 = 0
+    "osc": ("FloatingOscillator", "fmus", {"v1_0": 10.0, "v2_0": 10.0, "u": 1000.0}),
+}
+VRS = {"plant": ("x", "v", "u", "events"), "ctrl": ("x", "u"), "slide": ("events",), "osc": ("events",)}
+CG_FUNCS = ("w_get_plant_x", "w_set_ctrl_x", "w_get_ctrl_u", "w_set_plant_u", "w_step_ctrl", "w_step_plant",
+            "w_step_slide", "w_step_integ", "w_step_osc", "w_copy")
+
+
+def compile_floor(out_dir: Path) -> Path:
+    """Compile floor.c against fmpy's FMI headers into ``out_dir/floor``."""
+    exe = out_dir / "floor"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    headers = Path(fmpy.__file__).parent / "c-code"
+    cc = os.environ.get("CC", "cc")
+    cmd = [cc, "-O2", "-std=c11", "-Wall", "-Wextra", "-Wpedantic", "-Werror", f"-I{headers}", str(SOURCE),
+           "-o", str(exe), "-ldl"]
+    subprocess.run(cmd, check=True)
+    return exe
+
+
+def _unpack(build: Path, folder: str, name: str, fmi: int, dest: Path) -> tuple[Path, Any]:
+    fmu = build / folder / f"fmi{fmi}" / f"{name}.fmu"
+    if not fmu.exists():
+        raise FileNotFoundError(f"{fmu} is missing: build the FMUs first (make fmus)")
+    d = dest / f"fmi{fmi}" / name
+    if d.exists():
+        shutil.rmtree(d)
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(d)
+    return d / "binaries" / PLATFORM[fmi] / f"{name}.so", read_model_description(str(fmu))
+
+
+def floor_args(build: Path, fmi: int, dest: Path) -> list[str]:
+    """The floor program's key=value arguments for the FMUs of one build directory."""
+    args = [f"fmi={fmi}"]
+    for role, (name, folder, starts) in INSTANCES.items():
+        lib, md = _unpack(build, folder, name, fmi, dest)
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        token = md.guid if fmi == 2 else md.instantiationToken
+        args += [f"{role}={lib}", f"{role}.token={token}",
+                 f"{role}.start={','.join(f'{vr[k]}:{v!r}' for k, v in starts.items())}"]
+        args += [f"vr.{role}.{k}={vr[k]}" for k in VRS.get(role, ())]
+    return args
+
+
+def _run(exe: Path, args: list[str], steps: int, repeat: int) -> dict[str, Any]:
+    out = subprocess.run([str(exe), *args, f"steps={steps}", f"repeat={repeat}"], check=True, capture_output=True,
+                         text=True)
+    res = json.loads(out.stdout)
+    if res["slide_events"] != 0 or res["osc_events"] != 0:
+        raise RuntimeError(f"the doStep benchmarks had stick/slip events ({res['slide_events']}, "
+                           f"{res['osc_events']}; meant to have none)")
+    return res
+
+
+def callgrind_counts(exe: Path, args: list[str], out_dir: Path, steps: int) -> dict[str, float]:
+    """Instructions per call of each FMI call kind (inclusive, through the floor's w_* wrappers)."""
+    valgrind = shutil.which("valgrind")
+    if valgrind is None:
+        raise RuntimeError("valgrind is not installed: the per-call instruction counts need callgrind")
+    prof = out_dir / f"callgrind.{args[0].replace('=', '')}.out"
+    subprocess.run([valgrind, "--tool=callgrind", f"--callgrind-out-file={prof}", str(exe), *args, "mode=cg",
+                    f"steps={steps}", "repeat=1"], check=True, capture_output=True)
+    text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(prof)], check=True,
+                          capture_output=True, text=True).stdout
+    counts: dict[str, float] = {}
+    for line in text.splitlines():
+        m = re.match(r"\s*([\d,]+)\s.*:(w_\w+)\b", line)
+        if m and m.group(2) in CG_FUNCS:
+            counts[m.group(2)[2:]] = int(m.group(1).replace(",", "")) / steps
+    missing = [f for f in CG_FUNCS if f[2:] not in counts]
+    if missing:
+        raise RuntimeError(f"callgrind_annotate gave no count for {missing} ({prof})")
+    return counts
+
+
+def _best(runs: list[dict[str, Any]]) -> dict[str, float]:
+    return {k: min(r["ns"][k] for r in runs) for k in runs[0]["ns"]}
+
+
+def run(fmi_version: int = 2, quick: bool = False, before: Path | None = None) -> dict[str, Any]:
+    steps, repeat, rounds = (5000, 3, 1) if quick else (20000, 7, 3)
+    out_dir = ROOT / "build" / "bench" / "floor"
+    exe = compile_floor(out_dir)
+    res: dict[str, Any] = {"name": "e. floor: the FMI layer from a plain-C importer", "steps": steps, "repeat": repeat}
+    for fmi in (2, 3):
+        ours = floor_args(ROOT / "build", fmi, out_dir / "now")
+        theirs = floor_args(before, fmi, out_dir / "before") if before else None
+        runs_now, runs_before = [], []
+        for _ in range(rounds):  # alternate, so both meet the same machine load
+            runs_now.append(_run(exe, ours, steps, repeat))
+            if theirs:
+                runs_before.append(_run(exe, theirs, steps, repeat))
+        r: dict[str, Any] = {"ns": _best(runs_now), "x_end": runs_now[0]["x_end_bits"],
+                             "ir": callgrind_counts(exe, ours, out_dir, steps)}
+        if theirs:
+            r["before"] = {"ns": _best(runs_before), "x_end": runs_before[0]["x_end_bits"],
+                           "ir": callgrind_counts(exe, theirs, out_dir / "before", steps)}
+            if r["before"]["x_end"] != r["x_end"]:
+                raise RuntimeError(f"FMI {fmi}: the loop's final x differs from the earlier build's "
+                                   f"({r['x_end']} vs {r['before']['x_end']}): results are not bit-identical")
+        res[f"fmi{fmi}"] = r
+    ns = res[f"fmi{fmi_version}"]["ns"]
+    res["detail"] = (f"FMI {fmi_version}: macro step {ns['macro']:.0f} ns ({ns['macro_rec']:.0f} ns with the native "
+                     f"loop's 3 recorded values); steps {steps}, best of {repeat} x {rounds}"
+                     + (f"; before: {before}" if before else ""))
+    return res
+
+
+def rows(res: dict[str, Any], fmi_version: int, native_us: float | None) -> list[tuple[str, str, str, str, str, bool]]:
+    """Table rows: (benchmark, measured, baseline, ratio, target, met) for the FMI version of the run."""
+    r = res[f"fmi{fmi_version}"]
+    ns, ir = r["ns"], r["ir"]
+    out: list[tuple[str, str, str, str, str, bool]] = []
+    if native_us is not None:
+        q = native_us * 1e3 / ns["macro_rec"]
+        out.append(("e. native loop / floor (3 recorded)", f"{native_us * 1e3:.0f} ns", f"{ns['macro_rec']:.0f} ns",
+                    f"{q:.2f}x", "<= 1.1x", q <= 1.1))
+    if "before" in r:
+        b = r["before"]["ns"]
+        q = ns["macro"] / b["macro"]
+        out.append(("   floor macro step, now / before", f"{ns['macro']:.0f} ns", f"{b['macro']:.0f} ns before",
+                    f"{q:.2f}x", "<= 0.5x", q <= 0.5))
+    else:
+        out.append(("   floor macro step", f"{ns['macro']:.0f} ns", "", "", "", True))
+    for key, label in (("get_plant_x", "scalar get (plant x)"), ("set_ctrl_x", "scalar set (ctrl x)"),
+                       ("set_plant_u", "scalar set (plant u)")):
+        q = ns[key] / ns["copy"]
+        out.append((f"   {label} / pointer copy", f"{ns[key]:.1f} ns", f"{ns['copy']:.1f} ns", f"{q:.1f}x",
+                    "<= 4x", q <= 4))
+    for key, label, target in (("step_slide", "FrictionMass doStep", 2.0), ("step_osc", "FloatingOscillator doStep",
+                                                                            3.0)):
+        q = ns[key] / ns["step_integ"]
+        out.append((f"   {label} / Integrator", f"{ns[key]:.0f} ns", f"{ns['step_integ']:.0f} ns", f"{q:.2f}x",
+                    f"<= {target:g}x", q <= target))
+    now_ir = " ".join(f"{k} {v:.0f}" for k, v in ir.items() if k != "copy")
+    out.append(("   Ir per call (callgrind)", now_ir, f"copy {ir['copy']:.0f}", "", "", True))
+    if "before" in r:
+        bir = r["before"]["ir"]
+        out.append(("   Ir per call before", " ".join(f"{k} {bir[k]:.0f}" for k in ir if k != "copy"), "", "", "",
+                    True))
+    return out
+
+
+def breakdown(res: dict[str, Any]) -> str:
+    """The floor's per-call figures for FMI 2 and 3 (ns and callgrind Ir), now and before if measured."""
+    keys = list(res["fmi2"]["ns"])
+    head = ["call", *[f"FMI {v} {w}" for v in (2, 3) for w in ("ns", "Ir")]]
+    cols = [("fmi2", None), ("fmi3", None)]
+    if "before" in res["fmi2"]:
+        head += [f"FMI {v} before {w}" for v in (2, 3) for w in ("ns", "Ir")]
+        cols += [("fmi2", "before"), ("fmi3", "before")]
+    irkey = {"get_plant_x": "get_plant_x", "set_ctrl_x": "set_ctrl_x", "set_get_ctrl": "get_ctrl_u",
+             "set_plant_u": "set_plant_u", "step_ctrl": "step_ctrl", "step_slide": "step_slide",
+             "step_integ": "step_integ", "step_osc": "step_osc", "copy": "copy"}
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for k in keys:
+        cells = [k]
+        for v, b in cols:
+            r = res[v][b] if b else res[v]
+            cells.append(f"{r['ns'][k]:.1f}")
+            cells.append(f"{r['ir'][irkey[k]]:.0f}" if k in irkey else "")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)

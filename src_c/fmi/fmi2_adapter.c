@@ -28,7 +28,7 @@ static void log_trampoline(void *env, const char *name, FmuStatus st, const char
 #define GUARD(c, fn)                                                                                                 \
     do {                                                                                                             \
         if ((c) == NULL) return fmi2Error;                                                                           \
-        fmu_log(INST(c), FMU_OK, LOG_CALLS, "%s", fn);                                                               \
+        if (fmu_log_on(INST(c), LOG_CALLS)) fmu_log(INST(c), FMU_OK, LOG_CALLS, "%s", fn);                           \
     } while (0)
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }

@@ -32,7 +32,7 @@ static void log_trampoline(void *e, const char *name, FmuStatus st, const char *
 #define GUARD(c, fn)                                                                                                 \
     do {                                                                                                             \
         if ((c) == NULL) return fmi3Error;                                                                           \
-        fmu_log(INST(c), FMU_OK, LOG_CALLS, "%s", fn);                                                               \
+        if (fmu_log_on(INST(c), LOG_CALLS)) fmu_log(INST(c), FMU_OK, LOG_CALLS, "%s", fn);                           \
     } while (0)
 
 static fmi3Status unsupported(fmi3Instance instance, const char *fn) {

@@ -8,6 +8,17 @@
 
 #include "fmu_model.h"
 
+#if defined(__GNUC__)
+#define NOINLINE __attribute__((noinline))
+#else
+#define NOINLINE
+#endif
+
+/* The states in which get and set may be called at all (which variable may be set is VarFast.set_states). */
+#define GET_STATES \
+    (ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE) | ST(LS_TERMINATED) | ST(LS_ERROR))
+#define SET_CALL_STATES (ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE))
+
 #define SNAPSHOT_MAGIC 0x46524d55u /* "FRMU" */
 
 static const char *const CATEGORY_NAMES[N_LOG_CATEGORIES] = {"logEvents", "logStatusWarning", "logStatusError",
@@ -171,8 +182,7 @@ FmuStatus fmu_set_debug_logging(Instance *in, int on, size_t n, const char *cons
     return FMU_OK;
 }
 
-int fmu_allowed(Instance *in, const char *fn, unsigned mask) {
-    if (mask & ST(in->state)) return 1;
+int fmu_refused(Instance *in, const char *fn) {
     fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: not allowed in state %s", fn, STATE_NAMES[in->state]);
     return 0;
 }
@@ -198,10 +208,23 @@ FmuStatus fmu_enter_init(Instance *in) {
     return FMU_OK;
 }
 
+/* The outputs before a model call (the glue writes only outputs into in->v, see fmu_model.h), so that a failed
+ * call can put back the values of the last good communication point. */
+typedef struct {
+    double v[N_OUTPUTS > 0 ? N_OUTPUTS : 1];
+} SavedOutputs;
+
+static void outputs_save(const Instance *in, SavedOutputs *saved) {
+    for (int k = 0; k < N_OUTPUTS; ++k) saved->v[k] = in->v[OUTPUT_IX[k]];
+}
+
 /* After a model call that may change outputs: if it failed or left an output non-finite, say why, put back
  * the values of the last good communication point (`saved`; so that nothing non-finite is ever returned) and
  * enter Error. */
-static FmuStatus outputs_checked(Instance *in, FmuStatus st, const double saved[N_VARS], const char *fn) {
+static FmuStatus outputs_checked(Instance *in, FmuStatus st, const SavedOutputs *saved, const char *fn) {
+    int finite = 1;
+    for (int k = 0; k < N_OUTPUTS; ++k) finite &= isfinite(in->v[OUTPUT_IX[k]]) != 0;
+    if (st < FMU_ERROR && finite) return st; /* the common path: one pass, no branch per output */
     for (int k = 0; st < FMU_ERROR && k < N_OUTPUTS; ++k) {
         const int i = OUTPUT_IX[k];
         if (!isfinite(in->v[i])) {
@@ -211,7 +234,7 @@ static FmuStatus outputs_checked(Instance *in, FmuStatus st, const double saved[
         }
     }
     if (st >= FMU_ERROR) {
-        memcpy(in->v, saved, sizeof in->v);
+        for (int k = 0; k < N_OUTPUTS; ++k) in->v[OUTPUT_IX[k]] = saved->v[k];
         in->state = LS_ERROR;
     }
     return st;
@@ -219,9 +242,9 @@ static FmuStatus outputs_checked(Instance *in, FmuStatus st, const double saved[
 
 FmuStatus fmu_exit_init(Instance *in) {
     if (!fmu_allowed(in, "exitInitializationMode", ST(LS_INITIALIZATION_MODE))) return FMU_ERROR;
-    double saved[N_VARS];
-    memcpy(saved, in->v, sizeof saved);
-    FmuStatus st = outputs_checked(in, model_exit_init(in), saved, "exitInitializationMode");
+    SavedOutputs saved;
+    outputs_save(in, &saved);
+    FmuStatus st = outputs_checked(in, model_exit_init(in), &saved, "exitInitializationMode");
     if (st >= FMU_ERROR) return st;
     in->dirty = 0;
     in->state = in->event_mode_used ? LS_EVENT_MODE : LS_STEP_MODE; /* FMI 3.0: Event Mode first if used */
@@ -251,13 +274,13 @@ FmuStatus fmu_do_step(Instance *in, double t, double h) {
                 t, in->time);
         return FMU_ERROR;
     }
-    double saved[N_VARS];
-    memcpy(saved, in->v, sizeof saved);
+    SavedOutputs saved;
+    outputs_save(in, &saved);
     if (in->dirty) {
-        FmuStatus st = outputs_checked(in, model_eval_outputs(in), saved, "doStep");
+        FmuStatus st = outputs_checked(in, model_eval_outputs(in), &saved, "doStep");
         if (st >= FMU_ERROR) return st;
     }
-    FmuStatus st = outputs_checked(in, model_do_step(in, in->time, h), saved, "doStep");
+    FmuStatus st = outputs_checked(in, model_do_step(in, in->time, h), &saved, "doStep");
     if (st >= FMU_ERROR) return st;
     /* keep time exact: start + n h while the step size is constant */
     if (h == in->h_last) {
@@ -285,10 +308,10 @@ FmuStatus fmu_enter_event_mode(Instance *in) {
 
 FmuStatus fmu_update_discrete_states(Instance *in, int *next_defined, double *next_time) {
     if (!fmu_allowed(in, "updateDiscreteStates", ST(LS_EVENT_MODE))) return FMU_ERROR;
-    double saved[N_VARS];
-    memcpy(saved, in->v, sizeof saved);
+    SavedOutputs saved;
+    outputs_save(in, &saved);
     /* the actions due now (a sample, a switch), with the inputs set in this Event Mode */
-    FmuStatus st = outputs_checked(in, model_eval_outputs(in), saved, "updateDiscreteStates");
+    FmuStatus st = outputs_checked(in, model_eval_outputs(in), &saved, "updateDiscreteStates");
     if (st >= FMU_ERROR) return st;
     in->dirty = 0;
     const double te = model_next_event_time(in, in->time);
@@ -355,71 +378,79 @@ static int lookup(Instance *in, const char *fn, unsigned vr, VarType type) {
     return ix;
 }
 
-FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, double out[]) {
-    if (!fmu_allowed(in, fn,
-                     ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE) | ST(LS_TERMINATED) |
-                         ST(LS_ERROR)))
-        return FMU_ERROR;
+/* The get with every check and message (any state, evaluation of stale outputs, time, bad references). */
+static NOINLINE FmuStatus get_checked(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
+                                      double out[]) {
+    if (!fmu_allowed(in, fn, GET_STATES)) return FMU_ERROR;
     if (n > 0 && (vr == NULL || out == NULL)) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: valueReferences or values is NULL with n = %zu", fn, n);
         return FMU_ERROR;
     }
     if (in->dirty && (in->state == LS_STEP_MODE || in->state == LS_EVENT_MODE)) {
-        double saved[N_VARS];
-        memcpy(saved, in->v, sizeof saved);
-        FmuStatus st = outputs_checked(in, model_eval_outputs(in), saved, fn);
+        SavedOutputs saved;
+        outputs_save(in, &saved);
+        FmuStatus st = outputs_checked(in, model_eval_outputs(in), &saved, fn);
         if (st >= FMU_ERROR) return st;
         in->dirty = 0;
     }
     for (size_t i = 0; i < n; ++i) {
+        const unsigned ix = vr[i] - 1u; /* vr 0 wraps to UINT_MAX: the slow path below */
+        if (ix < (unsigned)N_VARS && VAR_TABLE[ix].type == type) {
+            out[i] = in->v[ix];
+            continue;
+        }
         if (vr[i] == 0 && type == VT_REAL) { /* the independent variable */
             out[i] = in->time;
             continue;
         }
-        int ix = lookup(in, fn, vr[i], type);
-        if (ix < 0) return FMU_ERROR;
+        if (lookup(in, fn, vr[i], type) < 0) return FMU_ERROR;
+    }
+    return FMU_OK;
+}
+
+/* The common path (outputs valid, every reference names a variable of the type): copies, nothing else; any
+ * other case takes get_checked from the start (nothing has changed but out[]). */
+FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, double out[]) {
+    if (!(GET_STATES & ST(in->state)) || (in->dirty && (in->state == LS_STEP_MODE || in->state == LS_EVENT_MODE)) ||
+        vr == NULL || out == NULL)
+        return get_checked(in, fn, type, vr, n, out);
+    for (size_t i = 0; i < n; ++i) {
+        const unsigned ix = vr[i] - 1u; /* vr 0 (time) wraps to UINT_MAX */
+        if (ix >= (unsigned)N_VARS || VAR_FAST[ix].type != type) return get_checked(in, fn, type, vr, n, out);
         out[i] = in->v[ix];
     }
     return FMU_OK;
 }
 
+/* Whether variable `ix` may be set now (the generated VarFast.set_states); if not, say why. */
 static int settable(Instance *in, const char *fn, int ix) {
     const VarInfo *vi = &VAR_TABLE[ix];
-    int ok;
-    const char *why;
-    switch (vi->causality) {
-        case CA_PARAMETER:
-            if (vi->variability == VA_TUNABLE) {
-                ok = in->state <= LS_STEP_MODE;
-                why = "a tunable parameter may be set before termination only";
-            } else {
-                ok = in->state == LS_INSTANTIATED || in->state == LS_INITIALIZATION_MODE;
-                why = "a fixed parameter may be set only before exitInitializationMode";
-            }
-            break;
-        case CA_INPUT:
-            ok = in->state <= LS_STEP_MODE;
-            why = "an input may be set before termination only";
-            break;
-        default:
-            ok = 0;
-            why = "only parameters and inputs can be set";
-            break;
-    }
-    if (in->state >= LS_ERROR) ok = 0;
+    const int ok = (VAR_FAST[ix].set_states & ST(in->state)) != 0;
     if (!ok) {
+        const char *why = vi->causality == CA_INPUT ? "an input may be set before termination only"
+                          : vi->causality != CA_PARAMETER ? "only parameters and inputs can be set"
+                          : vi->variability == VA_TUNABLE
+                              ? "a tunable parameter may be set before termination only"
+                              : "a fixed parameter may be set only before exitInitializationMode";
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: cannot set %s (vr %u) in state %s: %s", fn, vi->name, vi->vr,
                 STATE_NAMES[in->state], why);
     }
     return ok;
 }
 
-static int in_range(Instance *in, const char *fn, int ix, double x) {
-    const VarInfo *vi = &VAR_TABLE[ix];
+/* Whether x is an allowed value of the variable: finite, integral for an Integer, within [min, max] (each end
+ * open if exclusive; unbounded ends are -HUGE_VAL / HUGE_VAL). */
+static int value_ok(const VarInfo *vi, double x) {
     int ok = isfinite(x);
     if (ok && vi->type == VT_INTEGER) ok = (x == floor(x));
     if (ok) ok = vi->min_exclusive ? x > vi->min : x >= vi->min;
     if (ok) ok = vi->max_exclusive ? x < vi->max : x <= vi->max;
+    return ok;
+}
+
+static int in_range(Instance *in, const char *fn, int ix, double x) {
+    const VarInfo *vi = &VAR_TABLE[ix];
+    const int ok = value_ok(vi, x);
     if (!ok) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: %s = %g is out of range: allowed %s%g, %g%s [%s]", fn, vi->name,
                 x, vi->min_exclusive ? "(" : "[", vi->min, vi->max, vi->max_exclusive ? ")" : "]", vi->unit);
@@ -427,22 +458,73 @@ static int in_range(Instance *in, const char *fn, int ix, double x) {
     return ok;
 }
 
-FmuStatus fmu_set(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, const double val[]) {
-    if (!fmu_allowed(in, fn, ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE)))
-        return FMU_ERROR;
+/* Whether a set of variable ix now makes the outputs stale: in Step Mode only a parameter or an input some
+ * output depends on does; before it, any set. */
+static int set_dirties(const Instance *in, unsigned ix) {
+    return VAR_FAST[ix].stale_in_step || in->state != LS_STEP_MODE;
+}
+
+/* The set with every check and message. */
+static NOINLINE FmuStatus set_checked(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
+                                      const double val[]) {
+    if (!fmu_allowed(in, fn, SET_CALL_STATES)) return FMU_ERROR;
     if (n > 0 && (vr == NULL || val == NULL)) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: valueReferences or values is NULL with n = %zu", fn, n);
         return FMU_ERROR;
     }
     /* validate everything first so that a rejected call changes nothing */
+    const unsigned now = ST(in->state);
+    int dirties = 0;
     for (size_t i = 0; i < n; ++i) {
-        int ix = lookup(in, fn, vr[i], type);
-        if (ix < 0 || !settable(in, fn, ix) || !in_range(in, fn, ix, val[i])) return FMU_ERROR;
+        const unsigned ix = vr[i] - 1u;
+        const VarInfo *vi = &VAR_TABLE[ix < (unsigned)N_VARS ? ix : 0];
+        if (ix < (unsigned)N_VARS && vi->type == type && (VAR_FAST[ix].set_states & now) && value_ok(vi, val[i])) {
+            dirties |= set_dirties(in, ix);
+            continue;
+        }
+        const int jx = lookup(in, fn, vr[i], type); /* the slow path names the reason */
+        if (jx < 0 || !settable(in, fn, jx) || !in_range(in, fn, jx, val[i])) return FMU_ERROR;
+        dirties = 1;
     }
     for (size_t i = 0; i < n; ++i) {
         in->v[vr[i] - 1] = val[i];
     }
-    if (n > 0) in->dirty = 1;
+    if (dirties) in->dirty = 1;
+    return FMU_OK;
+}
+
+/* The common path: every value valid for a variable settable now; anything else takes set_checked, which
+ * names the problem (nothing has been written before all are validated). */
+FmuStatus fmu_set(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, const double val[]) {
+    const unsigned now = ST(in->state);
+    if (!(SET_CALL_STATES & now) || vr == NULL ||
+        val == NULL || n == 0)
+        return set_checked(in, fn, type, vr, n, val);
+    int dirties = in->state != LS_STEP_MODE;
+    if (n == 1) { /* the scalar set of a master's connection: straight-line code */
+        const unsigned ix = vr[0] - 1u;
+        const double x = val[0];
+        if (ix >= (unsigned)N_VARS) return set_checked(in, fn, type, vr, n, val);
+        const VarFast *f = &VAR_FAST[ix];
+        if (f->type != type || !(f->set_states & now) || !(x >= f->lo && x <= f->hi) ||
+            (f->integral && x != floor(x)))
+            return set_checked(in, fn, type, vr, n, val);
+        in->v[ix] = x;
+        in->dirty |= dirties | f->stale_in_step;
+        return FMU_OK;
+    }
+    for (size_t i = 0; i < n; ++i) {
+        const unsigned ix = vr[i] - 1u;
+        if (ix >= (unsigned)N_VARS) return set_checked(in, fn, type, vr, n, val);
+        const VarFast *f = &VAR_FAST[ix];
+        const double x = val[i];
+        if (f->type != type || !(f->set_states & now) || !(x >= f->lo && x <= f->hi) ||
+            (f->integral && x != floor(x)))
+            return set_checked(in, fn, type, vr, n, val);
+        dirties |= f->stale_in_step;
+    }
+    for (size_t i = 0; i < n; ++i) in->v[vr[i] - 1] = val[i];
+    if (dirties) in->dirty = 1;
     return FMU_OK;
 }
 
@@ -450,9 +532,7 @@ FmuStatus fmu_set_input_rate(Instance *in, unsigned vr, int order, double value)
     const char *fn = "setRealInputDerivatives";
     int ix = lookup(in, fn, vr, VT_REAL);
     if (ix < 0) return FMU_ERROR;
-    int rate_ix = -1;
-    for (int i = 0; i < N_VARS; ++i)
-        if (VAR_TABLE[i].rate_of == ix) rate_ix = i;
+    const int rate_ix = VAR_TABLE[ix].rate_input;
     if (rate_ix < 0 || order != 1) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
                 "%s: input %s accepts no derivative of order %d (only order 1 on inputs with a rate input)", fn,

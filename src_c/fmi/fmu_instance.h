@@ -13,17 +13,6 @@
 #include "model_vars.h"
 #include "model_state.h"
 
-/* Life-cycle states common to FMI 2.0 and 3.0 co-simulation (Event Mode: FMI 3.0 with eventModeUsed only). */
-typedef enum {
-    LS_INSTANTIATED = 0,
-    LS_INITIALIZATION_MODE,
-    LS_EVENT_MODE,
-    LS_STEP_MODE,
-    LS_TERMINATED,
-    LS_ERROR,
-    LS_FATAL
-} LifeState;
-
 typedef enum { LOG_EVENTS = 0, LOG_STATUS_WARNING, LOG_STATUS_ERROR, LOG_CALLS, N_LOG_CATEGORIES } LogCategory;
 
 /* Logger installed by the adapter: message is already formatted. */
@@ -86,8 +75,21 @@ void fmu_free(Instance *in);
 #endif
 void fmu_log(const Instance *in, FmuStatus status, LogCategory cat, const char *fmt, ...) FMU_PRINTF_FORMAT(4, 5);
 FmuStatus fmu_set_debug_logging(Instance *in, int on, size_t n, const char *const categories[]);
+/* Whether a message of category `cat` at status OK reaches the logger (errors and warnings always do): the
+ * adapters test it before logging a call, so a call costs two loads when logCalls is off. */
+static inline int fmu_log_on(const Instance *in, LogCategory cat) {
+#if defined(__GNUC__)
+    return __builtin_expect(in->logging_on && in->category_on[cat], 0);
+#else
+    return in->logging_on && in->category_on[cat];
+#endif
+}
+/* Log that `fn` is not allowed in the current state; returns 0. */
+int fmu_refused(Instance *in, const char *fn);
 /* Check that `fn` may be called in the current state; the mask has bit (1 << LifeState) set for allowed states. */
-int fmu_allowed(Instance *in, const char *fn, unsigned mask);
+static inline int fmu_allowed(Instance *in, const char *fn, unsigned mask) {
+    return (mask & ST(in->state)) ? 1 : fmu_refused(in, fn);
+}
 FmuStatus fmu_setup(Instance *in, double t_start, int has_stop, double t_stop);
 FmuStatus fmu_enter_init(Instance *in);
 FmuStatus fmu_exit_init(Instance *in);
@@ -115,7 +117,6 @@ FmuStatus fmu_serialize(Instance *in, const void *state, unsigned char *buf, siz
 FmuStatus fmu_deserialize(Instance *in, const unsigned char *buf, size_t size, void **state);
 FmuStatus fmu_unsupported(Instance *in, const char *fn);
 
-#define ST(x) (1u << (x))
 #define ST_ANY                                                                                                    \
     (ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE) | ST(LS_TERMINATED) | \
      ST(LS_ERROR))

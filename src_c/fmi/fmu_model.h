@@ -1,5 +1,6 @@
 /* What every model's glue (fmus/<Name>/model.c) implements. The glue reads parameters and inputs from
- * in->v[IX_...], keeps its state in in->s, writes outputs to in->v[IX_...], and reports problems with
+ * in->v[IX_...], keeps its state in in->s, writes outputs (and only outputs: on a failed call the FMI layer
+ * puts back the outputs alone) to in->v[IX_...], and reports problems with
  * fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, ...) naming the variable, its value and the allowed range.
  * Per-variable range checks (min/max/finite, from model.toml) are done before these are called. */
 #ifndef FMU_MODEL_H
@@ -11,7 +12,9 @@
 FmuStatus model_exit_init(Instance *in);
 /* Advance from communication point t by h > 0 with the inputs now in in->v; update outputs. */
 FmuStatus model_do_step(Instance *in, double t, double h);
-/* Inputs changed at the current communication point: update direct-feedthrough outputs (may do nothing). */
+/* Inputs changed at the current communication point: update direct-feedthrough outputs (may do nothing). In
+ * Step Mode it is called only after a set of a parameter or of an input some output depends on (model.toml
+ * depends_on), before the next get or doStep. */
 FmuStatus model_eval_outputs(Instance *in);
 /* The model's next time event: the earliest instant later than t [s] (beyond the model's own tolerance for
  * "now") at which it acts by itself -- a sample, a switch of its output -- or HUGE_VAL if it has none. An

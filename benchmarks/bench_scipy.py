@@ -3,7 +3,7 @@
 The engineer's version: restart ``solve_ivp`` at every sample with the new held ``u = -kp x(t_j)``,
 a terminal event on ``v = 0`` (velocity reversal or sticking, decided by ``|u| <= fc``), a stuck mass
 held until the next sample. Accuracy of both is the largest position error at the sampling instants
-against the exact event-driven reference (frictionfmu.analytic.sampled_friction_sim).
+against the exact event-driven reference (frictionfmu.analytic.budai_kovacs.simulation).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 from common import POINT_A, TABLE1, best_time, budai_loop
-from frictionfmu.analytic.sampled_friction_sim import simulate_sampled_p_control
+from frictionfmu.analytic.budai_kovacs import simulate_sampled_p_control
 from frictionfmu.native import NativeMaster
 from scipy.integrate import solve_ivp
 

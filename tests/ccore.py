@@ -2,12 +2,18 @@
 
 The cores know nothing of FMI, so tests call them directly through cffi (ABI mode). The library is
 rebuilt when any core source changes; it is compiled with the project's warning flags (-Werror).
+
+Several test processes (pytest-xdist workers) may ask for the same library at once: each compiles into a
+private temporary file and renames it into place (atomic), so a library is visible only once complete and
+no process ever loads a half-written one (no retry needed).
 """
 
 from __future__ import annotations
 
 import hashlib
+import os
 import subprocess
+import tempfile
 from pathlib import Path
 
 import cffi
@@ -33,8 +39,14 @@ def core_library() -> Path:
     lib = out_dir / f"libcore-{digest.hexdigest()[:16]}.so"
     if not lib.exists():
         includes = [f"-I{d}" for d in CORE_DIRS]
-        cmd = ["gcc", *CFLAGS, *includes, *map(str, srcs), "-o", str(lib), "-lm"]
-        subprocess.run(cmd, check=True)
+        fd, tmp = tempfile.mkstemp(suffix=".so", dir=out_dir)
+        os.close(fd)
+        try:
+            subprocess.run(["gcc", *CFLAGS, *includes, *map(str, srcs), "-o", tmp, "-lm"], check=True)
+            os.replace(tmp, lib)  # complete before it is visible under its name
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
     return lib
 
 

@@ -10,7 +10,6 @@ import math
 import numpy as np
 import pytest
 from frictionfmu.analytic import budai_kovacs as bk
-from frictionfmu.analytic import sampled_friction_sim as sim
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
@@ -319,15 +318,15 @@ def test_eq24_matches_the_exact_simulation_boundary() -> None:
         tau = tau_ms * 1e-3
         kp_cr = float(bk.friction_gain_limit(tau, P.m, P.b, P.fc, P.x0))
         lo, hi = kp_cr * (1 - 1e-4), kp_cr * (1 + 1e-4)
-        for kp, expected in ((lo, sim.Verdict.STABLE), (hi, sim.Verdict.UNSTABLE)):
-            run = sim.simulate_sampled_p_control(P.m, P.b, P.fc, kp, tau, P.x0, 0.0, int(30 / tau), 4.0)
-            assert sim.classify_run(run).verdict is expected, (tau_ms, kp)
+        for kp, expected in ((lo, bk.Verdict.STABLE), (hi, bk.Verdict.UNSTABLE)):
+            run = bk.simulate_sampled_p_control(P.m, P.b, P.fc, kp, tau, P.x0, 0.0, int(30 / tau), 4.0)
+            assert bk.classify_run(run).verdict is expected, (tau_ms, kp)
         for _ in range(14):
             mid = 0.5 * (lo + hi)
-            run = sim.simulate_sampled_p_control(P.m, P.b, P.fc, mid, tau, P.x0, 0.0, int(30 / tau), 4.0)
-            verdict = sim.classify_run(run).verdict
-            assert verdict is not sim.Verdict.UNDECIDED
-            lo, hi = (mid, hi) if verdict is sim.Verdict.STABLE else (lo, mid)
+            run = bk.simulate_sampled_p_control(P.m, P.b, P.fc, mid, tau, P.x0, 0.0, int(30 / tau), 4.0)
+            verdict = bk.classify_run(run).verdict
+            assert verdict is not bk.Verdict.UNDECIDED
+            lo, hi = (mid, hi) if verdict is bk.Verdict.STABLE else (lo, mid)
         rel = 0.5 * (lo + hi) / kp_cr - 1
         print(
             f"  tau = {tau_ms:g} ms: Eq. 24 kp = {kp_cr:.9f}, exact kp = {0.5 * (lo + hi):.9f} ({rel:+.2e})"
@@ -340,17 +339,17 @@ def test_eq24_matches_the_exact_simulation_boundary() -> None:
 # --------------------------------------------------------------------------------------------------
 
 
-def coulomb_run(name: str, horizon: float = HORIZON) -> sim.SampledRun:
+def coulomb_run(name: str, horizon: float = HORIZON) -> bk.SampledRun:
     pt = bk.TABLE2_POINTS[name]
-    return sim.simulate_sampled_p_control(
+    return bk.simulate_sampled_p_control(
         P.m, P.b, P.fc, pt.kp, pt.tau, P.x0, P.v0, round(horizon / pt.tau), 100.0
     )
 
 
-def viscous_run(name: str, horizon: float = HORIZON) -> sim.SampledRun:
+def viscous_run(name: str, horizon: float = HORIZON) -> bk.SampledRun:
     pt = bk.TABLE2_POINTS[name]
     n = round(horizon / pt.tau)
-    return sim.simulate_effective_viscous(EFF.m, EFF.b_v, EFF.b_c, pt.kp, pt.tau, EFF.x0, EFF.v0, n, 100.0)
+    return bk.simulate_effective_viscous(EFF.m, EFF.b_v, EFF.b_c, pt.kp, pt.tau, EFF.x0, EFF.v0, n, 100.0)
 
 
 @pytest.mark.parametrize("name", ["A", "B", "C", "E"])
@@ -425,9 +424,9 @@ def independent_reference(
 @pytest.mark.parametrize(("name", "n"), [("F", 400), ("E", 260)])
 def test_simulator_against_event_located_numerical_integration(name: str, n: int) -> None:
     pt = bk.TABLE2_POINTS[name]
-    run = sim.simulate_sampled_p_control(P.m, P.b, P.fc, pt.kp, pt.tau, P.x0, 0.0, n)
+    run = bk.simulate_sampled_p_control(P.m, P.b, P.fc, pt.kp, pt.tau, P.x0, 0.0, n)
     ref = independent_reference(P.m, P.b, P.fc, pt.kp, pt.tau, P.x0, n)
-    assert {sim.EventKind.REVERSAL, sim.EventKind.STICK} <= set(run.event_kind[:40])
+    assert {bk.EventKind.REVERSAL, bk.EventKind.STICK} <= set(run.event_kind[:40])
     assert run.stuck_forever_at is not None and run.stuck_forever_at < n
     err_x = np.max(np.abs(run.x[: n + 1] - ref[:, 0])) / P.x0
     err_v = np.max(np.abs(run.v[: n + 1] - ref[:, 1])) / np.max(np.abs(ref[:, 1]))
@@ -441,11 +440,11 @@ def test_simulator_event_times_are_velocity_zeros() -> None:
     run = coulomb_run("A", 1.5)
     for t_ev, x_ev, kind in zip(run.event_t, run.event_x, run.event_kind, strict=True):
         j = math.floor(t_ev / run.tau + 1e-9)
-        if kind is sim.EventKind.BREAKAWAY or math.isclose(t_ev, j * run.tau, rel_tol=0, abs_tol=1e-15):
+        if kind is bk.EventKind.BREAKAWAY or math.isclose(t_ev, j * run.tau, rel_tol=0, abs_tol=1e-15):
             continue
         s = float(run.mode[j])
         force = -run.kp * run.x[j] - run.fc * s
-        x, v = sim.slide_propagate(run.x[j], run.v[j], force, run.m, run.b, t_ev - j * run.tau)
+        x, v = bk.slide_propagate(run.x[j], run.v[j], force, run.m, run.b, t_ev - j * run.tau)
         assert x == pytest.approx(x_ev, rel=1e-13)
         assert abs(v) < 1e-10 * np.max(np.abs(run.v))
 
@@ -453,12 +452,12 @@ def test_simulator_event_times_are_velocity_zeros() -> None:
 def test_stuck_inside_the_sticking_zone() -> None:
     pt = bk.TABLE2_POINTS["A"]
     delta = P.fc / pt.kp
-    run = sim.simulate_sampled_p_control(P.m, P.b, P.fc, pt.kp, pt.tau, 0.9 * delta, 0.0, 50)
+    run = bk.simulate_sampled_p_control(P.m, P.b, P.fc, pt.kp, pt.tau, 0.9 * delta, 0.0, 50)
     assert run.stuck_forever_at == 0 and np.all(run.x == 0.9 * delta) and np.all(run.v == 0)
     run = coulomb_run("A")
     assert run.stuck_forever_at is not None
     assert abs(run.x[-1]) <= delta and run.v[-1] == 0.0
-    assert run.event_kind[0] is sim.EventKind.BREAKAWAY and run.event_kind[-1] is sim.EventKind.STICK
+    assert run.event_kind[0] is bk.EventKind.BREAKAWAY and run.event_kind[-1] is bk.EventKind.STICK
 
 
 def test_viscous_loop_equals_matrix_power() -> None:
@@ -494,8 +493,8 @@ def fmt(a: np.ndarray, n: int = 8) -> str:
 @pytest.mark.parametrize("name", list("ABCDEF"))
 def test_points_A_to_F(name: str) -> None:
     pt = bk.TABLE2_POINTS[name]
-    c = sim.classify_run(coulomb_run(name))
-    v = sim.classify_run(viscous_run(name))
+    c = bk.classify_run(coulomb_run(name))
+    v = bk.classify_run(viscous_run(name))
     ec, ev = c.envelope, v.envelope
     print(f"\n{name}: tau = {pt.tau * 1e3:g} ms, kp = {pt.kp:g} Nm/rad")
     print(f"  Coulomb : {c.verdict.value:8s} {c.reason}; envelope {ec.shape()}")

@@ -22,7 +22,6 @@ from frictionfmu.analyses.bk_runs import (
     loop_parameters,
 )
 from frictionfmu.analytic import budai_kovacs as bk
-from frictionfmu.analytic import sampled_friction_sim as sim
 from frictionfmu.scenario import ScenarioError
 from frictionfmu.simulation import resolve_engine
 from frictionfmu.simulation import simulate_array as run_scenario_with
@@ -98,8 +97,8 @@ def test_cosim_between_reversals_equals_iterated_map(version: int) -> None:
     print(f"\nFMI {version}: {checked} of {n} samples checked against Eq. 3, max relative error {worst:.2e}")
     assert checked > 0.8 * n
     # the plant counted the reference simulator's events (a breakaway, then reversals), no more, no less
-    ref = sim.simulate_sampled_p_control(lp.m, lp.b, lp.fc, lp.kp, lp.tau, lp.x0, lp.v0, n)
-    assert events[-1] == len(ref.event_kind) and ref.event_kind.count(sim.EventKind.REVERSAL) >= 10
+    ref = bk.simulate_sampled_p_control(lp.m, lp.b, lp.fc, lp.kp, lp.tau, lp.x0, lp.v0, n)
+    assert events[-1] == len(ref.event_kind) and ref.event_kind.count(bk.EventKind.REVERSAL) >= 10
 
     # the effective-viscous loop (fc = 0) is the linear map x_{j+1} = A x_j over the whole run
     lv = loop_parameters(sc, *LOOPS["viscous"])
@@ -140,7 +139,7 @@ def loop_runs(name: str, engine: str, version: int = 2, k: int | None = None) ->
     for model, (plant, ctrl) in LOOPS.items():
         lp = loop_parameters(sc, plant, ctrl)
         loop = reconstruct(res, lp.m, lp.b, lp.fc, lp.kp, lp.tau, plant, ctrl)
-        ref = sim.simulate_sampled_p_control(lp.m, lp.b, lp.fc, lp.kp, lp.tau, lp.x0, lp.v0, loop.run.t.size - 1)
+        ref = bk.simulate_sampled_p_control(lp.m, lp.b, lp.fc, lp.kp, lp.tau, lp.x0, lp.v0, loop.run.t.size - 1)
         out[model] = (loop, ref, lp)
     return out
 
@@ -152,7 +151,7 @@ def test_points_classified_as_the_paper_says(name: str) -> None:
     print(f"\n{name}: tau = {pt.tau * 1e3:g} ms, kp = {pt.kp:g} N m/rad ({ENGINE} engine)")
     for model, paper in (("coulomb", PAPER_COULOMB), ("viscous", PAPER_VISCOUS)):
         loop, ref, _ = runs[model]
-        got, want = sim.classify_run(loop.run), sim.classify_run(ref)
+        got, want = bk.classify_run(loop.run), bk.classify_run(ref)
         env, env_ref = got.envelope, want.envelope
         print(f"  {model:8s}: {got.verdict.value:8s} {got.reason}; envelope {env.shape()}")
         assert got.verdict.value == paper[name]
@@ -174,8 +173,8 @@ def test_envelopes_coulomb_differences_vs_viscous_ratios(name: str) -> None:
     """Coulomb friction: amplitudes fall by growing steps (concave; linear at D, 2 fc/kp per half cycle);
     effective viscous damping: they fall by a constant ratio (exponential)."""
     runs = loop_runs(name, ENGINE)
-    ec = sim.envelope(runs["coulomb"][0].run)
-    ev = sim.envelope(runs["viscous"][0].run)
+    ec = bk.envelope(runs["coulomb"][0].run)
+    ev = bk.envelope(runs["viscous"][0].run)
     lp = runs["coulomb"][2]
     print(f"\n{name}: Coulomb amplitudes [rad]  {fmt(ec.amplitudes)}")
     print(f"{name}: Coulomb differences [rad] {fmt(ec.differences)}")
@@ -247,8 +246,8 @@ def test_quick_map_equals_reference_point_for_point(tmp_path: Path) -> None:
     verdicts = set()
     for row in rows:
         tau, kp = row["tau"], row["kp"]
-        run = sim.simulate_sampled_p_control(lp.m, lp.b, lp.fc, kp, tau, lp.x0, lp.v0, round(horizon / tau))
-        ref = sim.classify_run(run).verdict.value
+        run = bk.simulate_sampled_p_control(lp.m, lp.b, lp.fc, kp, tau, lp.x0, lp.v0, round(horizon / tau))
+        ref = bk.classify_run(run).verdict.value
         assert row["sim_verdict"] == ref, (tau, kp, row["sim_reason"])
         verdicts.add(ref)
         theta = float(bk.dimensionless_time(tau, lp.b, lp.m))
@@ -275,7 +274,7 @@ def test_map_point_engines_agree(version: int) -> None:
     engines = ["fmpy", "native"] if ENGINE == "native" else ["fmpy"]
     for tau, kp in ((4.0e-3, 0.3), (3.0e-3, 0.45), (2.5e-3, 0.2)):
         got = {e: classify_point(tau, kp, version, e) for e in engines}
-        ref = sim.classify_run(sim.simulate_sampled_p_control(lp.m, lp.b, lp.fc, kp, tau, lp.x0, lp.v0,
+        ref = bk.classify_run(bk.simulate_sampled_p_control(lp.m, lp.b, lp.fc, kp, tau, lp.x0, lp.v0,
                                                                round(2.0 / tau)))
         for e, g in got.items():
             assert g.verdict == ref.verdict.value, (e, tau, kp)

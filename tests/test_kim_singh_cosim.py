@@ -1,7 +1,7 @@
 """Kim & Singh (2005) in co-simulation: PulseSequencer -> FloatingOscillator through the master (issue 4).
 
 Every expected value comes from the independent Python designs and the exact Python simulator
-(``frictionfmu.analytic.kim_singh``, ``kim_singh_stiction``) or from the paper's equations; the co-simulation
+(``frictionfmu.analytic.kim_singh``: three_pulse, stiction) or from the paper's equations; the co-simulation
 goes through :mod:`frictionfmu.analyses.ks_runs` (the fmpy master, or the bit-identical native loop where
 speed matters). Run with ``-s`` to see the numbers the report quotes.
 """
@@ -21,14 +21,13 @@ from frictionfmu.analyses import AnalysisContext
 from frictionfmu.analyses import kim_singh as study
 from frictionfmu.analyses.ks_runs import cosim_point, settle
 from frictionfmu.analytic import kim_singh as ks
-from frictionfmu.analytic import kim_singh_stiction as kss
 from frictionfmu.scenario import load
 from frictionfmu.simulation import resolve_engine
 from frictionfmu.simulation import simulate as cosimulate
 
 SCEN = Path(__file__).resolve().parents[1] / "scenarios" / "kim_singh_2005"
 ENGINE = resolve_engine("auto")[0]
-PLANT = kss.TABLE_1  # Table 1: m1 = 80 kg, m2 = 100 kg, omega = 50 rad/s, fc = 111 N, fs = 137 N, u_p = 1000 N
+PLANT = ks.TABLE1  # Table 1: m1 = 80 kg, m2 = 100 kg, omega = 50 rad/s, fc = 111 N, fs = 137 N, u_p = 1000 N
 MU = PLANT.m1 * PLANT.m2 / PLANT.total_mass
 
 
@@ -161,8 +160,8 @@ def test_sec8_d10mm_without_compensation_reverses_and_leaves_vibration() -> None
     assert same == 0.0
     st = settle(run.res, 0.01, PLANT.k, PLANT.m2, PLANT.fs)
     back = run.res["time"][run.res["plant.mode"] < 0]
-    des = kss.design_stiction_profile(PLANT, 0.01, 0.01, 0.02, 0.06, 0.08)
-    ref = kss.evaluate_profile(des, kss.stiction_profile(des, "none"))
+    des = ks.design_stiction_profile(PLANT, 0.01, 0.01, 0.02, 0.06, 0.08)
+    ref = ks.evaluate_profile(des, ks.stiction_profile(des, "none"))
     print(f"\nSec. 8, d = 0.01 m, no compensation (Figs. 13, 15): mass 1 slides backward from {back[0]:.3f} to "
           f"{back[-1]:.3f} s (sampled), least v1 = {st.v1_min:.4g} m/s (exact {ref.v1_min:.4g}); final x1 - d = "
           f"{st.error1:.4g} m, residual vibration of mass 2 = {st.residual_vibration:.4g} m "
@@ -179,7 +178,7 @@ def test_sec8_d10mm_with_compensation_reversal_is_only_the_grid_onset() -> None:
     backward slip is while the compensation waits for the first communication point after tau, and it and
     the final error vanish with the step (the error ~ delay^2)."""
     sc = load(SCEN / "sec8_d10mm.toml")
-    des = kss.design_stiction_profile(PLANT, 0.01, 0.01, 0.02, 0.06, 0.08)
+    des = ks.design_stiction_profile(PLANT, 0.01, 0.01, 0.02, 0.06, 0.08)
     a_back = (PLANT.k * abs(des.psi0) - PLANT.fc) / PLANT.m1  # deceleration into reverse while u = 0 at rest
     steps = [1e-3, 1e-4, 1e-5] + ([1e-6] if ENGINE == "native" else [])
     rows = []
@@ -212,7 +211,7 @@ def test_sec8_d1mm_sticks_near_half_and_needs_no_compensation() -> None:
     stuck = (t > tau) & (t < T3)
     x1s = float(np.median(res["plant.x1"][stuck]))
     st = settle(res, 0.001, PLANT.k, PLANT.m2, PLANT.fs)
-    des = kss.design_stiction_profile(PLANT, 0.001, 0.005, 0.01, 0.09, 0.1)
+    des = ks.design_stiction_profile(PLANT, 0.001, 0.005, 0.01, 0.09, 0.1)
     f_max = max(abs(des.spring_force_min), abs(des.spring_force_max))
     print(f"\nSec. 8, d = 0.001 m (Figs. 17-19): tau = {tau:.6f} s, mass 1 stuck at {x1s:.6g} m = {x1s / 0.001:.4f} d; "
           f"|k (x2 - x1)| <= {f_max:.2f} N < fs = 137 N while stuck; x1 - d = {st.error1:.2e} m, residual "
@@ -243,15 +242,15 @@ def _move_starts(res: np.ndarray) -> list[int]:
     return [int(np.argmax(mv == k)) for k in np.unique(mv)]
 
 
-def _replay(res: np.ndarray, i0: int, i1: int, plant: kss.FloatingOscillator, t_end: float) -> tuple:
+def _replay(res: np.ndarray, i0: int, i1: int, plant: ks.FloatingOscillator, t_end: float) -> tuple:
     """The recorded input of samples i0..i1 - 1 (each held over its step; zero from sample i1 on) from the
     recorded state at i0, on the exact Python stick/slip simulator: the state t_end after the move start."""
     t = np.r_[res["time"][i0:i1 + 1] - res["time"][i0]]
     u = np.r_[res["ctrl.u"][i0:i1], 0.0]
     keep = np.r_[True, np.diff(u) != 0.0]
     x0 = tuple(float(res[f"plant.{n}"][i0]) for n in ("x1", "v1", "x2", "v2"))
-    prof = kss.PiecewiseConstantInput(tuple(float(x) for x in t[keep]), tuple(float(x) for x in u[keep]))
-    return kss.simulate(plant, prof, t_end, x0).state(t_end)
+    prof = ks.PiecewiseConstantInput(tuple(float(x) for x in t[keep]), tuple(float(x) for x in u[keep]))
+    return ks.simulate(plant, prof, t_end, x0).state(t_end)
 
 
 def _vibration(x1: float, x2: float, v2: float) -> float:
@@ -323,9 +322,9 @@ def test_successive_application_reduces_the_error_until_no_move_is_feasible(e: f
     model = replace(PLANT, fc=PLANT.fc * (1.0 + e))  # the controller's plant model
     # move 1 exactly: the FMU's amplitudes on the exact Python simulator, up to the start of move 2
     A0, A1, A2 = (float(res[f"ctrl.A{j}"][0]) for j in range(3))
-    u = kss.PiecewiseConstantInput((0.0, 0.1, 0.2, 0.3), (A0, A0 - A1, A0 - A1 + A2, 0.0))
+    u = ks.PiecewiseConstantInput((0.0, 0.1, 0.2, 0.3), (A0, A0 - A1, A0 - A1 + A2, 0.0))
     t2 = float(res["time"][starts[1]])
-    e_ref = 0.1 - kss.simulate(PLANT, u, t2).state(t2)[0]
+    e_ref = 0.1 - ks.simulate(PLANT, u, t2).state(t2)[0]
     vib = [_vibration(*(float(res[f"plant.{n}"][i]) for n in ("x1", "x2", "v2"))) for i in starts[1:]]
     # each later move, replayed exactly from its measured start state: on the controller's model it ends
     # at the target with no vibration (the move was designed from that state), on the plant it gives the

@@ -9,8 +9,6 @@ scalar Eq. 16 in Tf by bracketing + Brent. Run with ``pytest -s`` to see the num
 from __future__ import annotations
 
 import math
-import subprocess
-import time
 
 import numpy as np
 import pytest
@@ -50,15 +48,8 @@ PAPER_BAND = (76.0, 79.0)  # Sec. 6, Fig. 7
 
 @pytest.fixture(scope="module")
 def core():
-    """(ffi, lib); other agents compile into the same library, so retry a transiently broken build."""
-    for attempt in range(4):
-        try:
-            return load_core(CDEF)
-        except subprocess.CalledProcessError:
-            if attempt == 3:
-                raise
-            time.sleep(30)
-    raise AssertionError("unreachable")
+    """(ffi, lib) of the C cores, built atomically (tests/ccore.py): no retry."""
+    return load_core(CDEF)
 
 
 class CDesign:

@@ -1,7 +1,7 @@
 """Stiction-aware four-switch pulse profile, Kim & Singh (2005) Sec. 7-8: C core against Python.
 
 The C core (src_c/control/stiction_design.c) runs the paper's Fig. 11 algorithm; the Python module
-(frictionfmu.analytic.kim_singh_stiction) solves the same boundary conditions by a global shooting
+(frictionfmu.analytic.kim_singh.stiction) solves the same boundary conditions by a global shooting
 search and simulates any profile exactly with stick/slip. Run with ``-s`` to see the reported numbers.
 """
 
@@ -10,14 +10,12 @@ from __future__ import annotations
 import math
 import random
 import re
-import subprocess
-import time
 
 import numpy as np
 import pytest
 from ccore import ROOT, load_core
-from frictionfmu.analytic.kim_singh_stiction import (
-    TABLE_1,
+from frictionfmu.analytic.kim_singh import (
+    TABLE1,
     FloatingOscillator,
     Mode,
     PiecewiseConstantInput,
@@ -42,7 +40,7 @@ SC_NONE, SC_SAMPLED_EQ68, SC_CONSTANT_EQ69, SC_AUTO = 0, 1, 2, 3
 # C outer iteration stops at |x1(tau) - x1s| <= 1e-12 d and, with a fixed-point slope near -1 (d = 1 mm,
 # K = 1), that leaves ~1e-12 relative in the amplitudes. 1e-9 of u_max [N] and 1e-11 s are ample margins
 # and still far below anything that changes the simulated response (final errors stay ~1e-16 m).
-A_TOL = 1e-9 * TABLE_1.u_max
+A_TOL = 1e-9 * TABLE1.u_max
 T_TOL = 1e-11
 
 
@@ -52,24 +50,12 @@ def _cdef() -> str:
     return "\n".join(line for line in text.splitlines() if not line.lstrip().startswith("#"))
 
 
-def _load(retries: int = 6):
-    """Build the shared core library; other agents' files may be mid-edit, so retry a few times."""
-    for attempt in range(retries):
-        try:
-            return load_core(_cdef())
-        except subprocess.CalledProcessError:
-            if attempt == retries - 1:
-                raise
-            time.sleep(10)
-    raise AssertionError("unreachable")
-
-
 @pytest.fixture(scope="module")
 def core():
-    return _load()
+    return load_core(_cdef())  # built atomically (tests/ccore.py): no retry
 
 
-def _plant(ffi, p: FloatingOscillator = TABLE_1, **kw):
+def _plant(ffi, p: FloatingOscillator = TABLE1, **kw):
     vals = dict(m1=p.m1, m2=p.m2, k=p.k, fc=p.fc, fs=p.fs, u_max=p.u_max)
     vals.update(kw)
     return ffi.new("StictionPlant *", vals)
@@ -117,7 +103,7 @@ def test_c_and_python_designs_agree(core, case, K):
     d, T = case
     out = c_design(core, d, T, K=K)
     assert out.status in (SD_OK, SD_EQ44_VIOLATED), message(core, out)
-    py = design_stiction_profile(TABLE_1, d, *T)
+    py = design_stiction_profile(TABLE1, d, *T)
     assert py.n_valid == 1, "the global search should find exactly one valid profile"
     for i in range(4):
         assert abs(out.A[i] - py.A[i]) <= A_TOL, (i, out.A[i], py.A[i])
@@ -155,7 +141,7 @@ def test_random_designs_agree_and_simulate_exactly(core):
         if out.status in (SD_BAD_INPUT, SD_AMPLITUDE_LIMIT, SD_COMPENSATION_INFEASIBLE):
             continue  # amplitude / compensation limits are not part of the Python design
         try:
-            py = design_stiction_profile(TABLE_1, d, *T)
+            py = design_stiction_profile(TABLE1, d, *T)
         except ValueError:
             py = None
         assert (out.status == SD_OK) == (py is not None), (d, T, message(core, out))
@@ -180,10 +166,10 @@ def test_d1mm_sticks_near_half_without_compensation(core):
     out = c_design(core, d, T, comp=SC_AUTO)
     assert out.status == SD_OK, message(core, out)
     assert out.needs_compensation == 0 and out.compensation == SC_NONE
-    assert out.spring_force_max < TABLE_1.fs  # Eq. 44 holds
+    assert out.spring_force_max < TABLE1.fs  # Eq. 44 holds
     ratio = out.x1s / d
     assert abs(ratio - 0.5) < 0.01, ratio  # paper: "very close to the halfway point"
-    ev = evaluate_profile(design_stiction_profile(TABLE_1, d, *T), c_profile_input(core, out))
+    ev = evaluate_profile(design_stiction_profile(TABLE1, d, *T), c_profile_input(core, out))
     modes = [m for _, m in ev.trajectory.modes()]
     assert modes == [Mode.SLIDING_FORWARD, Mode.STUCK, Mode.SLIDING_FORWARD, Mode.STUCK]
     t_stick = ev.trajectory.modes()[1][0]
@@ -192,7 +178,7 @@ def test_d1mm_sticks_near_half_without_compensation(core):
     assert not ev.velocity_reversal and ev.v1_min > -1e-12
     assert abs(ev.x1_error) <= 1e-9 * d
     assert ev.residual_vibration <= 1e-9 * d
-    assert ev.spring_force_max_tau_T3 <= TABLE_1.fs
+    assert ev.spring_force_max_tau_T3 <= TABLE1.fs
     print(
         f"\n[1 mm] A = {_fmt(out.A)} N, tau = {out.tau:.6f} s, x1s/d = {ratio:.5f}, "
         f"Tc = {out.Tc:.6f} s, Tf = {out.Tf:.6f} s, max|k(x2-x1)| = {out.spring_force_max:.2f} N < fs; "
@@ -210,12 +196,12 @@ def test_d10mm_without_compensation_reverses(core):
     assert out.status == SD_EQ44_VIOLATED
     msg = message(core, out)
     assert "Eq. 44" in msg and f"{out.spring_force_max:.6g}" in msg
-    assert out.needs_compensation == 1 and out.spring_force_max > TABLE_1.fs
-    py = design_stiction_profile(TABLE_1, d, *T)
+    assert out.needs_compensation == 1 and out.spring_force_max > TABLE1.fs
+    py = design_stiction_profile(TABLE1, d, *T)
     ev = evaluate_profile(py, c_profile_input(core, out))
     assert ev.velocity_reversal and ev.v1_min < 0.0
     # no stuck phase right after tau: |k psi0| > fs already at tau, so mass 1 slides back at once
-    assert abs(TABLE_1.k * out.psi0) > TABLE_1.fs
+    assert abs(TABLE1.k * out.psi0) > TABLE1.fs
     assert ev.trajectory.modes()[1][1] == Mode.SLIDING_BACKWARD
     assert ev.residual_vibration > 1e-6 * d  # a residual vibration remains...
     assert ev.residual_vibration < 0.05 * d  # ...and it is small, as the paper says
@@ -236,8 +222,8 @@ def test_d10mm_with_compensation_no_reversal(core, comp):
     out = c_design(core, d, T, comp=comp, Ts=Ts)
     assert out.status == SD_OK, message(core, out)
     assert out.compensation == comp
-    assert out.holding_force_max <= TABLE_1.fs
-    py = design_stiction_profile(TABLE_1, d, *T)
+    assert out.holding_force_max <= TABLE1.fs
+    py = design_stiction_profile(TABLE1, d, *T)
     ev = evaluate_profile(py, c_profile_input(core, out))
     assert not ev.velocity_reversal and ev.v1_min > -1e-12
     assert [m for _, m in ev.trajectory.modes()] == [
@@ -269,7 +255,7 @@ def test_d10mm_eq69_paper_criterion(core):
     d, T = CASE_10MM
     out = c_design(core, d, T, comp=SC_CONSTANT_EQ69)
     lo, hi = out.spring_force_range
-    rng, fs = hi - lo, TABLE_1.fs
+    rng, fs = hi - lo, TABLE1.fs
     assert rng > fs  # the paper's criterion rejects the constant compensation (marginally)
     assert rng <= 2 * fs and out.status == SD_OK
     assert out.u_const == pytest.approx(-(lo + hi) / 2)
@@ -303,8 +289,8 @@ def test_eq44_uses_true_maximum(core, case):
     d, T = case
     out = c_design(core, d, T, comp=SC_NONE)
     t = np.linspace(out.tau, T[2], 200001)
-    dense = np.array([abs(TABLE_1.k * lib.stiction_stuck_psi(out, ti)) for ti in t[::50]])
-    fine = max(dense.max(), abs(TABLE_1.k * lib.stiction_stuck_psi(out, T[2])))
+    dense = np.array([abs(TABLE1.k * lib.stiction_stuck_psi(out, ti)) for ti in t[::50]])
+    fine = max(dense.max(), abs(TABLE1.k * lib.stiction_stuck_psi(out, T[2])))
     assert out.spring_force_max >= fine - 1e-9
     assert out.spring_force_max - fine < 1e-3
 
@@ -323,7 +309,7 @@ def test_profile_u_matches_python_profile(core):
     d, T = CASE_10MM
     for comp, name in ((SC_NONE, "none"), (SC_SAMPLED_EQ68, "sampled"), (SC_CONSTANT_EQ69, "constant")):
         out = c_design(core, d, T, comp=comp, Ts=1e-3)
-        py = design_stiction_profile(TABLE_1, d, *T)
+        py = design_stiction_profile(TABLE1, d, *T)
         u_py = stiction_profile(py, name, Ts=1e-3)
         for t in np.linspace(-0.01, out.Tf + 0.05, 4001):
             # skip instants within 1e-9 s of a switch, where the two tau's (equal to ~1e-14 s) may
@@ -341,7 +327,7 @@ def test_profile_u_matches_python_profile(core):
 # ----------------------------------------------------------------------------------------------------------
 def test_simulator_matches_solve_ivp_on_sliding_phases():
     """The closed-form phases and the v1 = 0 event agree with DOP853 (rtol 1e-12) and event location."""
-    p = TABLE_1
+    p = TABLE1
     d, T = CASE_1MM
     py = design_stiction_profile(p, d, *T)
     u = stiction_profile(py, "none")
@@ -380,7 +366,7 @@ def test_simulator_matches_solve_ivp_on_sliding_phases():
 
 def test_simulator_holds_below_static_friction():
     """A force below fs never moves mass 1 from rest; one above it does (Eq. 3)."""
-    p = TABLE_1
+    p = TABLE1
     tr = simulate(p, PiecewiseConstantInput((0.0,), (0.99 * p.fs,)), 0.5)
     assert [m for _, m in tr.modes()] == [Mode.STUCK]
     assert tr.state(0.5)[0] == 0.0
@@ -429,7 +415,7 @@ def test_error_gain_and_sampling(core):
     # constant compensation infeasible: spring-force range above 2 fs
     out = c_design(core, 0.014901860008075562, (0.02, 0.03, 0.07, 0.08), comp=SC_CONSTANT_EQ69)
     lo, hi = out.spring_force_range
-    assert hi - lo > 2 * TABLE_1.fs
+    assert hi - lo > 2 * TABLE1.fs
     assert out.status == SD_COMPENSATION_INFEASIBLE and "Eq. 69" in message(core, out)
     ffi, lib = core
     o = ffi.new("StictionDesign *")
@@ -438,8 +424,8 @@ def test_error_gain_and_sampling(core):
 
 def test_python_design_rejects_bad_inputs():
     with pytest.raises(ValueError, match="d = "):
-        design_stiction_profile(TABLE_1, math.nan, *CASE_10MM[1])
+        design_stiction_profile(TABLE1, math.nan, *CASE_10MM[1])
     with pytest.raises(ValueError, match="T1 < T2"):
-        design_stiction_profile(TABLE_1, 0.01, 0.01, 0.03, 0.02, 0.08)
+        design_stiction_profile(TABLE1, 0.01, 0.01, 0.03, 0.02, 0.08)
     with pytest.raises(ValueError, match="no valid"):
-        design_stiction_profile(TABLE_1, 0.002, *CASE_10MM[1])
+        design_stiction_profile(TABLE1, 0.002, *CASE_10MM[1])

@@ -11,15 +11,12 @@ from __future__ import annotations
 
 import itertools
 import math
-import subprocess
-import time
 from dataclasses import replace
 
 import numpy as np
 import pytest
 from ccore import load_core
 from frictionfmu.analytic import kim_singh as ks
-from frictionfmu.analytic import kim_singh_stiction as kss
 from scipy.linalg import expm
 from scipy.optimize import minimize_scalar
 
@@ -44,7 +41,7 @@ void pulse_response_from(const PulsePlant *p, const PulseDesign *dsg, double T1,
 const char *pulse_status_name(PulseStatus s);
 """
 
-PLANT = kss.TABLE_1  # m1 = 80 kg, m2 = 100 kg, omega = 50 rad/s, fc = 111 N, fs = 137 N, u_p = 1000 N
+PLANT = ks.TABLE1  # m1 = 80 kg, m2 = 100 kg, omega = 50 rad/s, fc = 111 N, fs = 137 N, u_p = 1000 N
 M = PLANT.m1 + PLANT.m2
 WS = PLANT.omega_s  # mass 2 alone on the spring while mass 1 is stuck, sqrt(k/m2)
 COND_MAX = 1e8
@@ -55,18 +52,11 @@ FIELDS = ("Tc", "Tf", "cond", "det", "q_T3", "dq_T3", "v1_min", "t_v1_min", "con
 
 @pytest.fixture(scope="module")
 def core():
-    """(ffi, lib); other agents compile into the same library, so retry a transiently broken build."""
-    for attempt in range(4):
-        try:
-            return load_core(CDEF)
-        except subprocess.CalledProcessError:
-            if attempt == 3:
-                raise
-            time.sleep(30)
-    raise AssertionError("unreachable")
+    """(ffi, lib) of the C cores, built atomically (tests/ccore.py): no retry."""
+    return load_core(CDEF)
 
 
-def _plant(ffi, p: kss.FloatingOscillator):
+def _plant(ffi, p: ks.FloatingOscillator):
     c = ffi.new("PulsePlant *")
     c.m1, c.m2, c.k, c.fc, c.fs, c.u_max = p.m1, p.m2, p.k, p.fc, p.fs, p.u_max
     return c
@@ -79,7 +69,7 @@ def _opts(ffi, lib, method: int):
     return o
 
 
-def design_from(core, d: float, times, x0, method: int = SCAN, plant: kss.FloatingOscillator = PLANT):
+def design_from(core, d: float, times, x0, method: int = SCAN, plant: ks.FloatingOscillator = PLANT):
     """C design from the state x0 = (x1, v1, x2, v2); x0 = None passes NULL."""
     ffi, lib = core
     out = ffi.new("PulseDesign *")
@@ -105,7 +95,7 @@ def levels(out) -> list[float]:
 # ---------------------------------------------------------------------------------------------------
 # independent reference: matrix exponential of Eq. 1, mass 1 sliding forward (friction fc)
 # ---------------------------------------------------------------------------------------------------
-def _system(p: kss.FloatingOscillator) -> np.ndarray:
+def _system(p: ks.FloatingOscillator) -> np.ndarray:
     """Augmented 5x5 matrix of [x1, v1, x2, v2, 1]: m1 x1'' = u - fc + k (x2 - x1), m2 x2'' = k (x1 - x2)."""
     A = np.zeros((5, 5))
     A[0, 1] = A[2, 3] = 1.0
@@ -114,7 +104,7 @@ def _system(p: kss.FloatingOscillator) -> np.ndarray:
     return A
 
 
-def expm_state(p: kss.FloatingOscillator, out, times, x0, t: float) -> np.ndarray:
+def expm_state(p: ks.FloatingOscillator, out, times, x0, t: float) -> np.ndarray:
     """(x1, v1, x2, v2) at t in [0, Tf] under the designed input, sliding forward throughout."""
     breaks = [0.0, *times, out.Tf]
     s = np.array([*x0, 1.0])
@@ -178,7 +168,7 @@ def test_rest_state_reproduces_the_paper_design_bit_for_bit(core) -> None:
     n = 0
     for fc, d, scale, method in itertools.product((99.9, 111.0, 122.1), np.geomspace(1e-4, 0.3, 12),
                                                   (1.0, 0.5, 0.25, 0.4), (PAPER, SECANT)):
-        p = kss.FloatingOscillator(PLANT.m1, PLANT.m2, PLANT.k, fc, PLANT.fs, PLANT.u_max)
+        p = ks.FloatingOscillator(PLANT.m1, PLANT.m2, PLANT.k, fc, PLANT.fs, PLANT.u_max)
         times = tuple(scale * x for x in (0.1, 0.2, 0.3))
         ref = ffi.new("PulseDesign *")
         lib.pulse_design_three_opts(_plant(ffi, p), float(d), *times, COND_MAX, _opts(ffi, lib, method), ref)
@@ -286,7 +276,7 @@ def test_scan_finds_the_design_where_the_paper_iteration_cycles(core) -> None:
                                         (99.9, 0.0172, 1.0), (111.0, 0.004, 0.4)])
 def test_scan_from_rest_agrees_with_the_independent_python_design(core, fc, d, scale) -> None:
     """From rest the scan's least-Tc feasible design is the Python design's (direct formulation, Brent)."""
-    p = kss.FloatingOscillator(PLANT.m1, PLANT.m2, PLANT.k, fc, PLANT.fs, PLANT.u_max)
+    p = ks.FloatingOscillator(PLANT.m1, PLANT.m2, PLANT.k, fc, PLANT.fs, PLANT.u_max)
     times = tuple(scale * x for x in (0.1, 0.2, 0.3))
     out = design_from(core, d, times, (0.0, 0.0, 0.0, 0.0), SCAN, p)
     py = ks.FloatingOscillator(p.m1, p.m2, p.k, fc, p.fs, p.u_max)
@@ -333,7 +323,7 @@ def test_no_move_with_mass1_sliding_one_way_travels_less_than_the_vibration(core
     assert above_ok > 0
 
 
-def _grid_outcomes(core, model: kss.FloatingOscillator, ds) -> list[tuple[float, float, float]]:
+def _grid_outcomes(core, model: ks.FloatingOscillator, ds) -> list[tuple[float, float, float]]:
     """(d, Tf, x1 - d at rest) of every feasible rest-to-rest design for ``model`` on an 8^3 grid of pulse
     widths 2 ms .. 0.3 s, played on the true plant (Table 1) by the exact stick/slip simulation."""
     widths = np.geomspace(2e-3, 0.3, 8)
@@ -344,9 +334,9 @@ def _grid_outcomes(core, model: kss.FloatingOscillator, ds) -> list[tuple[float,
             out = design_from(core, d, times, (0.0, 0.0, 0.0, 0.0), SCAN, model)
             if status(core, out) != "PD_OK":
                 continue
-            u = kss.PiecewiseConstantInput((0.0, *times), tuple(levels(out)))
+            u = ks.PiecewiseConstantInput((0.0, *times), tuple(levels(out)))
             t_end = out.Tf + 2.0
-            rows.append((d, out.Tf, kss.simulate(PLANT, u, t_end).state(t_end)[0] - d))
+            rows.append((d, out.Tf, ks.simulate(PLANT, u, t_end).state(t_end)[0] - d))
     return rows
 
 

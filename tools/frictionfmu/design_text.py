@@ -1,7 +1,7 @@
 """Pulse designs of Kim & Singh (2005) as text: amplitudes, times and every feasibility check.
 
 Three switching times give the three-pulse design of Sec. 3-5 (:mod:`frictionfmu.analytic.kim_singh`);
-a fourth gives the stiction-aware profile of Sec. 7 (:mod:`frictionfmu.analytic.kim_singh_stiction`).
+a fourth gives the stiction-aware profile of Sec. 7 (:mod:`frictionfmu.analytic.kim_singh.stiction`).
 Each function returns the lines to print and whether every check passed.
 """
 
@@ -11,7 +11,6 @@ import math
 from typing import Any
 
 from .analytic import kim_singh as ks
-from .analytic import kim_singh_stiction as kss
 
 
 def _mark(ok: bool) -> str:
@@ -71,9 +70,9 @@ def stiction(m1: float, m2: float, k: float | None, omega: float | None, fc: flo
     """The stiction-aware four-switch-time profile (Sec. 7) for the move ``0 -> d`` [m]."""
 
     w = float(omega or 0.0)
-    plant = (kss.FloatingOscillator(m1, m2, k, fc, fs, u_max) if k is not None
-             else kss.FloatingOscillator.from_frequency(m1, m2, w, fc, fs, u_max))
-    des = kss.design_stiction_profile(plant, d, *times)
+    plant = (ks.FloatingOscillator(m1, m2, k, fc, fs, u_max) if k is not None
+             else ks.FloatingOscillator.from_omega(w, m1, m2, fc, fs, u_max))
+    des = ks.design_stiction_profile(plant, d, *times)
     A0, A1, A2, A3 = des.A
     T1, T2, T3, T4 = des.T
     comp_ok = (not des.needs_compensation) or des.constant_compensation_feasible

@@ -4,13 +4,13 @@ The co-simulation records the plant's state ``(x_n, v_n)`` and the held control 
 communication point ``t_n = n h`` (``h = tau / k``, ``k`` an integer, so every sampling instant
 ``t_j = j tau`` is a communication point). Over ``[t_n, t_n + h)`` the plant of Eq. 1 is linear with the
 constant force ``u_n - fc s``, ``s = sgn(v)``: under a constant force the velocity has at most one zero in
-a step, so the extrema of ``x(t)`` (the velocity zeros that :func:`~frictionfmu.analytic.sampled_friction_sim.envelope`
+a step, so the extrema of ``x(t)`` (the velocity zeros that :func:`~frictionfmu.analytic.budai_kovacs.envelope`
 needs) follow exactly from the recorded state at the start of the step by the closed form of
-:func:`~frictionfmu.analytic.sampled_friction_sim.slide_propagate` and
-:func:`~frictionfmu.analytic.sampled_friction_sim.time_to_rest`; the co-simulation decides everything
-else. The result is a :class:`~frictionfmu.analytic.sampled_friction_sim.SampledRun` built from the
+:func:`~frictionfmu.analytic.budai_kovacs.slide_propagate` and
+:func:`~frictionfmu.analytic.budai_kovacs.time_to_rest`; the co-simulation decides everything
+else. The result is a :class:`~frictionfmu.analytic.budai_kovacs.SampledRun` built from the
 co-simulated states at the sampling instants, so the reference simulator's classification
-(:func:`~frictionfmu.analytic.sampled_friction_sim.classify_run`) applies unchanged.
+(:func:`~frictionfmu.analytic.budai_kovacs.classify_run`) applies unchanged.
 
 Two consistency measures come with it, so a wrong FMU cannot hide behind the reconstruction:
 
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analytic import sampled_friction_sim as sim
+from ..analytic import budai_kovacs as bk
 
 __all__ = ["LoopRun", "reconstruct"]
 
@@ -38,7 +38,7 @@ _SNAP = 1e-12
 
 @dataclass(frozen=True)
 class LoopRun:
-    """A co-simulated loop as the reference simulator's :class:`~frictionfmu.analytic.sampled_friction_sim.SampledRun`.
+    """A co-simulated loop as the reference simulator's :class:`~frictionfmu.analytic.budai_kovacs.SampledRun`.
 
     Attributes
     ----------
@@ -56,7 +56,7 @@ class LoopRun:
         ``k = tau / h``.
     """
 
-    run: sim.SampledRun
+    run: bk.SampledRun
     residual: float
     event_time_error: float
     event_step_mismatch: int
@@ -120,7 +120,7 @@ def reconstruct(
 
     ev_t: list[float] = []
     ev_x: list[float] = []
-    ev_k: list[sim.EventKind] = []
+    ev_k: list[bk.EventKind] = []
     ev_step: list[int] = []  # communication step index n of each event (events at t_n belong to step n)
     modes = np.zeros(n_samples + 1, dtype=int)
     n_ev = np.zeros(n_samples, dtype=int)
@@ -129,7 +129,7 @@ def reconstruct(
     stuck_forever: int | None = None
     residual = 0.0
 
-    def add(time: float, pos: float, kind: sim.EventKind, n: int) -> None:
+    def add(time: float, pos: float, kind: bk.EventKind, n: int) -> None:
         ev_t.append(time)
         ev_x.append(pos)
         ev_k.append(kind)
@@ -144,17 +144,17 @@ def reconstruct(
         # --- the decision at t_n (a velocity zero exactly at a communication point) --------------------------
         if at_rest and abs(u[n]) <= fc:
             if prev_dir != 0:  # arrived at rest exactly at t_n
-                add(t[n], x[n], sim.EventKind.STICK, n)
+                add(t[n], x[n], bk.EventKind.STICK, n)
                 prev_dir = 0
             if sampling:
                 stuck_forever = j
-                modes[j] = sim.Mode.STUCK
+                modes[j] = bk.Mode.STUCK
                 break
             s = 0
         elif at_rest:
             s = 1 if u[n] > 0 else -1
-            kind = (sim.EventKind.BREAKAWAY if prev_dir == 0 else
-                    sim.EventKind.REVERSAL if s != prev_dir else sim.EventKind.STOP_AND_GO)
+            kind = (bk.EventKind.BREAKAWAY if prev_dir == 0 else
+                    bk.EventKind.REVERSAL if s != prev_dir else bk.EventKind.STOP_AND_GO)
             add(t[n], x[n], kind, n)
         else:
             s = 1 if v[n] > 0 else -1
@@ -170,27 +170,27 @@ def reconstruct(
             at_rest_next = True
         else:
             force = u[n] - fc * s
-            t_rest = sim.time_to_rest(v0, force, m, b) if v0 != 0.0 else math.inf
+            t_rest = bk.time_to_rest(v0, force, m, b) if v0 != 0.0 else math.inf
             if t_rest <= h * (1.0 + _SNAP):
                 if t_rest >= h * (1.0 - _SNAP):  # at the end of the step: decided at t_{n+1}
-                    xp, _ = sim.slide_propagate(x0, v0, force, m, b, h)
+                    xp, _ = bk.slide_propagate(x0, v0, force, m, b, h)
                     vp = 0.0
                     prev_dir = s
                     at_rest_next = True
                 else:
-                    xr, _ = sim.slide_propagate(x0, v0, force, m, b, t_rest)
+                    xr, _ = bk.slide_propagate(x0, v0, force, m, b, t_rest)
                     if abs(u[n]) <= fc:
-                        add(t[n] + t_rest, xr, sim.EventKind.STICK, n)
+                        add(t[n] + t_rest, xr, bk.EventKind.STICK, n)
                         prev_dir = 0
                         xp, vp = xr, 0.0
                         at_rest_next = True
                     else:
-                        add(t[n] + t_rest, xr, sim.EventKind.REVERSAL, n)
+                        add(t[n] + t_rest, xr, bk.EventKind.REVERSAL, n)
                         s2 = 1 if u[n] > 0 else -1
-                        xp, vp = sim.slide_propagate(xr, 0.0, u[n] - fc * s2, m, b, h - t_rest)
+                        xp, vp = bk.slide_propagate(xr, 0.0, u[n] - fc * s2, m, b, h - t_rest)
                         prev_dir = s2
             else:
-                xp, vp = sim.slide_propagate(x0, v0, force, m, b, h)
+                xp, vp = bk.slide_propagate(x0, v0, force, m, b, h)
                 prev_dir = s
         if at_rest_next and v[n + 1] != 0.0:
             at_rest_next = False  # the plant decided otherwise; the residual shows by how much
@@ -204,8 +204,8 @@ def reconstruct(
         pad = n_samples - last
         xs = np.concatenate([xs, np.full(pad, xs[-1])])
         vs = np.concatenate([vs, np.zeros(pad)])
-        modes[last:] = sim.Mode.STUCK
-    run = sim.SampledRun(
+        modes[last:] = bk.Mode.STUCK
+    run = bk.SampledRun(
         t=np.arange(n_samples + 1) * tau,
         x=xs,
         v=vs,

@@ -18,7 +18,6 @@ import numpy as np
 from matplotlib.colors import ListedColormap
 
 from ..analytic import budai_kovacs as bk
-from ..analytic import sampled_friction_sim as sim
 from .bk_runs import LoopParameters
 
 COULOMB, VISCOUS = "C0", "C2"  # blue and green, as in Figs. 5 and 6
@@ -34,7 +33,7 @@ def _save(fig: Any, path: Path) -> Path:
 
 
 def point_figure(res: np.ndarray, point: str, loops: dict[str, tuple[str, str]],
-                 params: dict[str, LoopParameters], envs: dict[str, sim.Envelope], path: Path) -> Path:
+                 params: dict[str, LoopParameters], envs: dict[str, bk.Envelope], path: Path) -> Path:
     """Time histories ``x(t)`` of both loops (top) and the amplitudes at the extrema (bottom).
 
     Parameters

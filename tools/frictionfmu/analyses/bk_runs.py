@@ -5,7 +5,7 @@ A loop is a pair of instances ``ctrl -> plant`` (SampledPController -> FrictionM
 ``ctrl.u -> plant.u``). :func:`classify_point` co-simulates the map scenario at one ``(tau, kp)`` with the
 communication step ``tau / steps_per_sample`` for ``round(horizon / tau)`` samples and classifies the
 co-simulated trajectory (:func:`frictionfmu.analyses.bk_events.reconstruct` then
-:func:`frictionfmu.analytic.sampled_friction_sim.classify_run`); :func:`reference_point` does the same with
+:func:`frictionfmu.analytic.budai_kovacs.classify_run`); :func:`reference_point` does the same with
 the exact reference simulator. Both are module-level functions of plain values, so a sweep (Dask) can
 ship them to worker processes; a worker keeps its FMU instances between points (FMI reset).
 
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..analytic import sampled_friction_sim as sim
+from ..analytic import budai_kovacs as bk
 from ..fmu import REPO
 from ..scenario import Scenario
 from ..simulation import load_scenario, simulate_array
@@ -115,7 +115,7 @@ class PointVerdict:
     tau, kp : float
         Sampling time (s) and gain (N m/rad).
     verdict : str
-        ``"stable"``, ``"unstable"`` or ``"undecided"`` (:class:`~frictionfmu.analytic.sampled_friction_sim.Verdict`).
+        ``"stable"``, ``"unstable"`` or ``"undecided"`` (:class:`~frictionfmu.analytic.budai_kovacs.Verdict`).
     reason : str
     extrema : int
         Number of extrema of ``x(t)`` over the horizon.
@@ -142,8 +142,8 @@ class PointVerdict:
                                                             "t_stuck", "residual")}
 
 
-def _verdict(run: sim.SampledRun, residual: float = math.nan) -> PointVerdict:
-    c = sim.classify_run(run)
+def _verdict(run: bk.SampledRun, residual: float = math.nan) -> PointVerdict:
+    c = bk.classify_run(run)
     amp = c.envelope.amplitudes
     growth = float(amp[-1] / amp[0]) if amp.size >= 2 and amp[0] > 0 else math.nan
     t_stuck = run.stuck_forever_at * run.tau if run.stuck_forever_at is not None else math.nan
@@ -208,7 +208,7 @@ def reference_point(tau: float, kp: float, lp: LoopParameters, horizon: float = 
         Simulated time, s (``round(horizon / tau)`` samples, no early stop).
     """
     n = _samples(tau, horizon)
-    run = sim.simulate_sampled_p_control(lp.m, lp.b, lp.fc, kp, tau, lp.x0, lp.v0, n)
+    run = bk.simulate_sampled_p_control(lp.m, lp.b, lp.fc, kp, tau, lp.x0, lp.v0, n)
     return _verdict(run)
 
 

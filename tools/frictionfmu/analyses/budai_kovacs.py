@@ -2,7 +2,7 @@
 
 * ``bk_point``: co-simulate a Table 2 point with Coulomb friction and with the effective viscous damping
   (the two loops of one scenario), classify each trajectory (exact extrema from the communication points,
-  :mod:`frictionfmu.analyses.bk_events`; rules of :func:`~frictionfmu.analytic.sampled_friction_sim.classify_run`),
+  :mod:`frictionfmu.analyses.bk_events`; rules of :func:`~frictionfmu.analytic.budai_kovacs.classify_run`),
   compare with Sec. 4 / Figs. 5-6 and with the exact reference simulator, measure the envelope
   (successive peak amplitudes, their differences and ratios) and draw it like Figs. 5 and 6.
 * ``bk_charts``: Figs. 1, 3 and 4 from :mod:`frictionfmu.analytic.budai_kovacs`.
@@ -21,7 +21,6 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..analytic import budai_kovacs as bk
-from ..analytic import sampled_friction_sim as sim
 from ..checks import CheckResult
 from ..fmu import FmuError
 from ..parallel import run_serial, run_sweep
@@ -93,7 +92,7 @@ def _engine(ctx: AnalysisContext) -> tuple[str, list[str]]:
 # --------------------------------------------------------------------------------------------------
 
 
-def _peak_rows(model: str, env: sim.Envelope) -> list[dict[str, Any]]:
+def _peak_rows(model: str, env: bk.Envelope) -> list[dict[str, Any]]:
     rows = []
     for i in range(env.amplitudes.size):
         rows.append({
@@ -105,21 +104,21 @@ def _peak_rows(model: str, env: sim.Envelope) -> list[dict[str, Any]]:
     return rows
 
 
-def compare_with_reference(loop: LoopRun, lp: LoopParameters) -> tuple[sim.SampledRun, float, int]:
+def compare_with_reference(loop: LoopRun, lp: LoopParameters) -> tuple[bk.SampledRun, float, int]:
     """The exact reference run of the same loop and its peak mismatch.
 
     Returns
     -------
     ref : SampledRun
-        :func:`~frictionfmu.analytic.sampled_friction_sim.simulate_sampled_p_control` over the same samples.
+        :func:`~frictionfmu.analytic.budai_kovacs.simulate_sampled_p_control` over the same samples.
     peak_error : float
         ``max |peak_cosim - peak_ref|`` over the common extrema, relative to the largest amplitude.
     count_difference : int
         Number of extrema of the co-simulation minus the reference's.
     """
     n = loop.run.t.size - 1
-    ref = sim.simulate_sampled_p_control(lp.m, lp.b, lp.fc, lp.kp, lp.tau, lp.x0, lp.v0, n)
-    a, r = sim.envelope(loop.run), sim.envelope(ref)
+    ref = bk.simulate_sampled_p_control(lp.m, lp.b, lp.fc, lp.kp, lp.tau, lp.x0, lp.v0, n)
+    a, r = bk.envelope(loop.run), bk.envelope(ref)
     k = min(a.peaks.size, r.peaks.size)
     scale = max(float(np.max(r.amplitudes)) if r.amplitudes.size else 1.0, 1e-300)
     err = float(np.max(np.abs(a.peaks[:k] - r.peaks[:k]))) / scale if k else 0.0
@@ -162,15 +161,15 @@ def bk_point(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         "bk_point", f"{b_c:.6g} N m s (Table 1: 0.41187 mN m s)", lv.b - lc.b,
         "relative 5e-6 (Table 1 prints 5 digits)", abs(lv.b - lc.b - b_c) <= 5e-6 * b_c))
     rows: list[dict[str, Any]] = []
-    envs: dict[str, sim.Envelope] = {}
+    envs: dict[str, bk.Envelope] = {}
     for model, (plant, ctrl) in loops.items():
         lp = params[model]
         loop = reconstruct(res, lp.m, lp.b, lp.fc, lp.kp, lp.tau, plant, ctrl)
-        verdict = sim.classify_run(loop.run)
+        verdict = bk.classify_run(loop.run)
         env = verdict.envelope
         envs[model] = env
         ref, peak_err, dcount = compare_with_reference(loop, lp)
-        ref_v = sim.classify_run(ref)
+        ref_v = bk.classify_run(ref)
         growth = float(env.amplitudes[-1] / env.amplitudes[0]) if env.amplitudes.size > 1 else math.nan
         name = "Coulomb friction" if model == "coulomb" else "effective viscous damping"
         out.checks.append(CheckResult(
@@ -179,7 +178,7 @@ def bk_point(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
             verdict.verdict.value == expect[model]))
         out.checks.append(CheckResult(
             f"{tag}, {name}: co-simulated peaks = exact reference simulator's", "bk_point",
-            f"{sim.envelope(ref).peaks.size} extrema, verdict {ref_v.verdict.value}", peak_err,
+            f"{bk.envelope(ref).peaks.size} extrema, verdict {ref_v.verdict.value}", peak_err,
             f"max |peak error| / max amplitude <= {PEAK_RTOL:g}, extrema count difference {dcount}",
             peak_err <= PEAK_RTOL and dcount == 0 and ref_v.verdict == verdict.verdict))
         out.checks.append(CheckResult(
@@ -212,7 +211,7 @@ def bk_point(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
             float(bk.spectral_radius(p, theta)), f"co-simulation: {verdict.verdict.value}; got = max |z| of A",
             predicted == verdict.verdict.value))
         out.notes.append(f"{tag}, {name}: {verdict.verdict.value} ({verdict.reason}); envelope {env.shape()}; "
-                         f"peaks co-simulation vs reference: {env.peaks.size} vs {sim.envelope(ref).peaks.size}, "
+                         f"peaks co-simulation vs reference: {env.peaks.size} vs {bk.envelope(ref).peaks.size}, "
                          f"max relative error {peak_err:.2e}; residual {loop.residual:.2e}")
         out.notes.append(f"  amplitudes [rad]: {_fmt(env.amplitudes)}")
         out.notes.append(f"  differences a_i - a_i+1 [rad]: {_fmt(env.differences)}")

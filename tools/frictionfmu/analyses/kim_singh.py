@@ -2,7 +2,7 @@
 
 Every study co-simulates through :mod:`frictionfmu.analyses.ks_runs` (the fmpy master or the native loop;
 sweeps on Dask through :func:`frictionfmu.parallel.run_sweep`), compares with the analytic designs and
-responses of :mod:`frictionfmu.analytic.kim_singh` and :mod:`frictionfmu.analytic.kim_singh_stiction`,
+responses of :mod:`frictionfmu.analytic.kim_singh` (three_pulse, bounds, stiction, simulation),
 and writes PNG figures and CSV tables:
 
 ``kim_singh_fig3_5``
@@ -31,7 +31,6 @@ from typing import Any
 import numpy as np
 
 from ..analytic import kim_singh as ks
-from ..analytic import kim_singh_stiction as kss
 from ..checks import CheckResult
 from ..parallel import run_sweep
 from ..scenario import Scenario, parse
@@ -64,10 +63,6 @@ def _model(sc: Scenario, inst: str, overrides: dict[str, float] | None = None) -
     p = {n: parameter(sc, f"{inst}.{n}", overrides) for n in PLANT_KEYS}
     u_max = parameter(sc, "ctrl.u_max", overrides)
     return ks.FloatingOscillator(p["m1"], p["m2"], p["k"], p["fc"], p["fs"], u_max)
-
-
-def _stiction_model(m: ks.FloatingOscillator) -> kss.FloatingOscillator:
-    return kss.FloatingOscillator(m.m1, m.m2, m.k, m.fc, m.fs, m.u_max)
 
 
 def _times(sc: Scenario, n: int = 3) -> tuple[float, ...]:
@@ -336,9 +331,9 @@ def _exact_reference(plant: ks.FloatingOscillator, row: dict[str, Any], T: tuple
     """Final error of mass 1 and residual vibration from the exact Python simulator, for the amplitudes
     the FMU designed (a direct check of one map point)."""
     A0, A1, A2, _ = (row[f"A{j}"] for j in range(4))
-    u = kss.PiecewiseConstantInput((0.0, *T), (A0, A0 - A1, A0 - A1 + A2, 0.0))
-    sp = _stiction_model(plant)
-    x1, _, x2, v2 = kss.simulate(sp, u, t_end).state(t_end)
+    u = ks.PiecewiseConstantInput((0.0, *T), (A0, A0 - A1, A0 - A1 + A2, 0.0))
+    sp = plant
+    x1, _, x2, v2 = ks.simulate(sp, u, t_end).state(t_end)
     return x1 - target, math.hypot(x2 - x1, v2 / sp.omega_s)
 
 
@@ -473,7 +468,7 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     comp = int(parameter(sc, "ctrl.compensation"))
     res = _need(scenario_run(sc, ctx), "Sec. 8")
     tau, tf = _final(res, "ctrl.tau"), _final(res, "ctrl.t_final")
-    des = kss.design_stiction_profile(_stiction_model(model), d, *T)
+    des = ks.design_stiction_profile(model, d, *T)
     out.checks.append(_check("tau: FMU design vs Python design", abs(tau - des.tau), 1e-9, "|d tau| [s]"))
     main = _sec8_case(f"co-simulation, compensation = {comp}, step {sc.step:g} s", res, d, plant, tau, T[2])
     cases: list[dict[str, Any]] = []
@@ -482,7 +477,7 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         unc_sc = uncompensated_scenario(sc, res)
         r_unc = _need(simulate(unc_sc, ctx.fmi_version, ctx.engine), "Sec. 8 without compensation")
         unc = _sec8_case("co-simulation, no compensation (signal table)", r_unc, d, plant, tau, T[2])
-        ref = kss.evaluate_profile(des, kss.stiction_profile(des, "none"))
+        ref = ks.evaluate_profile(des, ks.stiction_profile(des, "none"))
         cases += [unc, {"case": "Python exact simulation, no compensation", "error1": ref.x1_error,
                         "residual_vibration": ref.residual_vibration, "v1_min": ref.v1_min, "t_rest": ref.t_rest,
                         "spring_force_max_stuck": ref.spring_force_max_tau_T3}]
@@ -538,7 +533,7 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         out.plots.append(plots.response(ctx.out_dir / "fig16_response_compensated.png",
                                         f"Response with compensation, {tag} (Fig. 16)", res, d, tf))
     else:
-        ev = kss.evaluate_profile(des, kss.stiction_profile(des, "none"))
+        ev = ks.evaluate_profile(des, ks.stiction_profile(des, "none"))
         cases.append({"case": "Python exact simulation, no compensation", "error1": ev.x1_error,
                       "residual_vibration": ev.residual_vibration, "v1_min": ev.v1_min, "t_rest": ev.t_rest,
                       "spring_force_max_stuck": ev.spring_force_max_tau_T3})
@@ -595,7 +590,7 @@ def _moves(res: np.ndarray, k: float, m2: float) -> list[dict[str, float]]:
     return out
 
 
-def _replay_move(res: np.ndarray, i0: int, i1: int, plant: kss.FloatingOscillator, t_end: float) -> tuple:
+def _replay_move(res: np.ndarray, i0: int, i1: int, plant: ks.FloatingOscillator, t_end: float) -> tuple:
     """State ``t_end`` after sample ``i0`` when the recorded input of samples ``i0 .. i1 - 1`` (each held over
     its step, zero from sample ``i1`` on) drives ``plant`` from the recorded state at ``i0`` (exact
     stick/slip simulation)."""
@@ -603,8 +598,8 @@ def _replay_move(res: np.ndarray, i0: int, i1: int, plant: kss.FloatingOscillato
     u = np.r_[res["ctrl.u"][i0:i1], 0.0]
     keep = np.r_[True, np.diff(u) != 0.0]
     x0 = tuple(float(res[f"plant.{n}"][i0]) for n in ("x1", "v1", "x2", "v2"))
-    prof = kss.PiecewiseConstantInput(tuple(float(x) for x in t[keep]), tuple(float(x) for x in u[keep]))
-    return kss.simulate(plant, prof, t_end, x0).state(t_end)
+    prof = ks.PiecewiseConstantInput(tuple(float(x) for x in t[keep]), tuple(float(x) for x in u[keep]))
+    return ks.simulate(plant, prof, t_end, x0).state(t_end)
 
 
 @register("kim_singh_successive")
@@ -632,9 +627,9 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         mv = _moves(res, plant.k, plant.m2)
         # first move, exactly: the FMU's first-move amplitudes on the exact Python simulator
         A0, A1, A2 = mv[0]["A0"], float(res["ctrl.A1"][0]), float(res["ctrl.A2"][0])
-        u = kss.PiecewiseConstantInput((0.0, *T), (A0, A0 - A1, A0 - A1 + A2, 0.0))
+        u = ks.PiecewiseConstantInput((0.0, *T), (A0, A0 - A1, A0 - A1 + A2, 0.0))
         t1 = mv[1]["t_start"] if len(mv) > 1 else sc.stop
-        x1_ref = kss.simulate(_stiction_model(plant), u, t1).state(t1)[0]
+        x1_ref = ks.simulate(plant, u, t1).state(t1)[0]
         first_err = target - x1_ref
         final_err = target - _final(res, "plant.x1")
         label = f"fc estimate {100 * e:+.0f}%"
@@ -643,7 +638,7 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
                                      abs(mv[1]["error"] - first_err), 1e-12, "|d error| [m]"))
             at_rest = all(float(res["plant.v1"][int(np.argmax(res["time"] >= m["t_start"]))]) == 0.0 for m in mv[1:])
             out.checks.append(_true(f"{label}: every later move starts with mass 1 at rest", at_rest, "v1 == 0"))
-            model = _stiction_model(_model(sc, "ctrl", {"ctrl.fc": fc_true * (1.0 + e)}))
+            model = _model(sc, "ctrl", {"ctrl.fc": fc_true * (1.0 + e)})
             starts = [int(np.argmax(res["time"] >= m["t_start"])) for m in mv]
             miss = 0.0
             for i0, i1 in zip(starts[1:], [*starts[2:], len(res) - 1], strict=True):

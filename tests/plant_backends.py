@@ -33,6 +33,7 @@ CORE_HEADERS = (
     "fr_roots.h",
     "fr_events.h",
     "fr_params.h",
+    "fosc_params.h",
     "friction_mass.h",
     "floating_oscillator.h",
 )

@@ -106,9 +106,14 @@ def test_refuses_ill_conditioned_eq26_naming_eq43(version: int) -> None:
     m = re.search(r"cond = ([0-9.e+-]+) > cond_max = ([0-9.e+-]+)", msg)
     assert m is not None, msg
     assert abs(float(m.group(1)) / cond - 1.0) < 1e-3 and float(m.group(2)) == 1e8
-    # the threshold is the parameter cond_max: above cond the refusal names another condition
+    # the threshold is the parameter cond_max: above cond the design search runs (paper, secant, scan; issue 16)
+    # and keeps the feasible design that the independent Python formulation finds (Tf = 0.64 s here)
     run2 = cosimulate(sc, version, "fmpy", {**over, "ctrl.cond_max": 10.0 * cond}, stop=2 * sc.step)
-    assert run2.refused and "PD_ILL_CONDITIONED" not in run2.refused
+    assert "PD_ILL_CONDITIONED" not in run2.refused
+    py = ks.design_three_pulse(ks.TABLE1.with_omega(w), 0.1, ks.FIG6_TIMES, feasible_only=True)
+    assert not run2.refused, run2.refused
+    assert abs(float(run2.res["ctrl.Tf"][-1]) - py.Tf) <= 1e-9 * py.Tf
+    assert max(abs(float(run2.res[f"ctrl.A{j}"][-1]) - py.A[j]) for j in range(4)) <= 1e-6 * max(map(abs, py.A))
 
 
 @pytest.mark.parametrize("version", [2, 3])

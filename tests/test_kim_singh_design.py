@@ -12,32 +12,10 @@ import math
 
 import numpy as np
 import pytest
-from ccore import load_core
+from ccore import load_headers
 from frictionfmu.analytic import kim_singh as ks
 from scipy.linalg import expm
 from scipy.optimize import brentq
-
-CDEF = """
-typedef struct { double m1, m2, k, fc, fs, u_max; } PulsePlant;
-typedef enum { PD_OK = 0, PD_BAD_INPUT, PD_ILL_CONDITIONED, PD_NO_COAST_SOLUTION, PD_NO_CONVERGENCE,
-               PD_A0_BELOW_STATIC, PD_AMPLITUDE_ABOVE_MAX, PD_VELOCITY_NOT_POSITIVE } PulseStatus;
-typedef enum { PD_ITER_PAPER = 0, PD_ITER_SECANT = 1 } PulseIteration;
-typedef struct { int max_iter; double rel_tol; PulseIteration method; } PulseIterOptions;
-typedef struct {
-    double A[4]; double Tc, Tf; double cond; double det; double q_T3, dq_T3;
-    double v1_min, t_v1_min; double contraction; int iterations; PulseStatus status; char message[256];
-} PulseDesign;
-PulseIterOptions pulse_default_options(void);
-double pulse_omega(const PulsePlant *p);
-PulseStatus pulse_design_three(const PulsePlant *p, double d, double T1, double T2, double T3,
-                               double cond_max, PulseDesign *out);
-PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, double T2, double T3,
-                                    double cond_max, const PulseIterOptions *opt, PulseDesign *out);
-double pulse_profile_u(const PulseDesign *dsg, double T1, double T2, double T3, double t);
-void pulse_response(const PulsePlant *p, const PulseDesign *dsg, double T1, double T2, double T3,
-                    double t, double x[4]);
-const char *pulse_status_name(PulseStatus s);
-"""
 
 COND_MAX = 1e8
 CONVERGED = {"PD_OK", "PD_A0_BELOW_STATIC", "PD_AMPLITUDE_ABOVE_MAX", "PD_VELOCITY_NOT_POSITIVE"}
@@ -48,8 +26,8 @@ PAPER_BAND = (76.0, 79.0)  # Sec. 6, Fig. 7
 
 @pytest.fixture(scope="module")
 def core():
-    """(ffi, lib) of the C cores, built atomically (tests/ccore.py): no retry."""
-    return load_core(CDEF)
+    """(ffi, lib) with the declarations of the real header (ccore.header_cdef)."""
+    return load_headers("pulse_design.h")
 
 
 class CDesign:
@@ -70,9 +48,8 @@ class CDesign:
 
 
 def c_plant(ffi, plant: ks.FloatingOscillator):
-    p = ffi.new("PulsePlant *")
-    p.m1, p.m2, p.k, p.fc, p.fs, p.u_max = plant.m1, plant.m2, plant.k, plant.fc, plant.fs, plant.u_max
-    return p
+    osc = {"m1": plant.m1, "m2": plant.m2, "k": plant.k, "c": 0.0, "fc": plant.fc, "fs": plant.fs}
+    return ffi.new("PulsePlant *", {"osc": osc, "u_max": plant.u_max})
 
 
 def c_design(core, plant, d, times, cond_max=COND_MAX, method=0, max_iter=1000):
@@ -411,7 +388,7 @@ def test_infeasible_and_failing_cases_name_the_condition(core):
 
 BAD = [
     ("m1", 0.0, "m1 = 0"), ("m2", -1.0, "m2 = -1"), ("k", 0.0, "k = 0"), ("fc", 0.0, "fc = 0"),
-    ("fs", 100.0, "fs = 100"), ("u_max", 0.0, "u_max = 0"), ("m1", math.nan, "m1 = nan"),
+    ("fs", 100.0, "fs = 100"), ("u_max", 0.0, "u_max = 0"), ("m1", math.nan, "m1 = nan"), ("c", 1.0, "c = 1"),
     ("d", 0.0, "d = 0"), ("d", math.nan, "d = nan"), ("T", (0.0, 0.1, 0.2), "T1 = 0"),
     ("T", (0.1, 0.05, 0.2), "T2 = 0.05"), ("T", (0.1, 0.2, 0.2), "T3 = 0.2"),
     ("T", (0.1, math.nan, 0.3), "T2 = nan"), ("cond_max", 0.5, "cond_max = 0.5"),
@@ -430,8 +407,10 @@ def test_bad_input_is_refused_with_the_parameter_and_range(core, name, value, te
         times = value
     elif name == "cond_max":
         cond_max = value
+    elif name == "u_max":
+        p.u_max = value
     else:
-        setattr(p, name, value)
+        setattr(p.osc, name, value)
     out = ffi.new("PulseDesign *")
     st = lib.pulse_design_three(p, d, *times, cond_max, out)
     msg = ffi.string(out.message).decode()

@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import math
 import random
-import re
 
 import numpy as np
 import pytest
-from ccore import ROOT, load_core
+from ccore import load_headers
 from frictionfmu.analytic.kim_singh import (
     TABLE1,
     FloatingOscillator,
@@ -25,8 +24,6 @@ from frictionfmu.analytic.kim_singh import (
     stiction_profile,
 )
 from scipy.integrate import solve_ivp
-
-HEADER = ROOT / "src_c" / "control" / "stiction_design.h"
 
 # Sec. 8 cases: d [m] and switch times T1..T4 [s]
 CASE_10MM = (0.01, (0.01, 0.02, 0.06, 0.08))
@@ -44,21 +41,17 @@ A_TOL = 1e-9 * TABLE1.u_max
 T_TOL = 1e-11
 
 
-def _cdef() -> str:
-    text = HEADER.read_text()
-    text = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
-    return "\n".join(line for line in text.splitlines() if not line.lstrip().startswith("#"))
-
-
 @pytest.fixture(scope="module")
 def core():
-    return load_core(_cdef())  # built atomically (tests/ccore.py): no retry
+    """(ffi, lib) with the declarations of the real header (ccore.header_cdef)."""
+    return load_headers("stiction_design.h")
 
 
 def _plant(ffi, p: FloatingOscillator = TABLE1, **kw):
-    vals = dict(m1=p.m1, m2=p.m2, k=p.k, fc=p.fc, fs=p.fs, u_max=p.u_max)
+    vals = dict(m1=p.m1, m2=p.m2, k=p.k, c=0.0, fc=p.fc, fs=p.fs, u_max=p.u_max)
     vals.update(kw)
-    return ffi.new("StictionPlant *", vals)
+    u_max = vals.pop("u_max")
+    return ffi.new("PulsePlant *", {"osc": vals, "u_max": u_max})
 
 
 def c_design(core, d, T, K=0.0, comp=SC_AUTO, Ts=1e-3, plant=None, **plant_kw):

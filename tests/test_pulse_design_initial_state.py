@@ -15,31 +15,10 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from ccore import load_core
+from ccore import load_headers
 from frictionfmu.analytic import kim_singh as ks
 from scipy.linalg import expm
 from scipy.optimize import minimize_scalar
-
-CDEF = """
-typedef struct { double m1, m2, k, fc, fs, u_max; } PulsePlant;
-typedef enum { PD_OK = 0, PD_BAD_INPUT, PD_ILL_CONDITIONED, PD_NO_COAST_SOLUTION, PD_NO_CONVERGENCE,
-               PD_A0_BELOW_STATIC, PD_AMPLITUDE_ABOVE_MAX, PD_VELOCITY_NOT_POSITIVE } PulseStatus;
-typedef enum { PD_ITER_PAPER = 0, PD_ITER_SECANT = 1, PD_ITER_SCAN = 2 } PulseIteration;
-typedef struct { int max_iter; double rel_tol; PulseIteration method; } PulseIterOptions;
-typedef struct {
-    double A[4]; double Tc, Tf; double cond; double det; double q_T3, dq_T3;
-    double v1_min, t_v1_min; double contraction; int iterations; PulseStatus status; char message[256];
-} PulseDesign;
-PulseIterOptions pulse_default_options(void);
-PulseStatus pulse_design_three_opts(const PulsePlant *p, double d, double T1, double T2, double T3,
-                                    double cond_max, const PulseIterOptions *opt, PulseDesign *out);
-PulseStatus pulse_design_three_from(const PulsePlant *p, double d, double T1, double T2, double T3,
-                                    double cond_max, const double x0[4], const PulseIterOptions *opt,
-                                    PulseDesign *out);
-void pulse_response_from(const PulsePlant *p, const PulseDesign *dsg, double T1, double T2, double T3,
-                         const double x0[4], double t, double x[4]);
-const char *pulse_status_name(PulseStatus s);
-"""
 
 PLANT = ks.TABLE1  # m1 = 80 kg, m2 = 100 kg, omega = 50 rad/s, fc = 111 N, fs = 137 N, u_p = 1000 N
 M = PLANT.m1 + PLANT.m2
@@ -52,14 +31,13 @@ FIELDS = ("Tc", "Tf", "cond", "det", "q_T3", "dq_T3", "v1_min", "t_v1_min", "con
 
 @pytest.fixture(scope="module")
 def core():
-    """(ffi, lib) of the C cores, built atomically (tests/ccore.py): no retry."""
-    return load_core(CDEF)
+    """(ffi, lib) with the declarations of the real header (ccore.header_cdef)."""
+    return load_headers("pulse_design.h")
 
 
 def _plant(ffi, p: ks.FloatingOscillator):
-    c = ffi.new("PulsePlant *")
-    c.m1, c.m2, c.k, c.fc, c.fs, c.u_max = p.m1, p.m2, p.k, p.fc, p.fs, p.u_max
-    return c
+    osc = {"m1": p.m1, "m2": p.m2, "k": p.k, "c": 0.0, "fc": p.fc, "fs": p.fs}
+    return ffi.new("PulsePlant *", {"osc": osc, "u_max": p.u_max})
 
 
 def _opts(ffi, lib, method: int):

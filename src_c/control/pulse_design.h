@@ -21,14 +21,14 @@
 #ifndef PULSE_DESIGN_H
 #define PULSE_DESIGN_H
 
-/* Floating oscillator with friction on mass 1 (Table 1 of the paper). */
+#include "fosc_params.h"
+
+/* The plant of a design: the floating oscillator with friction on mass 1 (Table 1 of the paper), described by
+ * the friction core's own parameters (fosc_params.h; the designs assume no damper, osc.c = 0, and fc > 0), and
+ * the peak input u_p of Eq. 27. Shared by the three-pulse and the stiction-aware designs. */
 typedef struct {
-    double m1;     /* mass 1, carries the friction and the input [kg] */
-    double m2;     /* mass 2 [kg] */
-    double k;      /* spring constant [N/m] */
-    double fc;     /* Coulomb friction [N], > 0 */
-    double fs;     /* static friction [N], >= fc */
-    double u_max;  /* peak input u_p of Eq. 27 [N] */
+    FloatingOscillatorParams osc; /* m1, m2 [kg], k [N/m], c [N s/m], fc, fs [N] */
+    double u_max;                 /* peak input u_p of Eq. 27 [N] */
 } PulsePlant;
 
 typedef enum {

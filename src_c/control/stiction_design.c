@@ -23,6 +23,8 @@
  *    admissible iff max(k psi) - min(k psi) <= 2 fs, with the largest margin to breakaway. */
 #include "stiction_design.h"
 
+#include "fr_modal.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -34,6 +36,9 @@
 typedef struct {
     double m1, m2, M, k, fc, fs, u_max, w, ws;
     double d, T1, T2, T3, T4;
+    int from_state;              /* the move starts from a measured state (stiction_design_from) */
+    double psi_i, v2_i;          /* x2 - x1 [m] and v2 [m/s] at t = 0, mass 1 at rest */
+    double th0, dth0, q0, dq0;   /* their modal coordinates relative to x1(0) (Eq. 7-8) */
 } Ctx;
 
 typedef struct {
@@ -52,17 +57,15 @@ static const double PI = 3.14159265358979323846;
 /* ----------------------------------------------------------------------------------------------- */
 
 /* Closed-form slip phase of the floating oscillator (Eq. 7): rigid mode theta and flexible mode q
- * under the constant net force F = u - fc sgn(v1), for a time h. */
+ * under the constant net force F = u - fc sgn(v1), for a time h (the friction core's modal closed form). */
 static void slip_propagate(const Ctx *c, double F, double h, ModalState *s)
 {
-    const double cw = cos(c->w * h), sw = sin(c->w * h);
-    const double qs = F / (c->M * c->w * c->w); /* static deflection of q is -qs */
-    const double Q = s->q + qs;
+    FrModalIncrement r;
+    fr_modal_increment(0.0, c->w * c->w, s->dq, -F / c->M - c->w * c->w * s->q, 0.0, h, &r);
     s->theta += s->dtheta * h + 0.5 * F * h * h / c->M;
     s->dtheta += F * h / c->M;
-    const double q = Q * cw + s->dq * sw / c->w - qs;
-    s->dq = -Q * c->w * sw + s->dq * cw;
-    s->q = q;
+    s->q += r.dy;
+    s->dq += r.dv;
 }
 
 /* v1(s) = theta' - (m2/m1) q' during a slip phase started in state s0 with net force F. */
@@ -272,8 +275,15 @@ static int tau_eval(const Ctx *c, double eta0, double deta0, double tau, TauEval
     const double s0 = sin(w * tau), s1 = sin(w * (tau - c->T1)), s2 = sin(w * (tau - c->T2));
     /* Eq. 62 rows 2-3 with A2 = A0 - A1: B [A0; A1] = r */
     const double B11 = c0 - c2, B12 = c2 - c1, B21 = s0 - s2, B22 = s2 - s1;
-    const double r1 = m1 * w * w * e->psi0 - fc * (1.0 - c0);
-    const double r2 = -m1 * w * e->dpsi0 + fc * s0;
+    double r1 = m1 * w * w * e->psi0 - fc * (1.0 - c0);
+    double r2 = -m1 * w * e->dpsi0 + fc * s0;
+    double qf = 0.0, dqf = 0.0; /* free flexible response of the initial state at tau (zero from rest) */
+    if (c->from_state) {
+        qf = c->q0 * c0 + c->dq0 * s0 / w;
+        dqf = -c->q0 * w * s0 + c->dq0 * c0;
+        r1 -= M * w * w * qf;
+        r2 += M * w * dqf;
+    }
     const double det = B11 * B22 - B12 * B21;
     const double scale = (fabs(B11) + fabs(B12)) * (fabs(B21) + fabs(B22));
     if (!(fabs(det) > 1e-12 * scale)) {
@@ -288,9 +298,17 @@ static int tau_eval(const Ctx *c, double eta0, double deta0, double tau, TauEval
                        A2 * (tau - c->T2) * (tau - c->T2) - fc * tau * tau) / (2.0 * M); /* Eq. 64 */
     e->F = dth - c->m2 / M * e->dpsi0;    /* Eq. 63 with Eq. 58 */
     e->x1tau = th - c->m2 / M * e->psi0; /* Eq. 66 */
+    if (c->from_state) { /* free rigid motion theta(0) + theta'(0) t */
+        e->F += c->dth0;
+        e->x1tau += c->th0 + c->dth0 * tau;
+    }
     /* total derivative: dpsi0/dtau = dpsi0, d(dpsi0)/dtau = -ws^2 psi0; dA = B^-1 (dr - dB A) */
-    const double dr1 = m1 * w * w * e->dpsi0 - fc * w * s0;
-    const double dr2 = m1 * w * ws * ws * e->psi0 + fc * w * c0;
+    double dr1 = m1 * w * w * e->dpsi0 - fc * w * s0;
+    double dr2 = m1 * w * ws * ws * e->psi0 + fc * w * c0;
+    if (c->from_state) {
+        dr1 -= M * w * w * dqf;
+        dr2 -= M * w * w * w * qf;
+    }
     const double dB11 = w * (-s0 + s2), dB12 = w * (s1 - s2), dB21 = w * (c0 - c2), dB22 = w * (c2 - c1);
     const double g1 = dr1 - dB11 * e->A0 - dB12 * e->A1, g2 = dr2 - dB21 * e->A0 - dB22 * e->A1;
     const double dA0 = (g1 * B22 - B12 * g2) / det, dA1 = (B11 * g2 - g1 * B21) / det;
@@ -425,7 +443,7 @@ static double first_nonpositive_v1(const Ctx *c, ModalState s, const double *t, 
 /* max |u + k psi| over [tau, T3] for Eq. 68 sampled at tau + n Ts and held. */
 static double sampled_holding_force(const StictionDesign *s, double ws)
 {
-    const double k = s->plant.k, span = s->T[2] - s->tau;
+    const double k = s->plant.osc.k, span = s->T[2] - s->tau;
     if (s->Ts == 0.0) {
         return 0.0;
     }
@@ -449,20 +467,30 @@ static double sampled_holding_force(const StictionDesign *s, double ws)
 
 static int bad_number(double x) { return !isfinite(x); }
 
-static int validate(const StictionPlant *p, double d, const double *T, double K_gain,
+static int validate(const PulsePlant *p, double d, const double *T, double K_gain,
                     StictionCompensation comp, double Ts, StictionDesign *out)
 {
     char *m = out->message;
     const size_t n = sizeof out->message;
-    if (bad_number(p->m1) || bad_number(p->m2) || bad_number(p->k) || bad_number(p->fc) ||
-        bad_number(p->fs) || isnan(p->u_max) || !(p->m1 > 0.0) || !(p->m2 > 0.0) || !(p->k > 0.0) ||
-        !(p->fc > 0.0) || !(p->u_max > 0.0)) {
+    if (bad_number(p->osc.m1) || bad_number(p->osc.m2) || bad_number(p->osc.k) || bad_number(p->osc.fc) ||
+        bad_number(p->osc.fs) || isnan(p->u_max) || !(p->osc.m1 > 0.0) || !(p->osc.m2 > 0.0) || !(p->osc.k > 0.0) ||
+        !(p->osc.fc > 0.0) || !(p->u_max > 0.0)) {
         snprintf(m, n, "plant: need finite m1, m2, k, fc > 0 and u_max > 0; got m1 = %g kg, m2 = %g kg, "
-                 "k = %g N/m, fc = %g N, u_max = %g N", p->m1, p->m2, p->k, p->fc, p->u_max);
+                 "k = %g N/m, fc = %g N, u_max = %g N", p->osc.m1, p->osc.m2, p->osc.k, p->osc.fc, p->u_max);
         return SD_BAD_INPUT;
     }
-    if (!(p->fs >= p->fc)) {
-        snprintf(m, n, "plant: static friction fs = %g N must be >= Coulomb friction fc = %g N", p->fs, p->fc);
+    if (!(p->osc.b1 == 0.0)) {
+        snprintf(m, n, "plant: viscous friction b1 = %g N s/m, allowed b1 = 0 (the design of Sec. 7 assumes none on "
+                 "mass 1)", p->osc.b1);
+        return SD_BAD_INPUT;
+    }
+    if (!(p->osc.c == 0.0)) {
+        snprintf(m, n, "plant: damper c = %g N s/m, allowed c = 0 (the design of Sec. 7 assumes no damper between "
+                 "the masses)", p->osc.c);
+        return SD_BAD_INPUT;
+    }
+    if (!(p->osc.fs >= p->osc.fc)) {
+        snprintf(m, n, "plant: static friction fs = %g N must be >= Coulomb friction fc = %g N", p->osc.fs, p->osc.fc);
         return SD_BAD_INPUT;
     }
     if (bad_number(d) || !(d > 0.0)) {
@@ -497,18 +525,16 @@ static int validate(const StictionPlant *p, double d, const double *T, double K_
 }
 
 /* ----------------------------------------------------------------------------------------------- */
-/* Public                                                                                           */
+/* The design, phase by phase                                                                       */
 /* ----------------------------------------------------------------------------------------------- */
-int stiction_design(const StictionPlant *p, double d, double T1, double T2, double T3, double T4,
-                    double K_gain, StictionCompensation comp, double Ts, StictionDesign *out)
+
+/* Phase 0: every result field NaN (or none), the inputs recorded. */
+static void sd_clear(StictionDesign *out, double d, const double T[4], double Ts)
 {
-    if (out == NULL) {
-        return SD_BAD_INPUT;
-    }
     memset(out, 0, sizeof *out);
     out->d = d;
-    out->T[0] = T1, out->T[1] = T2, out->T[2] = T3, out->T[3] = T4;
     for (int i = 0; i < 4; ++i) {
+        out->T[i] = T[i];
         out->A[i] = NAN;
     }
     out->tau = out->x1s = out->Tc = out->Tf = NAN;
@@ -517,34 +543,37 @@ int stiction_design(const StictionPlant *p, double d, double T1, double T2, doub
     out->spring_force_range[0] = out->spring_force_range[1] = NAN;
     out->compensation = SC_NONE;
     out->Ts = Ts;
-    if (p == NULL) {
-        snprintf(out->message, sizeof out->message, "plant pointer is NULL");
-        out->status = SD_BAD_INPUT;
-        return out->status;
-    }
-    out->plant = *p;
-    {
-        const int st = validate(p, d, out->T, K_gain, comp, Ts, out);
-        if (st != SD_OK) {
-            out->status = st;
-            return st;
-        }
-    }
-    Ctx c;
-    c.m1 = p->m1, c.m2 = p->m2, c.M = p->m1 + p->m2, c.k = p->k, c.fc = p->fc, c.fs = p->fs;
-    c.u_max = p->u_max;
-    c.w = sqrt(p->k * c.M / (p->m1 * p->m2));
-    c.ws = sqrt(p->k / p->m2);
-    c.d = d, c.T1 = T1, c.T2 = T2, c.T3 = T3, c.T4 = T4;
+}
 
-    /* ---- Fig. 11: outer iteration on x1s (Eq. 67) ---- */
-    Coast co = { 0.0, 0.0, 0.0, 0.0 };
-    TauEval e;
-    double x1s = 0.5 * d, tau = 0.5 * (T2 + T3), Tc = 0.0; /* Tc = 0: q(T4) = q'(T4) = 0 initially */
+/* Phase 1: the constants of the plant, the move and the initial state (x0 NULL: at rest). */
+static void sd_context(const PulsePlant *p, double d, const double T[4], const double x0[4], Ctx *c)
+{
+    c->m1 = p->osc.m1, c->m2 = p->osc.m2, c->M = p->osc.m1 + p->osc.m2, c->k = p->osc.k;
+    c->fc = p->osc.fc, c->fs = p->osc.fs, c->u_max = p->u_max;
+    c->w = sqrt(p->osc.k * c->M / (p->osc.m1 * p->osc.m2));
+    c->ws = sqrt(p->osc.k / p->osc.m2);
+    c->d = d, c->T1 = T[0], c->T2 = T[1], c->T3 = T[2], c->T4 = T[3];
+    c->from_state = x0 != NULL;
+    c->psi_i = x0 ? x0[2] - x0[0] : 0.0;
+    c->v2_i = x0 ? x0[3] : 0.0;
+    c->th0 = c->m2 * c->psi_i / c->M;
+    c->dth0 = c->m2 * c->v2_i / c->M;
+    c->q0 = c->m1 * c->psi_i / c->M;
+    c->dq0 = c->m1 * c->v2_i / c->M;
+}
+
+/* Phase 2: the algorithm of Fig. 11, the outer iteration on x1s (Eq. 67) around the inner coast iteration
+ * (Eq. 48-54) and the stop time tau (Eq. 57-65). Fills co, e, *tau, *x1s and *converged (the outer iteration
+ * met its tolerance); returns SD_OK, or the status of a failed inner step (out->message set). */
+static int sd_iterate(const Ctx *c, double K_gain, Coast *co, TauEval *e, double *tau_out, double *x1s_out,
+                      int *converged, StictionDesign *out)
+{
+    double x1s = 0.5 * c->d, tau = 0.5 * (c->T2 + c->T3), Tc = 0.0; /* Tc = 0: q(T4) = q'(T4) = 0 initially */
     double x_prev = NAN, g_prev = NAN; /* last x1s with a complete evaluation, and its x1(tau) */
-    int converged = 0, backtracks = 0;
+    int backtracks = 0;
+    *converged = 0;
     for (int outer = 0; outer < OUTER_MAX; ++outer) {
-        if (coast_design(&c, x1s, &Tc, &co, out) != SD_OK) {
+        if (coast_design(c, x1s, &Tc, co, out) != SD_OK) {
             /* Safeguard (not in the paper): Eq. 49 has no forward-coasting root when x1s is too far
              * along; halve the last Eq. 67 step (or x1s itself at the start) and try again. */
             if (out->status != SD_INFEASIBLE || ++backtracks > 60) {
@@ -553,13 +582,13 @@ int stiction_design(const StictionPlant *p, double d, double T1, double T2, doub
             x1s = isfinite(x_prev) ? x_prev + 0.5 * (x1s - x_prev) : 0.5 * x1s;
             continue;
         }
-        if (tau_solve(&c, x1s, co.eta0, co.deta0, &tau, &e, &out->tau_iterations, out) != SD_OK) {
+        if (tau_solve(c, x1s, co->eta0, co->deta0, &tau, e, &out->tau_iterations, out) != SD_OK) {
             return out->status;
         }
         out->outer_iterations = outer + 1;
-        const double g = e.x1tau;
-        if (fabs(g - x1s) <= 1e-12 * d) {
-            converged = 1;
+        const double g = e->x1tau;
+        if (fabs(g - x1s) <= 1e-12 * c->d) {
+            *converged = 1;
             break;
         }
         double K = K_gain;
@@ -575,134 +604,185 @@ int stiction_design(const StictionPlant *p, double d, double T1, double T2, doub
         x_prev = x1s, g_prev = g;
         x1s += K * (g - x1s); /* Eq. 67 */
     }
-    out->message[0] = '\0';
-    out->status = SD_OK;
+    *tau_out = tau;
+    *x1s_out = x1s;
+    return SD_OK;
+}
 
-    /* ---- results ---- */
+/* Phase 3: Eq. 44 on [tau, T3] (exact extremes of the spring force k psi) and the compensation applied. */
+static void sd_stick_analysis(const Ctx *c, StictionCompensation comp, StictionDesign *out)
+{
+    const AffineSinusoid g = { 0.0, 0.0, c->k * out->psi0, c->k * out->dpsi0 / c->ws, c->ws };
+    double lo, hi;
+    as_extrema(&g, c->T3 - out->tau, &lo, &hi);
+    out->spring_force_range[0] = lo;
+    out->spring_force_range[1] = hi;
+    out->spring_force_max = fmax(fabs(lo), fabs(hi));
+    out->needs_compensation = out->spring_force_max > c->fs;
+    out->u_const = -0.5 * (lo + hi);
+    out->holding_force_max = out->spring_force_max; /* SC_NONE until decided below */
+    const double hold_const = 0.5 * (hi - lo);
+    const double hold_sampled = sampled_holding_force(out, c->ws);
+    StictionCompensation use = comp;
+    if (comp == SC_AUTO) {
+        use = SC_NONE;
+        if (out->needs_compensation) {
+            use = hold_sampled <= hold_const ? SC_SAMPLED_EQ68 : SC_CONSTANT_EQ69;
+        }
+    }
+    out->compensation = use;
+    if (use == SC_SAMPLED_EQ68) {
+        out->holding_force_max = hold_sampled;
+    } else if (use == SC_CONSTANT_EQ69) {
+        out->holding_force_max = hold_const;
+    }
+}
+
+static int sd_fail(StictionDesign *out, int status)
+{
+    out->status = status;
+    return status;
+}
+
+/* Phase 4: the conditions a design must meet: tau in (T2, T3), every input level (compensation included)
+ * within u_max, breakaway at 0 and T3 (Eq. 3-4: A0 + k (x2 - x1)(0) > fs, A3 + k eta0 > fs), v1 > 0 inside
+ * every sliding interval, Eq. 44 (or the compensation's holding force) on [tau, T3]. */
+static int sd_check(const Ctx *c, StictionDesign *out)
+{
+    char *m = out->message;
+    const size_t n = sizeof out->message;
+    const double T2 = c->T2, T3 = c->T3, tau = out->tau, fs = c->fs, f0 = c->k * c->psi_i;
+    if (!(T2 < tau && tau < T3)) {
+        snprintf(m, n, "tau = %.9g s outside (T2, T3) = (%g, %g) s", tau, T2, T3);
+        return sd_fail(out, SD_TAU_OUT_OF_RANGE);
+    }
+    const double lev[3] = { out->A[0], out->A[0] - out->A[1], out->A[3] };
+    const char *name[3] = { "A0", "A0 - A1", "A3" };
+    for (int i = 0; i < 3; ++i) {
+        if (!(fabs(lev[i]) <= c->u_max)) {
+            snprintf(m, n, "input level %s = %.6g N exceeds u_max = %g N", name[i], lev[i], c->u_max);
+            return sd_fail(out, SD_AMPLITUDE_LIMIT);
+        }
+    }
+    double comp_peak = 0.0;
+    if (out->compensation == SC_SAMPLED_EQ68) {
+        comp_peak = out->spring_force_max;
+    } else if (out->compensation == SC_CONSTANT_EQ69) {
+        comp_peak = fabs(out->u_const);
+    }
+    if (comp_peak > c->u_max) {
+        snprintf(m, n, "compensation input reaches %.6g N, above u_max = %g N", comp_peak, c->u_max);
+        return sd_fail(out, SD_AMPLITUDE_LIMIT);
+    }
+    if (!c->from_state && !(out->A[0] > fs)) {
+        snprintf(m, n, "A0 = %.6g N <= fs = %g N: mass 1 does not break away at t = 0", out->A[0], fs);
+        return sd_fail(out, SD_INFEASIBLE);
+    }
+    if (c->from_state && !(out->A[0] + f0 > fs)) {
+        snprintf(m, n, "A0 + k (x2 - x1)(0) = %.6g N + %.6g N <= fs = %g N: mass 1 does not break away at t = 0",
+                 out->A[0], f0, fs);
+        return sd_fail(out, SD_INFEASIBLE);
+    }
+    if (!(out->A[3] + c->k * out->eta0 > fs)) {
+        snprintf(m, n, "A3 + k eta0 = %.6g N <= fs = %g N: mass 1 does not break away at T3",
+                 out->A[3] + c->k * out->eta0, fs);
+        return sd_fail(out, SD_INFEASIBLE);
+    }
+    const ModalState start = { c->th0, c->dth0, c->q0, c->dq0 }; /* rest: all zero */
+    const double t1[4] = { 0.0, c->T1, T2, tau };
+    const double F1[3] = { out->A[0] - c->fc, out->A[0] - out->A[1] - c->fc, -c->fc };
+    double bad = first_nonpositive_v1(c, start, t1, F1, 3);
+    if (isnan(bad)) {
+        const ModalState s3 = { out->x1s + c->m2 / c->M * out->eta0, c->m2 / c->M * out->deta0,
+                                c->m1 / c->M * out->eta0, c->m1 / c->M * out->deta0 };
+        const double t2[3] = { T3, c->T4, out->Tf };
+        const double F2[2] = { out->A[3] - c->fc, -c->fc };
+        bad = first_nonpositive_v1(c, s3, t2, F2, 2);
+    }
+    if (!isnan(bad)) {
+        snprintf(m, n, "velocity reversal: v1 reaches zero inside a sliding interval (after t = %.6g s; "
+                 "tau = %.6g s, Tf = %.6g s)", bad, tau, out->Tf);
+        return sd_fail(out, SD_INFEASIBLE);
+    }
+    if (out->compensation == SC_NONE && out->needs_compensation) {
+        snprintf(m, n, "Eq. 44 violated: max |k (x2 - x1)| = %.6g N > fs = %g N on [tau, T3] = [%.6g, %g] s; "
+                 "mass 1 will not stay stuck without compensation", out->spring_force_max, fs, tau, T3);
+        return sd_fail(out, SD_EQ44_VIOLATED);
+    }
+    if (out->holding_force_max > fs) {
+        snprintf(m, n, "%s compensation leaves a holding force of %.6g N > fs = %g N on [tau, T3] "
+                 "(spring force range %.6g N, Ts = %g s)",
+                 out->compensation == SC_CONSTANT_EQ69 ? "Eq. 69 constant" : "Eq. 68 sampled",
+                 out->holding_force_max, fs, out->spring_force_range[1] - out->spring_force_range[0], out->Ts);
+        return sd_fail(out, SD_COMPENSATION_INFEASIBLE);
+    }
+    out->message[0] = '\0';
+    return sd_fail(out, SD_OK);
+}
+
+/* ----------------------------------------------------------------------------------------------- */
+/* Public                                                                                           */
+/* ----------------------------------------------------------------------------------------------- */
+int stiction_design(const PulsePlant *p, double d, double T1, double T2, double T3, double T4,
+                    double K_gain, StictionCompensation comp, double Ts, StictionDesign *out)
+{
+    return stiction_design_from(p, d, T1, T2, T3, T4, K_gain, comp, Ts, NULL, out);
+}
+
+int stiction_design_from(const PulsePlant *p, double d, double T1, double T2, double T3, double T4,
+                         double K_gain, StictionCompensation comp, double Ts, const double x0[4],
+                         StictionDesign *out)
+{
+    const double T[4] = { T1, T2, T3, T4 };
+    if (out == NULL) {
+        return SD_BAD_INPUT;
+    }
+    sd_clear(out, d, T, Ts);
+    if (p == NULL) {
+        snprintf(out->message, sizeof out->message, "plant pointer is NULL");
+        return sd_fail(out, SD_BAD_INPUT);
+    }
+    out->plant = *p;
+    {
+        const int st = validate(p, d, out->T, K_gain, comp, Ts, out);
+        if (st != SD_OK) {
+            return sd_fail(out, st);
+        }
+    }
+    if (x0 && !(isfinite(x0[0]) && isfinite(x0[1]) && isfinite(x0[2]) && isfinite(x0[3]) && x0[1] == 0.0)) {
+        snprintf(out->message, sizeof out->message, "initial state x1 = %g m, v1 = %g m/s, x2 = %g m, v2 = %g m/s; "
+                 "allowed finite with mass 1 at rest (v1 = 0)", x0[0], x0[1], x0[2], x0[3]);
+        return sd_fail(out, SD_BAD_INPUT);
+    }
+    Ctx c;
+    sd_context(p, d, T, x0, &c);
+    out->psi_start = c.psi_i;
+    out->v2_start = c.v2_i;
+
+    Coast co = { 0.0, 0.0, 0.0, 0.0 };
+    TauEval e;
+    double tau = NAN, x1s = NAN;
+    int converged = 0;
+    if (sd_iterate(&c, K_gain, &co, &e, &tau, &x1s, &converged, out) != SD_OK) {
+        return out->status;
+    }
+    out->message[0] = '\0';
     out->A[0] = e.A0, out->A[1] = e.A1, out->A[2] = e.A0 - e.A1, out->A[3] = co.A3;
     out->tau = tau, out->x1s = x1s, out->Tc = co.Tc, out->Tf = T4 + co.Tc;
     out->psi0 = e.psi0, out->dpsi0 = e.dpsi0, out->eta0 = co.eta0, out->deta0 = co.deta0;
-    {
-        /* Eq. 44: exact extremes of the spring force k psi over [tau, T3] */
-        const AffineSinusoid g = { 0.0, 0.0, p->k * e.psi0, p->k * e.dpsi0 / c.ws, c.ws };
-        double lo, hi;
-        as_extrema(&g, T3 - tau, &lo, &hi);
-        out->spring_force_range[0] = lo;
-        out->spring_force_range[1] = hi;
-        out->spring_force_max = fmax(fabs(lo), fabs(hi));
-        out->needs_compensation = out->spring_force_max > p->fs;
-        out->u_const = -0.5 * (lo + hi);
-        out->holding_force_max = out->spring_force_max; /* SC_NONE until decided below */
-        const double range = hi - lo;
-        const double hold_const = 0.5 * range;
-        const double hold_sampled = sampled_holding_force(out, c.ws);
-        StictionCompensation use = comp;
-        if (comp == SC_AUTO) {
-            use = SC_NONE;
-            if (out->needs_compensation) {
-                use = hold_sampled <= hold_const ? SC_SAMPLED_EQ68 : SC_CONSTANT_EQ69;
-            }
-        }
-        out->compensation = use;
-        if (use == SC_SAMPLED_EQ68) {
-            out->holding_force_max = hold_sampled;
-        } else if (use == SC_CONSTANT_EQ69) {
-            out->holding_force_max = hold_const;
-        }
-    }
+    sd_stick_analysis(&c, comp, out);
     if (!converged) {
         snprintf(out->message, sizeof out->message,
                  "outer iteration Eq. 67 on x1s did not converge in %d steps (K = %g, x1s = %.9g m, "
                  "x1(tau) = %.9g m)", OUTER_MAX, K_gain, x1s, e.x1tau);
-        out->status = SD_NO_CONVERGENCE;
-        return out->status;
+        return sd_fail(out, SD_NO_CONVERGENCE);
     }
-    if (!(T2 < tau && tau < T3)) {
-        snprintf(out->message, sizeof out->message, "tau = %.9g s outside (T2, T3) = (%g, %g) s", tau, T2, T3);
-        out->status = SD_TAU_OUT_OF_RANGE;
-        return out->status;
-    }
-    {
-        const double lev[3] = { out->A[0], out->A[0] - out->A[1], out->A[3] };
-        const char *name[3] = { "A0", "A0 - A1", "A3" };
-        for (int i = 0; i < 3; ++i) {
-            if (!(fabs(lev[i]) <= p->u_max)) {
-                snprintf(out->message, sizeof out->message, "input level %s = %.6g N exceeds u_max = %g N",
-                         name[i], lev[i], p->u_max);
-                out->status = SD_AMPLITUDE_LIMIT;
-                return out->status;
-            }
-        }
-        double comp_peak = 0.0;
-        if (out->compensation == SC_SAMPLED_EQ68) {
-            comp_peak = out->spring_force_max;
-        } else if (out->compensation == SC_CONSTANT_EQ69) {
-            comp_peak = fabs(out->u_const);
-        }
-        if (comp_peak > p->u_max) {
-            snprintf(out->message, sizeof out->message,
-                     "compensation input reaches %.6g N, above u_max = %g N", comp_peak, p->u_max);
-            out->status = SD_AMPLITUDE_LIMIT;
-            return out->status;
-        }
-    }
-    if (!(out->A[0] > p->fs)) {
-        snprintf(out->message, sizeof out->message, "A0 = %.6g N <= fs = %g N: mass 1 does not break away at t = 0",
-                 out->A[0], p->fs);
-        out->status = SD_INFEASIBLE;
-        return out->status;
-    }
-    if (!(out->A[3] + p->k * out->eta0 > p->fs)) {
-        snprintf(out->message, sizeof out->message,
-                 "A3 + k eta0 = %.6g N <= fs = %g N: mass 1 does not break away at T3", out->A[3] + p->k * out->eta0,
-                 p->fs);
-        out->status = SD_INFEASIBLE;
-        return out->status;
-    }
-    {
-        const ModalState rest = { 0.0, 0.0, 0.0, 0.0 };
-        const double t1[4] = { 0.0, T1, T2, tau };
-        const double F1[3] = { out->A[0] - p->fc, out->A[0] - out->A[1] - p->fc, -p->fc };
-        double bad = first_nonpositive_v1(&c, rest, t1, F1, 3);
-        if (isnan(bad)) {
-            const ModalState s3 = { x1s + c.m2 / c.M * co.eta0, c.m2 / c.M * co.deta0, c.m1 / c.M * co.eta0,
-                                    c.m1 / c.M * co.deta0 };
-            const double t2[3] = { T3, T4, out->Tf };
-            const double F2[2] = { out->A[3] - p->fc, -p->fc };
-            bad = first_nonpositive_v1(&c, s3, t2, F2, 2);
-        }
-        if (!isnan(bad)) {
-            snprintf(out->message, sizeof out->message,
-                     "velocity reversal: v1 reaches zero inside a sliding interval (after t = %.6g s; "
-                     "tau = %.6g s, Tf = %.6g s)", bad, tau, out->Tf);
-            out->status = SD_INFEASIBLE;
-            return out->status;
-        }
-    }
-    if (out->compensation == SC_NONE && out->needs_compensation) {
-        snprintf(out->message, sizeof out->message,
-                 "Eq. 44 violated: max |k (x2 - x1)| = %.6g N > fs = %g N on [tau, T3] = [%.6g, %g] s; "
-                 "mass 1 will not stay stuck without compensation", out->spring_force_max, p->fs, tau, T3);
-        out->status = SD_EQ44_VIOLATED;
-        return out->status;
-    }
-    if (out->holding_force_max > p->fs) {
-        snprintf(out->message, sizeof out->message,
-                 "%s compensation leaves a holding force of %.6g N > fs = %g N on [tau, T3] "
-                 "(spring force range %.6g N, Ts = %g s)",
-                 out->compensation == SC_CONSTANT_EQ69 ? "Eq. 69 constant" : "Eq. 68 sampled",
-                 out->holding_force_max, p->fs, out->spring_force_range[1] - out->spring_force_range[0], Ts);
-        out->status = SD_COMPENSATION_INFEASIBLE;
-        return out->status;
-    }
-    out->status = SD_OK;
-    out->message[0] = '\0';
-    return SD_OK;
+    return sd_check(&c, out);
 }
 
 double stiction_stuck_psi(const StictionDesign *s, double t)
 {
-    const double ws = sqrt(s->plant.k / s->plant.m2);
+    const double ws = sqrt(s->plant.osc.k / s->plant.osc.m2);
     return stuck_psi(s->psi0, s->dpsi0, ws, t - s->tau);
 }
 
@@ -741,7 +821,7 @@ double stiction_profile_u(const StictionDesign *s, double t)
                 }
                 tn = s->tau + n * s->Ts;
             }
-            return -s->plant.k * stiction_stuck_psi(s, tn);
+            return -s->plant.osc.k * stiction_stuck_psi(s, tn);
         }
         default:
             return 0.0;

@@ -19,14 +19,9 @@
 #ifndef STICTION_DESIGN_H
 #define STICTION_DESIGN_H
 
-typedef struct {
-    double m1;    /* mass 1, carries friction and input [kg] */
-    double m2;    /* mass 2 [kg] */
-    double k;     /* spring constant [N/m] */
-    double fc;    /* Coulomb friction [N], 0 < fc <= fs */
-    double fs;    /* static friction [N] */
-    double u_max; /* peak input magnitude [N] (u_p of Eq. 27) */
-} StictionPlant;
+#include "pulse_design.h"
+
+/* The plant: PulsePlant of pulse_design.h (the friction core's FloatingOscillatorParams and u_max). */
 
 typedef enum {
     SC_NONE = 0,          /* u = 0 on [tau, T3) */
@@ -51,7 +46,7 @@ typedef enum {
 } StictionStatus;
 
 typedef struct {
-    StictionPlant plant;
+    PulsePlant plant;
     double d;             /* commanded displacement [m] */
     double T[4];          /* switch times T1..T4 [s] */
     double A[4];          /* A0, A1, A2, A3 [N] (Sec. 7 convention above; A2 = A0 - A1 exactly) */
@@ -70,6 +65,7 @@ typedef struct {
     double holding_force_max;  /* max |u + k (x2 - x1)| over [tau, T3] with the applied compensation [N] */
     int outer_iterations;      /* Eq. 67 updates */
     int tau_iterations;        /* Newton steps Eq. 65, summed over the outer iterations */
+    double psi_start, v2_start; /* x2 - x1 [m] and v2 [m/s] at t = 0 (0, 0 from rest) */
     int status;                /* StictionStatus */
     char message[256];         /* names the failed condition and the values; empty on SD_OK */
 } StictionDesign;
@@ -79,8 +75,19 @@ typedef struct {
  * the Eq. 68 compensation (used for SC_SAMPLED_EQ68 and SC_AUTO; 0 = continuous). Returns out->status;
  * on failure out->message names the condition and the values, and the fields computed so far are set
  * (the others are NaN). */
-int stiction_design(const StictionPlant *p, double d, double T1, double T2, double T3, double T4,
+int stiction_design(const PulsePlant *p, double d, double T1, double T2, double T3, double T4,
                     double K_gain, StictionCompensation comp, double Ts, StictionDesign *out);
+
+/* As stiction_design for a move that starts from a measured state, as in successive application (Sec. 6):
+ * mass 1 at rest (stuck) at x0[0], mass 2 at x0[2] with velocity x0[3]; x0 = {x1 [m], v1 [m/s] (must be 0),
+ * x2 [m], v2 [m/s]}, only x2 - x1 and v2 matter; x0 = NULL is the rest start of stiction_design (bit for bit).
+ * Mass 1 slides forward on (0, tau), so the free response of the initial state superposes on the forced one
+ * there (Eq. 57-66 with the free q, q' at tau on the right of Eq. 62 and theta(0) + theta'(0) t in Eq. 63-66);
+ * the stuck phase, the stick test of Eq. 44 on [tau, T3] and the coast are those of the actual state. Breakaway
+ * at t = 0 is A0 + k (x2 - x1)(0) > fs (Eq. 3-4). */
+int stiction_design_from(const PulsePlant *p, double d, double T1, double T2, double T3, double T4,
+                         double K_gain, StictionCompensation comp, double Ts, const double x0[4],
+                         StictionDesign *out);
 
 /* Input u(t) [N] of the designed profile, including the compensation on [tau, T3) (Eq. 68 held at
  * tau + n Ts, or Eq. 69). 0 for t < 0 and t >= T4. NaN if the design did not get as far as tau. */

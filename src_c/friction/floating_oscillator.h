@@ -22,17 +22,11 @@
 
 #include <stddef.h>
 
+#include "fosc_params.h"
 #include "fr_modal.h"
 #include "fr_stickslip.h"
 
-typedef struct {
-    double m1, m2; /* masses [kg], > 0 */
-    double k;      /* spring stiffness [N/m], >= 0 */
-    double c;      /* damper between the masses [N s/m], >= 0 */
-    double fc;     /* Coulomb friction on mass 1 [N], >= 0 */
-    double fs;     /* static friction on mass 1 [N], >= fc */
-    double b1;     /* viscous friction on mass 1 [N s/m], >= 0 (0 in the paper) */
-} FloatingOscillatorParams;
+/* FloatingOscillatorParams: fosc_params.h (shared with the controller designs). */
 
 /* The slip phase with b1 > 0 as one linear system w' = A w, w = (x1 - x1(0), v1, x2 - x2(0), v2, F1, F1', G):
  * F1 = u - fc sgn(v1) + k (x2(0) - x1(0)) is the force on mass 1 beside the viscous, spring and damper terms

@@ -25,6 +25,7 @@ Options of each study are the keys of the scenario's ``[analysis]`` table (docum
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -177,6 +178,12 @@ def _reason(text: str) -> str:
     return text[:80]
 
 
+def _binding(text: str) -> str:
+    """The binding constraint an FMU refusal names (``... (binding constraint: u_max)``), or ``""``."""
+    m = re.search(r"\(binding constraint: ([^)]*)\)", text)
+    return m.group(1) if m else ""
+
+
 def _accepted_exact(rows: list[dict[str, Any]]) -> tuple[float, float, float]:
     """Worst |x1 - d|, max |x2 - d| after Tf and least v1 over the accepted designs."""
     ok = [r for r in rows if not r.get("refused") and not r.get("error")]
@@ -251,9 +258,12 @@ def fig7(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
 
     ``k = omega^2 m1 m2 / (m1 + m2)`` for both instances. Options: ``omega_min``, ``omega_max`` [rad/s],
     ``n`` (``omega_quick``: an explicit list in quick mode), ``workers``. Checks: accepted designs exact in
-    co-simulation; the FMU refuses the frequencies inside the band where the paper's fixed-point
-    iteration is repelling (:func:`ks.iteration_failure_band`; the paper: no solution for 76-79 rad/s) and
-    at the Eq. 43 singularity; amplitudes agree with the Python design where both exist.
+    co-simulation; the FMU designs every move by the same search (the paper's iteration, its secant variant,
+    the scan over the coast time) and refuses only where the independent Python formulation
+    (:func:`ks.three_pulse_designs`, every root in its window) has no feasible design, naming the binding
+    constraint (CSV column ``binding``, written beside each refusal in the plot); accepted amplitudes agree with
+    the least-Tc feasible Python design. The band where the paper's fixed-point iteration repels
+    (:func:`ks.iteration_failure_band`; the paper: no solution for 76-79 rad/s) is shaded.
     """
     out = AnalysisResult()
     model, T, d = _model(sc, "ctrl"), _times(sc), parameter(sc, "ctrl.d")
@@ -271,11 +281,11 @@ def fig7(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     band = ks.iteration_failure_band(model, T, d, w_sing)
     in_band = (omega > band.omega_lo) & (omega < band.omega_hi)
     fmap = ks.frequency_map(model, T, d, np.linspace(omega.min(), omega.max(), 161))
-    py_feasible = ks.frequency_map(model, T, d, omega).feasible
+    py_any_feasible = np.isfinite(ks.frequency_map(model, T, d, omega).Tf_feasible)
     rel = []
     for i in np.flatnonzero(~refused):
         try:
-            a_py = np.array(ks.design_three_pulse(model.with_omega(float(omega[i])), d, T).A)
+            a_py = np.array(ks.design_three_pulse(model.with_omega(float(omega[i])), d, T, feasible_only=True).A)
         except ks.DesignError:
             continue
         rel.append(float(np.max(np.abs(A[i] - a_py) / np.abs(a_py))))
@@ -283,31 +293,33 @@ def fig7(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     out.checks.append(_check("accepted designs: |x1 - d| at rest", e1, 1e-9, "max |x1 - d| [m]"))
     out.checks.append(_check("accepted designs: |x2 - d| from Tf on", x2dev, 1e-9, "max |x2 - d| [m]"))
     out.checks.append(_true("accepted designs: mass 1 never slides backward", bool(v1min >= 0.0), "v1 >= 0", v1min))
-    out.checks.append(_true(f"the FMU refuses every frequency in the iteration's failure band "
-                            f"({band.omega_lo:.2f}, {band.omega_hi:.2f}) rad/s",
-                            bool(np.all(refused[in_band])), "refused inside the band",
-                            float(np.sum(~refused & in_band))))
-    out.checks.append(_check("outside the band the FMU accepts exactly where the Python least-Tc design is feasible",
-                             float(np.sum((~refused != py_feasible) & ~in_band)), 0.0, "mismatches"))
+    binding = [_binding(r.get("refused") or r.get("error", "")) for r in rows]
+    out.checks.append(_check("the FMU accepts exactly where the independent Python design has a feasible design "
+                             "(refusals only where nothing is feasible)",
+                             float(np.sum(~refused != py_any_feasible)), 0.0, "mismatches"))
+    out.checks.append(_true("every refusal names its binding constraint",
+                            all(binding[i] for i in np.flatnonzero(refused)), "named",
+                            float(sum(1 for i in np.flatnonzero(refused) if not binding[i]))))
     out.checks.append(_check("amplitudes: FMU vs Python design", max(rel) if rel else math.nan, 1e-9,
                              "max relative difference"))
     rows_out = [{"omega": float(omega[i]), "k": float(omega[i] ** 2 * mu), **{f"A{j}": A[i, j] for j in range(4)},
                  "Tf": r.get("Tf", math.nan), "cond": r.get("cond", math.nan), "error1": r.get("error1", math.nan),
-                 "in_failure_band": bool(in_band[i]), "refused": _reason(r.get("refused") or r.get("error", ""))}
+                 "in_failure_band": bool(in_band[i]), "refused": _reason(r.get("refused") or r.get("error", "")),
+                 "binding": binding[i]}
                 for i, r in enumerate(rows)]
     out.tables += _rows_table(rows_out, list(rows_out[0]), ctx.out_dir / "fig7_amplitudes.csv")
     out.plots.append(plots.amplitude_sweep(ctx.out_dir / "fig7_amplitudes.png",
                                            f"Amplitudes vs frequency, d = {d:g} m (Kim & Singh 2005, Fig. 7)", omega, A,
                                            refused, "omega [rad/s]", fmap.omega, fmap.A_feasible,
-                                           [(band.omega_lo, band.omega_hi, "iteration repels")]))
+                                           [(band.omega_lo, band.omega_hi, "iteration repels")],
+                                           [binding[i] for i in np.flatnonzero(refused)]))
     out_band = ~in_band & refused
     out.notes.append(f"Fig. 7: Eq. 43 singular at {w_sing:.3f} rad/s; the paper's iteration fails on "
-                     f"({band.omega_lo:.2f}, {band.omega_hi:.2f}) rad/s (paper: no solution 76-79 rad/s); the FMU "
-                     f"refused {int(np.sum(refused & in_band))} of {int(np.sum(in_band))} frequencies in the band and "
-                     f"{int(np.sum(out_band))} outside it"
-                     + (f" ({', '.join(f'{w:g}' for w in omega[out_band])} rad/s: "
-                        f"{', '.join(sorted({_reason(rows[i].get('refused', '')) for i in np.flatnonzero(out_band)}))})"
-                        if out_band.any() else "") + ".")
+                     f"({band.omega_lo:.2f}, {band.omega_hi:.2f}) rad/s (paper: no solution 76-79 rad/s); the FMU, "
+                     f"which searches past the iteration, refused {int(np.sum(refused & in_band))} of "
+                     f"{int(np.sum(in_band))} frequencies in the band and {int(np.sum(out_band))} outside it"
+                     + (" (" + ", ".join(f"{omega[i]:g} rad/s: {binding[i]}" for i in np.flatnonzero(refused)) + ")"
+                        if refused.any() else "") + ".")
     return out
 
 

@@ -99,11 +99,13 @@ def decoupled_states(path: Path, title: str, res: np.ndarray, t_final: float | N
 
 def amplitude_sweep(path: Path, title: str, x: np.ndarray, A: np.ndarray, refused: np.ndarray, xlabel: str,
                     x_ref: np.ndarray | None = None, A_ref: np.ndarray | None = None,
-                    spans: Sequence[tuple[float, float, str]] = ()) -> Path:
+                    spans: Sequence[tuple[float, float, str]] = (),
+                    refusal_labels: Sequence[str] = ()) -> Path:
     """Pulse amplitudes A0..A3 [N] versus a swept quantity (Figs. 6, 7); refused designs as crosses.
 
     ``A``: shape (n, 4), NaN where refused; ``A_ref``: the analytic designs on ``x_ref``, drawn as lines;
-    ``spans``: shaded intervals (lo, hi, label), e.g. the displacement bounds or the failure band.
+    ``spans``: shaded intervals (lo, hi, label), e.g. the displacement bounds or the failure band;
+    ``refusal_labels``: one text per refused point (e.g. its binding constraint), written beside its cross.
     """
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
     for j in range(4):
@@ -113,6 +115,9 @@ def amplitude_sweep(path: Path, title: str, x: np.ndarray, A: np.ndarray, refuse
     if refused.any():
         y0 = np.nanmin(A) if np.isfinite(A).any() else 0.0
         ax.plot(x[refused], np.full(int(refused.sum()), y0), "kx", ms=6, label="FMU refused the design")
+        for xr, text in zip(x[refused], refusal_labels, strict=False):
+            ax.annotate(text, (xr, y0), textcoords="offset points", xytext=(0, 6), rotation=90, fontsize=6,
+                        ha="center", va="bottom")
     for lo, hi, label in spans:
         ax.axvspan(lo, hi, color="0.85", zorder=0)
         ax.annotate(label, (0.5 * (lo + hi), ax.get_ylim()[1]), textcoords="offset points", xytext=(0, -12),

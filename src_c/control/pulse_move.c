@@ -37,8 +37,10 @@ MoveConstraint move_constraint_of_pulse(const PulsePlant *p, const PulseDesign *
     case PD_A0_BELOW_STATIC: return MOVE_A0_ABOVE_FS;
     case PD_AMPLITUDE_ABOVE_MAX: return MOVE_U_MAX;
     case PD_VELOCITY_NOT_POSITIVE:
-        /* in the coast v1 = fc g(Tf - t)/M is monotone for m1 >= m2 (Eq. 34): a minimum there is the mass ratio's */
-        return d->t_v1_min > T3 && p->osc.m1 < p->osc.m2 ? MOVE_MASS_RATIO : MOVE_V1_POSITIVE;
+        /* in the coast v1 = fc g(Tf - t)/M, g(s) = s + (m2/m1) sin(omega s)/omega (Eq. 29), stays positive for
+         * every coast only if m1/m2 > -min sin(x)/x (Eq. 31-32): below that no switch times can help */
+        (void)T3;
+        return p->osc.m1 / p->osc.m2 <= MOVE_MASS_RATIO_BOUND ? MOVE_MASS_RATIO : MOVE_V1_POSITIVE;
     }
     return MOVE_BAD_INPUT;
 }

@@ -44,7 +44,8 @@ typedef enum {
     MOVE_U_MAX = 2,          /* an input level above u_max (Eq. 27) */
     MOVE_V1_POSITIVE = 3,    /* mass 1 would stop or reverse before Tf (Eq. 28-41) */
     MOVE_A0_ABOVE_FS = 4,    /* the input cannot break mass 1 away (Eq. 27, Eq. 3-4) */
-    MOVE_MASS_RATIO = 5,     /* v1 reverses in the coast, possible only for m1 < m2 (Eq. 34) */
+    MOVE_MASS_RATIO = 5,     /* v1 > 0 fails and m1/m2 <= MOVE_MASS_RATIO_BOUND: v1 > 0 in the coast is
+                                impossible (Eq. 32) */
     MOVE_CONDITIONING = 6,   /* the Eq. 26 matrix is (near) singular, cond > cond_max (Eq. 43); or Eq. 49/62 */
     MOVE_NO_COAST_TIME = 7,  /* no coast time in the window solves the design equations */
     MOVE_VIBRATION = 8,      /* d < hypot(x2 - x1, v2/omega_s): no move can remove the vibration of mass 2 */
@@ -53,6 +54,7 @@ typedef enum {
 } MoveConstraint;
 
 #define MOVE_SUCCESSIVE_SCALES 16 /* successive moves: switch times x 1, 1/2, ..., 2^-15 */
+#define MOVE_MASS_RATIO_BOUND 0.21723362821122166 /* -min sin(x)/x (at tan x = x, x = 4.4934; Eq. 31-32) */
 #define MOVE_TF_TIE 1e-9          /* designs with |Tf - Tf'| <= MOVE_TF_TIE Tf are one design */
 
 /* What the user asked for: the profile and its parameters. */
@@ -102,7 +104,7 @@ void move_amplitudes(const Move *m, double A[4]);
 /* Short name of a binding constraint, e.g. "u_max", "v1 > 0". */
 const char *move_constraint_name(MoveConstraint c);
 
-/* The binding constraint of a refused three-pulse design (its status and the least velocity's place). */
+/* The binding constraint of a refused three-pulse design (its status and the plant's mass ratio). */
 MoveConstraint move_constraint_of_pulse(const PulsePlant *p, const PulseDesign *d, double T3);
 
 /* The binding constraint of a refused stiction design. */

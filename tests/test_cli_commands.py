@@ -161,6 +161,17 @@ def test_design_reports_an_infeasible_move(capsys: pytest.CaptureFixture[str]) -
     assert "[FAIL]" in out and "feasible: no" in out
 
 
+def test_design_searches_past_the_paper_iteration_in_the_fig7_band(capsys: pytest.CaptureFixture[str]) -> None:
+    """At 80 rad/s the paper's iteration cycles (issue 16); the command reports the PulseSequencer's own search,
+    whose design is the least-Tc feasible one of the independent Python formulation."""
+    from frictionfmu.analytic import kim_singh as ks
+
+    rc = cli.main(["design", "--d", "0.1", "--T", "0.04", "0.08", "0.12", "--omega", "80"])
+    out = capsys.readouterr().out
+    py = ks.design_three_pulse(ks.TABLE1.with_omega(80.0), 0.1, ks.FIG6_TIMES, feasible_only=True)
+    assert rc == 0 and f"final time {py.Tf:.9g} s (status 0)" in out and f"A0 = {py.A[0]:.6g}"[:12] in out
+
+
 def test_design_usage_errors(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["design", "--k", "1e5", "--omega", "50", "--d", "0.1", "--T", "0.1", "0.2", "0.3"]) == 2
     assert cli.main(["design", "--d", "0.1", "--T", "0.1", "0.2"]) == 2

@@ -696,7 +696,7 @@ static double now(void) {
 int main(void) {
     const long n = 500000; volatile double jitter = 0.0; double t0; long i; /* t_start = the state's time */
     FrictionMassParams mp = {1.0, 0.1, 1.0, 1.5}; FrictionMassState ms;
-    FloatingOscillatorParams op = {80.0, 100.0, %(k)r, 20.0, 111.0, 137.0}; FloatingOscillatorState os;
+    FloatingOscillatorParams op = {80.0, 100.0, %(k)r, 20.0, 111.0, 137.0, 0.0}; FloatingOscillatorState os;
     frmass_init(&ms, &mp, 0, 0, 1, 5); t0 = now();
     for (i = 0; i < n; ++i) frmass_step(&ms, &mp, ms.t, 1e-3, 5.0 + jitter, 0.0);
     printf("frmass_step sliding, same input:      %%6.1f ns\n", (now() - t0) / n * 1e9);

@@ -229,3 +229,58 @@ def test_alternatives_are_listed_and_the_least_tf_kept(core):
     print(f"\nkept {msg}; {m.candidates} designs; alternatives Tf = {alts}")
     assert st == 0 and m.candidates >= 2 and len(alts) == m.candidates - 1
     assert all(m.pd.Tf < t for t in alts)
+
+
+# --------------------------------------------------------------------------------------------------
+# the stiction-aware profile (Sec. 7) from a measured state with mass 2 vibrating
+# --------------------------------------------------------------------------------------------------
+SEC8_T = (0.005, 0.01, 0.09, 0.1)  # scenarios/kim_singh_2005/sec8_d1mm.toml
+
+
+@pytest.mark.parametrize(("psi", "v2"), [(1e-5, 1e-3), (4e-5, 0.0), (-4e-5, 0.0), (0.0, 1e-4)])
+def test_stiction_move_from_a_vibrating_state_lands_and_tests_eq44_on_that_state(core, psi, v2):
+    """stiction_design_from: mass 1 stuck, mass 2 at x2 - x1 = psi with velocity v2. Played on the exact plant
+    started in that state, both masses come to rest at d = 1 mm within 1e-9 m; mass 1 stays stuck on
+    [tau, T3]; and the Eq. 44 spring force the design reports is the one the plant shows there (its sampled
+    extremes of k (x2 - x1)), not the rest design's."""
+    ffi, lib = core
+    d, h = 0.001, 1e-4
+    p = ffi.new("PulsePlant *", {"osc": TABLE1, "u_max": U_MAX})
+    out, rest = ffi.new("StictionDesign *"), ffi.new("StictionDesign *")
+    x0 = ffi.new("double[4]", [0.0, 0.0, psi, v2])
+    assert lib.stiction_design_from(p, d, *SEC8_T, 0.0, lib.SC_NONE, 0.0, x0, out) == lib.SD_OK, \
+        ffi.string(out.message).decode()
+    assert lib.stiction_design(p, d, *SEC8_T, 0.0, lib.SC_NONE, 0.0, rest) == lib.SD_OK
+    po = ffi.new("FloatingOscillatorParams *", TABLE1)
+    st = ffi.new("FloatingOscillatorState *")
+    lib.fosc_init(st, po, 0.0, 0.0, 0.0, psi, v2, 0.0)
+    spring, stuck = [], []
+    for i in range(round((out.Tf + 0.05) / h)):
+        t = i * h
+        assert lib.fosc_step(st, po, t, h, lib.stiction_profile_u(out, t + 1e-9), 0.0) == lib.FR_OK
+        if out.tau < t + h <= SEC8_T[2] + 1e-12:  # the step ends inside [tau, T3]
+            spring.append(TABLE1["k"] * (st.x2 - st.x1))
+            stuck.append(st.mode == lib.FR_STUCK)
+    lo, hi = out.spring_force_range[0], out.spring_force_range[1]
+    print(f"\npsi = {psi} m, v2 = {v2} m/s: x1 - d = {st.x1 - d:.2e} m, x2 - d = {st.x2 - d:.2e} m; Eq. 44 range "
+          f"[{lo:.6f}, {hi:.6f}] N (rest design [{rest.spring_force_range[0]:.6f}, {rest.spring_force_range[1]:.6f}]), "
+          f"plant [{min(spring):.6f}, {max(spring):.6f}] N")
+    assert abs(st.x1 - d) <= 1e-9 and abs(st.x2 - d) <= 1e-9 and st.v1 == 0.0 and abs(st.v2) <= 1e-9
+    assert all(stuck) and out.psi_start == psi and out.v2_start == v2
+    # the samples lie inside the exact range and reach its ends to within the spring-force change over one step
+    ws = math.sqrt(TABLE1["k"] / TABLE1["m2"])
+    tol = TABLE1["k"] * math.hypot(out.psi0 * ws, out.dpsi0) * h
+    assert lo - 1e-9 <= min(spring) <= lo + tol and hi - tol <= max(spring) <= hi + 1e-9
+    # and they tell the actual state's Eq. 44 numbers from the rest design's
+    dev_from = abs(max(spring) - hi) + abs(min(spring) - lo)
+    dev_rest = abs(max(spring) - rest.spring_force_range[1]) + abs(min(spring) - rest.spring_force_range[0])
+    assert dev_rest > 10.0 * dev_from
+
+
+def test_stiction_move_from_rest_state_is_the_rest_design_bit_for_bit(core):
+    ffi, lib = core
+    p = ffi.new("PulsePlant *", {"osc": TABLE1, "u_max": U_MAX})
+    a, b = ffi.new("StictionDesign *"), ffi.new("StictionDesign *")
+    lib.stiction_design(p, 0.001, *SEC8_T, 0.0, lib.SC_AUTO, 1e-3, a)
+    lib.stiction_design_from(p, 0.001, *SEC8_T, 0.0, lib.SC_AUTO, 1e-3, ffi.new("double[4]", [0.3, 0.0, 0.3, 0.0]), b)
+    assert list(a.A) == list(b.A) and a.tau == b.tau and a.Tf == b.Tf and a.status == b.status == lib.SD_OK

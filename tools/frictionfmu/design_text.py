@@ -11,6 +11,7 @@ import math
 from typing import Any
 
 from .analytic import kim_singh as ks
+from .fmu_design import SequencerDesign, sequencer_design
 
 
 def _mark(ok: bool) -> str:
@@ -20,6 +21,22 @@ def _mark(ok: bool) -> str:
 def _plant_line(p: Any) -> str:
     return (f"  plant: m1 = {p.m1:g} kg, m2 = {p.m2:g} kg, k = {p.k:.9g} N/m, omega = {p.omega:.9g} rad/s, "
             f"fc = {p.fc:g} N, fs = {p.fs:g} N, u_max = {p.u_max:g} N")
+
+
+def _fmu_plant(p: Any) -> dict[str, float]:
+    return {"m1": p.m1, "m2": p.m2, "k": p.k, "fc": p.fc, "fs": p.fs, "u_max": p.u_max}
+
+
+def _fmu_lines(fmu: SequencerDesign) -> list[str]:
+    """The PulseSequencer's own design: one procedure for every move (paper, secant, scan; least Tf)."""
+    head = "  PulseSequencer FMU design (the search of every move: paper's iteration, secant, scan; least Tf):"
+    if not fmu.accepted:
+        return [head, f"    [FAIL] refused: {fmu.refusal}"]
+    A0, A1, A2, A3 = fmu.A
+    lines = [head, f"    amplitudes A0 = {A0:.9g} N, A1 = {A1:.9g} N, A2 = {A2:.9g} N, A3 = {A3:.9g} N; "
+                   f"coast {fmu.Tc:.9g} s, final time {fmu.Tf:.9g} s (status {fmu.status})"]
+    lines += [f"    {m.split(': ', 1)[-1]}" for m in fmu.events if "alternatives" in m]
+    return lines
 
 
 def three_pulse(m1: float, m2: float, k: float | None, omega: float | None, fc: float, fs: float,
@@ -59,10 +76,19 @@ def three_pulse(m1: float, m2: float, k: float | None, omega: float | None, fc: 
     cond = ks.eq26_condition(plant, times)
     lines.append(f"    [{_mark(abs(det) > 1e-9)}] Eq. 26 matrix regular (Eq. 43): det = {det:.6g}, "
                  f"cond = {cond:.4g}")
-    ok = b.feasible and b.mass_ratio_ok and abs(det) > 1e-9
     lines.append(f"  feasible: {'yes' if b.feasible else 'no'}"
                  + ("" if b.feasible else " (" + "; ".join(b.violations) + ")"))
-    return lines, ok
+    fmu = sequencer_design({**_fmu_plant(plant), "d": d, "T1": times[0], "T2": times[1], "T3": times[2],
+                            "profile": 0})
+    feasible = [x for x in all_designs if ks.pulse_bounds(x).feasible]
+    agree = bool(fmu.accepted and feasible and abs(fmu.Tf - feasible[0].Tf) <= 1e-9 * feasible[0].Tf)
+    lines += _fmu_lines(fmu)
+    if fmu.accepted:
+        lines.append(f"    [{_mark(agree)}] the least-Tc feasible design of the direct formulation above has the "
+                     "same Tf" + (f" ({feasible[0].Tf:.9g} s)" if feasible else " (none)"))
+    else:
+        lines.append(f"    [{_mark(not feasible)}] the direct formulation above has no feasible design either")
+    return lines, fmu.accepted and agree
 
 
 def stiction(m1: float, m2: float, k: float | None, omega: float | None, fc: float, fs: float,
@@ -99,4 +125,8 @@ def stiction(m1: float, m2: float, k: float | None, omega: float | None, fc: flo
     ]
     ok = (A0 > plant.fs and T2 < des.tau < T3 and comp_ok and des.residual_norm < 1e-8
           and math.isfinite(des.Tf))
-    return lines, ok
+    fmu = sequencer_design({**_fmu_plant(plant), "d": d, "T1": T1, "T2": T2, "T3": T3, "T4": T4, "profile": 1})
+    lines += _fmu_lines(fmu)
+    if fmu.accepted:
+        lines.append(f"    [{_mark(abs(fmu.Tf - des.Tf) <= 1e-9 * des.Tf)}] the Python design above has the same Tf")
+    return lines, ok and fmu.accepted and abs(fmu.Tf - des.Tf) <= 1e-9 * des.Tf

@@ -17,7 +17,7 @@ PKG = Path(__file__).resolve().parents[1] / "tools" / "frictionfmu"
 LAYERS: list[set[str]] = [
     {"scenario", "tables", "parallel", "inputs", "ssp_format", "analytic"},
     {"fmu", "checks"},
-    {"plan", "validation"},
+    {"plan", "validation", "fmu_design"},
     {"master"},
     {"native"},
     {"simulation"},

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from frictionfmu.analyses.ks_runs import cosimulate
 from frictionfmu.analytic import kim_singh as ks
 from frictionfmu.scenario import load
+from frictionfmu.simulation import simulate as cosimulate
 
 SCEN = Path(__file__).resolve().parents[1] / "scenarios" / "kim_singh_2005"
 MU = ks.TABLE1.m1 * ks.TABLE1.m2 / (ks.TABLE1.m1 + ks.TABLE1.m2)

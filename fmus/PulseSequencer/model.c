@@ -50,16 +50,14 @@ static void forward_log(void *ctx, SeqLogLevel level, const char *text) {
 /* Outputs at communication point t [s]: u is the value held over the step that starts at t. */
 static void publish(Instance *in, double t) {
     const Sequencer *q = &in->s.seq;
-    const Move *m = &q->move;
-    double A[4];
-    move_amplitudes(m, A);
-    for (int i = 0; i < 4; ++i) in->v[IX_A0 + i] = A[i];
-    in->v[IX_Tc] = m->profile == PROFILE_THREE_PULSE ? m->pd.Tc : m->profile == PROFILE_STICTION ? m->sd.Tc : 0.0;
-    in->v[IX_Tf] = move_tf(m);
-    in->v[IX_t_final] = q->t_move + move_tf(m);
-    in->v[IX_tau] = m->profile == PROFILE_STICTION ? m->sd.tau : -1.0;
-    in->v[IX_cond] = m->profile == PROFILE_THREE_PULSE ? m->pd.cond : 0.0;
-    in->v[IX_v1_min] = m->profile == PROFILE_THREE_PULSE ? m->pd.v1_min : 0.0;
+    const MoveSummary m = move_summary(&q->move);
+    for (int i = 0; i < 4; ++i) in->v[IX_A0 + i] = m.A[i];
+    in->v[IX_Tc] = m.Tc;
+    in->v[IX_Tf] = m.Tf;
+    in->v[IX_t_final] = q->t_move + m.Tf;
+    in->v[IX_tau] = m.tau;
+    in->v[IX_cond] = m.cond;
+    in->v[IX_v1_min] = m.v1_min;
     in->v[IX_target] = q->target;
     in->v[IX_error] = q->err;
     in->v[IX_status] = (double)q->status;

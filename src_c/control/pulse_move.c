@@ -259,10 +259,24 @@ double move_u(const Move *m, double t)
     return 0.0;
 }
 
-void move_amplitudes(const Move *m, double A[4])
+MoveSummary move_summary(const Move *m)
 {
-    const double *src = m->profile == PROFILE_THREE_PULSE ? m->pd.A
-                        : m->profile == PROFILE_STICTION  ? m->sd.A
-                                                          : m->A_manual;
-    for (int i = 0; i < 4; ++i) A[i] = src[i];
+    MoveSummary s = {{0.0, 0.0, 0.0, 0.0}, 0.0, move_tf(m), -1.0, 0.0, 0.0};
+    const double *A = m->A_manual;
+    switch (m->profile) {
+    case PROFILE_THREE_PULSE:
+        A = m->pd.A;
+        s.Tc = m->pd.Tc;
+        s.cond = m->pd.cond;
+        s.v1_min = m->pd.v1_min;
+        break;
+    case PROFILE_STICTION:
+        A = m->sd.A;
+        s.Tc = m->sd.Tc;
+        s.tau = m->sd.tau;
+        break;
+    case PROFILE_MANUAL: break;
+    }
+    for (int i = 0; i < 4; ++i) s.A[i] = A[i];
+    return s;
 }

@@ -98,8 +98,16 @@ double move_tf(const Move *m);
 /* Start of the coast after the last pulse, relative to the move's start [s]: T3, or T4 (stiction). */
 double move_coast_start(const Move *m);
 
-/* The amplitudes A0..A3 of the move [N] (the convention of its profile). */
-void move_amplitudes(const Move *m, double A[4]);
+/* What a PulseSequencer publishes about its move. */
+typedef struct {
+    double A[4];   /* amplitudes A0..A3 [N] (the convention of the profile) */
+    double Tc, Tf; /* coast and final time [s] (manual: 0 and T3) */
+    double tau;    /* stiction profile: the time mass 1 stops [s]; -1 otherwise */
+    double cond;   /* three-pulse: condition number of Eq. 26; 0 otherwise */
+    double v1_min; /* three-pulse: least mass-1 velocity of the design [m/s]; 0 otherwise */
+} MoveSummary;
+
+MoveSummary move_summary(const Move *m);
 
 /* Short name of a binding constraint, e.g. "u_max", "v1 > 0". */
 const char *move_constraint_name(MoveConstraint c);

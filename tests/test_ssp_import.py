@@ -247,6 +247,8 @@ def _broken(tmp_path: Path, old: str, new: str, **kw: object) -> Path:
      '<ssd:ParameterBinding source="params/pi.ssv"><ssd:ParameterMapping source="m.ssm"/></ssd:ParameterBinding>', (),
      ["ParameterBinding[0]/ParameterMapping", "unsupported feature"]),
     ('baseStepSize="0.001"', 'numWorkerThreads="1"', (), ["DefaultExperiment", "no communication step size"]),
+    ('<ssd:Connector name="v" kind="output"><ssc:Real/>', '<ssd:Connector name="v" kind="output"><ssc:String/>', (),
+     ["Connector[v]/String", "unsupported feature"]),
 ])
 def test_errors_name_the_element_and_attribute(tmp_path: Path, old: str, new: str, skip: tuple[str, ...],
                                                words: list[str]) -> None:

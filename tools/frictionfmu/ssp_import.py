@@ -36,7 +36,18 @@ from fmpy import read_model_description
 from lxml import etree  # fmpy's dependency
 
 from .scenario import Connection, FmuSpec, Scenario, ScenarioError, Signal, parse
-from .ssp_format import FMU_MIME, FX_TYPE, OSP_TYPE, SSD_NAME, SSP_TYPE, SSV_MIME, parse_value, q, schema_errors
+from .ssp_format import (
+    FMU_MIME,
+    FX_TYPE,
+    OSP_TYPE,
+    SSD_NAME,
+    SSP_TYPE,
+    SSV_MIME,
+    VALUE_TYPES,
+    parse_value,
+    q,
+    schema_errors,
+)
 
 FX_LOCAL = "Scenario"
 
@@ -164,6 +175,9 @@ def load_ssp(path: str | Path) -> Scenario:
                                              f"{cname!r}")
             tel = [t for t in c if _local(t) in SSP_TYPE.values()]
             ctype = _local(tel[0]) if tel else vs[cname].type
+            if ctype not in VALUE_TYPES:
+                raise rd.err(f"{ckey}/{ctype}", f"unsupported feature: a {ctype} connector (our master moves "
+                                                "Real, Integer and Boolean values)")
             if ctype != vs[cname].type:
                 raise rd.err(f"{ckey}/{ctype}", f"type mismatch: the connector is {ctype}, {name}.{cname} is "
                                                 f"{vs[cname].type} in {md.modelName}")

@@ -280,7 +280,14 @@ def test_successive_move_from_a_vibrating_state_is_exact(version: int) -> None:
         print(f"\nFMI {version}, x2(0) = {x20} m, v2(0) = {v20} m/s: error after move 1 {e2:.6g} m with vibration "
               f"{vib2:.3g} m; after move 2: x1 - target = {st.error1:.2e} m, residual vibration "
               f"{st.residual_vibration:.2e} m")
-        assert len(starts) == 2 and float(res["plant.v1"][starts[1]]) == 0.0
+        assert len(starts) == 2
+        t_move = float(res["ctrl.t_final"][starts[1]] - res["ctrl.Tf"][starts[1]])
+        if abs(t_move - float(res["time"][starts[1]])) < 1e-12:  # began on a communication point: at rest there
+            assert float(res["plant.v1"][starts[1]]) == 0.0
+        else:  # FMI 3 event mode: it began at the end of move 1 (a time event), where mass 1, stuck, broke away
+            assert version == 3 and float(res["time"][starts[1] - 1]) < t_move < float(res["time"][starts[1]])
+            assert float(res["plant.t_event"][starts[1]]) == pytest.approx(t_move, abs=1e-12)
+            assert float(res["plant.v1"][starts[1] - 1]) == 0.0
         assert abs(e2) > 1e-3 and vib2 > 1e-4  # move 1 misses: it assumed rest
         assert abs(st.error1) <= 1e-12 and st.residual_vibration <= 1e-12
         assert float(res["ctrl.done"][-1]) == 1.0 and float(res["ctrl.status"][-1]) == 0.0

@@ -122,6 +122,16 @@ def model_info(path: str | Path) -> ModelInfo:
     return info
 
 
+MAX_EVENT_ITERATIONS = 100  # updateDiscreteStates calls per event instant before a master gives up
+
+
+def uses_event_mode(md: Any) -> bool:
+    """Whether our masters drive an FMU in FMI 3.0 Event Mode (eventModeUsed = true): an FMI 3.0 co-simulation
+    FMU that declares ``hasEventMode``. Its announced time events (nextEventTime) then cut the steps. The
+    one rule for :class:`Slave`, the plan and the C loop."""
+    return str(md.fmiVersion).startswith("3") and bool(getattr(md.coSimulation, "hasEventMode", False))
+
+
 class Slave:
     """An instantiated co-simulation FMU with name-based get/set.
 
@@ -131,10 +141,13 @@ class Slave:
     instance_name : name given to the instance (appears in its log messages)
     unzipdir : an already unpacked copy to reuse (workers extract once), or None
     logging_on : pass loggingOn = true to the FMU (debug categories)
+    event_mode : instantiate with eventModeUsed (FMI 3.0 only; default :func:`uses_event_mode`). Such a
+        slave leaves :meth:`exit_init` in Step Mode all the same, having settled its discrete states
+        (``next_event`` [s] is then its first time event, ``inf`` if none)
     """
 
     def __init__(self, path: str | Path, instance_name: str = "fmu", unzipdir: str | None = None,
-                 logging_on: bool = False) -> None:
+                 logging_on: bool = False, event_mode: bool | None = None) -> None:
         self.path = Path(path)
         if not self.path.exists():
             raise FmuNotBuiltError(self.path)
@@ -167,7 +180,12 @@ class Slave:
                        "instantiate")
         else:
             self._fmu = FMU3Slave(**kwargs)
-            self._call(lambda: self._fmu.instantiate(loggingOn=logging_on, logMessage=self._log3), "instantiate")
+            self.event_mode = uses_event_mode(self.md) if event_mode is None else bool(event_mode)
+            self._call(lambda: self._fmu.instantiate(loggingOn=logging_on, eventModeUsed=self.event_mode,
+                                                     logMessage=self._log3), "instantiate")
+        if self.fmi_version == 2:
+            self.event_mode = False
+        self.next_event = math.inf
         self._h_ok = True
         self.time = 0.0
         self.used = False  # set up since instantiation or the last reset: a master resets it before a run
@@ -256,7 +274,32 @@ class Slave:
                        "enterInitializationMode")
 
     def exit_init(self) -> None:
+        """Exit Initialization Mode; in event mode also settle the discrete states and enter Step Mode."""
         self._call(self._fmu.exitInitializationMode, "exitInitializationMode")
+        if self.event_mode:
+            for _ in range(MAX_EVENT_ITERATIONS):
+                need, self.next_event = self.update_discrete_states()
+                if not need:
+                    break
+            else:
+                raise FmuError(f"{self.name} ({self.md.modelName}): discrete states still need an update after "
+                               f"{MAX_EVENT_ITERATIONS} calls at the start")
+            self.enter_step_mode()
+
+    # --- event mode (FMI 3.0, eventModeUsed) ---
+    def enter_event_mode(self) -> None:
+        self._call(self._fmu.enterEventMode, "enterEventMode")
+
+    def update_discrete_states(self) -> tuple[bool, float]:
+        """One fmi3UpdateDiscreteStates: (discreteStatesNeedUpdate, next time event [s] or ``inf``)."""
+        need, term, _, _, defined, te = self._call(self._fmu.updateDiscreteStates, "updateDiscreteStates")
+        if term:
+            raise FmuError(f"{self.name} ({self.md.modelName}): updateDiscreteStates asked to terminate")
+        self.next_event = float(te) if defined else math.inf
+        return bool(need), self.next_event
+
+    def enter_step_mode(self) -> None:
+        self._call(self._fmu.enterStepMode, "enterStepMode")
 
     def do_step(self, t: float, h: float) -> None:
         self._call(lambda: self._fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h),

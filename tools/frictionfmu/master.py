@@ -8,10 +8,12 @@ The master is generic: it knows nothing of friction or of the papers; any FMI 2.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .fmu import FmuError, Slave
-from .plan import AlgebraicLoopError, Plan, build_plan, dependency_order
+from .fmu import MAX_EVENT_ITERATIONS, FmuError, Slave
+from .plan import AlgebraicLoopError, Plan, build_plan, dependency_order, event_tol
 from .scenario import Scenario
 
 __all__ = ["AlgebraicLoopError", "Master", "dependency_order", "run_scenario"]
@@ -120,35 +122,67 @@ class Master:
         out = np.zeros(len(p.record_at), dtype=p.dtype)
         rec = [(sl[v.slave], v.name) for v in p.record]
         names = p.names
-        sig = p.signal_values
         jacobi = p.coupling == "jacobi"
         step_order = [sl[k] for k in p.order]
+        ev = [sl[k] for k in p.event_slaves] if p.cut else []
+        te = min((s.next_event for s in ev), default=math.inf)
         next_row, row_i = int(p.record_at[0]), 0
         n_steps = p.n_steps
-        for n in range(n_steps + 1):
-            t = float(p.times[n])
-            if jacobi:
-                vals = [float(sig[ln.signal, n]) if ln.signal >= 0 else sl[ln.src.slave].get(ln.src.name)
-                        for ln in p.links]  # type: ignore[union-attr]
-                for ln, val in zip(p.links, vals, strict=True):
-                    sl[ln.dst.slave].set(ln.dst.name, val)
-            else:
-                for ln in p.links:
-                    val = float(sig[ln.signal, n]) if ln.signal >= 0 else sl[ln.src.slave].get(ln.src.name)  # type: ignore[union-attr]
-                    sl[ln.dst.slave].set(ln.dst.name, val)
-            if n == next_row:
+        n, t, on_grid, at_event = 0, float(p.times[0]), True, False
+        while True:  # the loop of plan.py's docstring
+            if at_event:
+                for s in ev:
+                    s.enter_event_mode()
+            self._links(p, n, t, jacobi)
+            if at_event:
+                for _ in range(MAX_EVENT_ITERATIONS):
+                    need = [s.update_discrete_states()[0] for s in ev]
+                    if not any(need):
+                        break
+                    self._links(p, n, t, jacobi)
+                else:
+                    raise FmuError(f"discrete states still need an update after {MAX_EVENT_ITERATIONS} "
+                                   f"iterations at t = {t:.17g} s")
+                if not jacobi:
+                    self._links(p, n, t, jacobi)
+                for s in ev:
+                    s.enter_step_mode()
+                te = min(s.next_event for s in ev)
+            if on_grid and n == next_row:
                 row = out[row_i]
                 row["time"] = t
                 for name, (s, var) in zip(names, rec, strict=True):
                     row[name] = s.get(var)
                 row_i += 1
                 next_row = int(p.record_at[row_i]) if row_i < len(p.record_at) else -1
-            if n == n_steps:
+            if on_grid and n == n_steps:
                 break
-            h = float(p.steps[n])
+            grid = float(p.times[n + 1])
+            if te < grid - event_tol(grid):
+                t_next, on_next, at_event = te, False, True
+            else:
+                t_next, on_next, at_event = grid, True, abs(te - grid) <= event_tol(grid)
+            h = float(p.steps[n]) if on_grid and on_next else t_next - t
             for s in step_order:
                 s.do_step(t, h)
+            n += 1 if on_next else 0
+            t, on_grid = t_next, on_next
         return out
+
+    def _links(self, p: Plan, n: int, t: float, jacobi: bool) -> None:
+        """Every loop link at t in [times[n], times[n+1]): Gauss-Seidel get-set by link, Jacobi gets first."""
+        sl = self._list
+        sig, slope, dt = p.signal_values, p.signal_slopes, t - float(p.times[n])
+        if jacobi:
+            vals = [float(sig[ln.signal, n] + slope[ln.signal, n] * dt) if ln.signal >= 0
+                    else sl[ln.src.slave].get(ln.src.name) for ln in p.links]  # type: ignore[union-attr]
+            for ln, val in zip(p.links, vals, strict=True):
+                sl[ln.dst.slave].set(ln.dst.name, val)
+        else:
+            for ln in p.links:
+                val = (float(sig[ln.signal, n] + slope[ln.signal, n] * dt) if ln.signal >= 0
+                       else sl[ln.src.slave].get(ln.src.name))  # type: ignore[union-attr]
+                sl[ln.dst.slave].set(ln.dst.name, val)
 
     def close(self) -> None:
         for s in self.slaves.values():

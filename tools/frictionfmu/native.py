@@ -48,7 +48,7 @@ import numpy as np
 
 from .fmu import REPO, FmuError, Slave, refusal, refused
 from .master import Master
-from .plan import Link, Plan, Start, Var
+from .plan import EVENT_TOL, Link, Plan, Start, Var
 from .scenario import Scenario
 
 __all__ = ["NativeBuildError", "NativeMaster", "native_library", "run_scenario", "step_only"]
@@ -132,7 +132,9 @@ _ENTRIES = {
         "do_step3": ("fmi3DoStep", "fmx3_do_step_fn"), "get_f64": ("fmi3GetFloat64", "fmx3_get_f64_fn"),
         "set_f64": ("fmi3SetFloat64", "fmx3_set_f64_fn"), "get_i32": ("fmi3GetInt32", "fmx3_get_i32_fn"),
         "set_i32": ("fmi3SetInt32", "fmx3_set_i32_fn"), "get_bool3": ("fmi3GetBoolean", "fmx3_get_bool_fn"),
-        "set_bool3": ("fmi3SetBoolean", "fmx3_set_bool_fn")},
+        "set_bool3": ("fmi3SetBoolean", "fmx3_set_bool_fn"), "enter_event3": ("fmi3EnterEventMode", "fmx_instance_fn"),
+        "update3": ("fmi3UpdateDiscreteStates", "fmx3_update_fn"),
+        "enter_step3": ("fmi3EnterStepMode", "fmx_instance_fn")},
 }
 
 
@@ -140,6 +142,7 @@ def _fill_slave(nat: _Native, dst: Any, s: Slave) -> None:
     """Fill an ``fmx_slave`` with the instance pointer and entry points of a Slave's loaded library."""
     ffi = nat.ffi
     dst.fmi_version = s.fmi_version
+    dst.event_mode = 1 if s.event_mode else 0
     comp = s.raw.component
     if not comp:
         raise FmuError(f"{s.name} ({s.md.modelName}): the FMU is not instantiated")
@@ -235,7 +238,15 @@ class NativeMaster(Master):
         c.coupling = self._nat.lib.FMX_JACOBI if p.coupling == "jacobi" else self._nat.lib.FMX_GAUSS_SEIDEL
         c.n_record, c.record = len(p.record), self._c_record
         c.n_step, c.step_order = len(p.order), self._c_order
-        c.n_signals = len(p.signals)
+        c.n_signals = len(p.signal_rows)
+        self._c_events = ffi.new("int[]", list(p.event_slaves) or [0])
+        self._c_next_event = ffi.new("double[]", len(self._list))
+        c.cut, c.n_event, c.event_slaves = int(p.cut), len(p.event_slaves), self._c_events
+        c.next_event, c.event_tol = self._c_next_event, EVENT_TOL
+        for k in p.event_slaves:
+            if not self._list[k].event_mode:
+                raise FmuError(f"{self._list[k].name}: the plan drives it in event mode, but it was instantiated "
+                               "without eventModeUsed")
         self._c_plan = c
         ip = ffi.new("fmx_init_plan *")
         ip.n_order, ip.order = len(p.order), self._c_order
@@ -269,8 +280,9 @@ class NativeMaster(Master):
         c = self._c_plan
         keep = [ffi.from_buffer("double[]", p.times), ffi.from_buffer("double[]", p.steps),
                 ffi.from_buffer("double[]", np.ascontiguousarray(p.signal_values)),
-                ffi.from_buffer("int64_t[]", p.record_at)]
-        c.times, c.steps, c.signal_values, c.record_at = keep
+                ffi.from_buffer("int64_t[]", p.record_at),
+                ffi.from_buffer("double[]", np.ascontiguousarray(p.signal_slopes))]
+        c.times, c.steps, c.signal_values, c.record_at, c.signal_slopes = keep
         c.n_steps, c.n_rows = p.n_steps, len(p.record_at)
         ip = self._c_init
         ip.do_reset = 1 if self._must_reset() else 0
@@ -300,6 +312,11 @@ class NativeMaster(Master):
         where, idx, kind = int(err.where), int(err.index), int(err.kind)
         value: Any = float(err.value)
         insts = self.plan.instances
+        if where == lib.FMX_AT_EVENT and kind == lib.FMX_BAD_PLAN:
+            why = {4.0: f"discrete states still need an update after {lib.FMX_MAX_EVENT_ITERATIONS} iterations",
+                   5.0: f"{insts[idx] if 0 <= idx < len(insts) else '?'} asked to terminate"}
+            return FmuError(f"event mode at t = {float(err.t):.17g} s: "
+                            + why.get(value, "inconsistent plan or a missing FMI 3 event-mode entry point"))
         if kind == lib.FMX_BAD_PLAN:
             missing = ""
             if where == lib.FMX_AT_DO_STEP and 0 <= idx < len(insts):
@@ -328,6 +345,9 @@ class NativeMaster(Master):
         elif where in slave_calls:
             inst, name = insts[idx], ""
             what = slave_calls[where]
+        elif where == lib.FMX_AT_EVENT:
+            inst, name = insts[idx], ""
+            what = {1.0: "enterEventMode", 2.0: "updateDiscreteStates", 3.0: "enterStepMode"}[value]
         else:
             inst, name = insts[idx], ""
             what = f"doStep(t = {float(err.t):.9g}, h = {value:.3g})"

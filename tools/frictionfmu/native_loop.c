@@ -106,6 +106,26 @@ static int do_step(const fmx_slave *s, double t, double h) {
     return s->do_step3(s->component, t, h, true, &event, &terminate, &early, &last);
 }
 
+/* Event Mode calls of one slave (FMI 3.0): 1 enterEventMode, 3 enterStepMode. */
+static int event_call(const fmx_slave *s, int which) {
+    fmx_instance_fn f = which == 1 ? s->enter_event3 : s->enter_step3;
+    return f == NULL ? -1 : f(s->component);
+}
+
+/* One updateDiscreteStates: *need, and *next (HUGE_VAL if no time event is defined). */
+static int update_discrete(const fmx_slave *s, int *need, int *terminate, double *next) {
+    if (s->update3 == NULL) return -1;
+    bool nu = false, term = false, nom = false, val = false, defined = false;
+    double te = 0.0;
+    const int st = s->update3(s->component, &nu, &term, &nom, &val, &defined, &te);
+    *need = nu ? 1 : 0;
+    *terminate = term ? 1 : 0;
+    *next = defined ? te : HUGE_VAL;
+    return st;
+}
+
+static double event_tol(const fmx_plan *p, double t) { return p->event_tol * (fabs(t) > 1.0 ? fabs(t) : 1.0); }
+
 static int check_var(const fmx_plan *p, const fmx_var *v) {
     return v->slave >= 0 && v->slave < p->n_slaves && v->type >= FMX_REAL && v->type <= FMX_BOOLEAN;
 }
@@ -118,8 +138,12 @@ static int check_plan(const fmx_plan *p, fmx_error *err) {
     if (p->n_steps < 0 || p->n_rows < 1 || p->times == NULL || (p->n_steps > 0 && p->steps == NULL) ||
         (p->coupling != FMX_GAUSS_SEIDEL && p->coupling != FMX_JACOBI) ||
         (p->coupling == FMX_JACOBI && p->n_links > 0 && p->scratch == NULL) ||
-        (p->n_signals > 0 && p->signal_values == NULL))
+        (p->n_signals > 0 && p->signal_values == NULL) ||
+        (p->n_event > 0 && (p->event_slaves == NULL || p->next_event == NULL)))
         return fail(err, FMX_BAD_PLAN, 0, FMX_AT_NONE, -1, 0, 0.0, 0.0);
+    for (int i = 0; i < p->n_event; ++i)
+        if (p->event_slaves[i] < 0 || p->event_slaves[i] >= p->n_slaves || !p->slaves[p->event_slaves[i]].event_mode)
+            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_EVENT, i, 0, p->times[0], 0.0);
     for (int64_t r = 0; r < p->n_rows; ++r)
         if (p->record_at[r] < 0 || p->record_at[r] > p->n_steps || (r > 0 && p->record_at[r] <= p->record_at[r - 1]))
             return fail(err, FMX_BAD_PLAN, 0, FMX_AT_RECORD, -1, r, 0.0, 0.0);
@@ -139,10 +163,13 @@ static int check_plan(const fmx_plan *p, fmx_error *err) {
     return 0;
 }
 
-/* The source value of a link at point n: a signal's tabulated value, or a get. Returns the get's status. */
-static int link_source(const fmx_plan *p, const fmx_link *ln, int64_t n, double *val) {
+/* The source value of a link at t in [times[n], times[n+1]): a signal's tabulated value plus its slope times
+ * t - times[n], or a get. Returns the get's status. */
+static int link_source(const fmx_plan *p, const fmx_link *ln, int64_t n, double t, double *val) {
     if (ln->signal >= 0) {
-        *val = p->signal_values[(int64_t)ln->signal * (p->n_steps + 1) + n];
+        const int64_t at = (int64_t)ln->signal * (p->n_steps + 1) + n;
+        *val = p->signal_slopes == NULL ? p->signal_values[at]
+                                        : p->signal_values[at] + p->signal_slopes[at] * (t - p->times[n]);
         return 0;
     }
     return get_value(&p->slaves[ln->src.slave], &ln->src, val);
@@ -161,7 +188,8 @@ static int propagate(const fmx_plan *p, int64_t n, double t, fmx_error *err) {
     const int jacobi = p->coupling == FMX_JACOBI;
     for (int i = 0; i < p->n_links; ++i) {
         double val = 0.0;
-        if (check_status(link_source(p, &p->links[i], n, &val), err, FMX_AT_LINK_GET, i, n, t, 0.0) != 0) return -1;
+        if (check_status(link_source(p, &p->links[i], n, t, &val), err, FMX_AT_LINK_GET, i, n, t, 0.0) != 0)
+            return -1;
         if (jacobi) {
             p->scratch[i] = val;
         } else if (check_status(set_value(&p->slaves[p->links[i].dst.slave], &p->links[i].dst, val), err,
@@ -179,15 +207,56 @@ static int propagate(const fmx_plan *p, int64_t n, double t, fmx_error *err) {
     return 0;
 }
 
+/* Event Mode at t (plan.py's docstring): the links were set; iterate the event slaves' updates, set the links
+ * again (Gauss-Seidel), enter Step Mode; *te becomes the least next time event. */
+static int event_iteration(const fmx_plan *p, int64_t n, double t, double *te, fmx_error *err) {
+    int iter = 0;
+    for (;;) {
+        int any = 0;
+        for (int i = 0; i < p->n_event; ++i) {
+            const int k = p->event_slaves[i];
+            int need = 0, term = 0;
+            if (check_status(update_discrete(&p->slaves[k], &need, &term, &p->next_event[k]), err, FMX_AT_EVENT, k,
+                             n, t, 2.0) != 0)
+                return -1;
+            if (term) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_EVENT, k, n, t, 5.0);
+            any |= need;
+        }
+        if (!any) break;
+        if (++iter >= FMX_MAX_EVENT_ITERATIONS) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_EVENT, -1, n, t, 4.0);
+        if (propagate(p, n, t, err) != 0) return -1;
+    }
+    if (p->coupling != FMX_JACOBI && propagate(p, n, t, err) != 0) return -1;
+    double least = HUGE_VAL;
+    for (int i = 0; i < p->n_event; ++i) {
+        const int k = p->event_slaves[i];
+        if (check_status(event_call(&p->slaves[k], 3), err, FMX_AT_EVENT, k, n, t, 3.0) != 0) return -1;
+        if (p->next_event[k] < least) least = p->next_event[k];
+    }
+    *te = least;
+    return 0;
+}
+
 int64_t fmx_run(const fmx_plan *p, double *out, fmx_error *err) {
     err->kind = FMX_OK;
     if (check_plan(p, err) != 0) return -1;
     const int64_t cols = 1 + p->n_record;
-    int64_t row = 0;
-    for (int64_t n = 0; n <= p->n_steps; ++n) {
-        const double t = p->times[n];
+    const int n_ev = p->cut ? p->n_event : 0;
+    double te = HUGE_VAL;
+    for (int i = 0; i < n_ev; ++i)
+        if (p->next_event[p->event_slaves[i]] < te) te = p->next_event[p->event_slaves[i]];
+    int64_t row = 0, n = 0;
+    double t = p->times[0];
+    int on_grid = 1, at_event = 0;
+    for (;;) {
+        if (at_event)
+            for (int i = 0; i < n_ev; ++i) {
+                const int k = p->event_slaves[i];
+                if (check_status(event_call(&p->slaves[k], 1), err, FMX_AT_EVENT, k, n, t, 1.0) != 0) return -1;
+            }
         if (propagate(p, n, t, err) != 0) return -1;
-        if (row < p->n_rows && p->record_at[row] == n) {
+        if (at_event && event_iteration(p, n, t, &te, err) != 0) return -1;
+        if (on_grid && row < p->n_rows && p->record_at[row] == n) {
             double *r = out + row * cols;
             r[0] = t;
             for (int k = 0; k < p->n_record; ++k) {
@@ -198,12 +267,27 @@ int64_t fmx_run(const fmx_plan *p, double *out, fmx_error *err) {
             }
             ++row;
         }
-        if (n == p->n_steps) break;
-        const double h = p->steps[n];
+        if (on_grid && n == p->n_steps) break;
+        const double grid = p->times[n + 1];
+        double t_next;
+        int on_next;
+        if (te < grid - event_tol(p, grid)) {
+            t_next = te;
+            on_next = 0;
+            at_event = 1;
+        } else {
+            t_next = grid;
+            on_next = 1;
+            at_event = fabs(te - grid) <= event_tol(p, grid);
+        }
+        const double h = (on_grid && on_next) ? p->steps[n] : t_next - t;
         for (int i = 0; i < p->n_step; ++i) {
             const int k = p->step_order[i];
             if (check_status(do_step(&p->slaves[k], t, h), err, FMX_AT_DO_STEP, k, n, t, h) != 0) return -1;
         }
+        if (on_next) ++n;
+        t = t_next;
+        on_grid = on_next;
     }
     return row;
 }
@@ -259,7 +343,7 @@ int fmx_initialise(const fmx_plan *p, const fmx_init_plan *ip, fmx_error *err) {
         for (int i = ip->link_first[k]; i < ip->link_first[k + 1]; ++i) {
             const fmx_link *ln = &ip->links[i];
             double val = 0.0;
-            const int st = link_source(p, ln, 0, &val);
+            const int st = link_source(p, ln, 0, t0, &val);
             if (st < 0 || st > FMX_WARNING) continue; /* not available yet: the input keeps its start value */
             if (check_status(set_value(&p->slaves[ln->dst.slave], &ln->dst, val), err, FMX_AT_INIT_LINK, i, 0, t0,
                              val))
@@ -267,6 +351,18 @@ int fmx_initialise(const fmx_plan *p, const fmx_init_plan *ip, fmx_error *err) {
         }
         if (check_status(call1(p->slaves[j].exit_init, p->slaves[j].component), err, FMX_AT_EXIT_INIT, j, 0, t0, 0.0))
             return -1;
+        if (p->slaves[j].event_mode) { /* as Slave.exit_init: settle the discrete states, then Step Mode */
+            if (p->next_event == NULL) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_EVENT, j, 0, t0, 0.0);
+            int need = 1, term = 0, iter = 0;
+            while (need) {
+                if (iter++ >= FMX_MAX_EVENT_ITERATIONS) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_EVENT, j, 0, t0, 4.0);
+                if (check_status(update_discrete(&p->slaves[j], &need, &term, &p->next_event[j]), err, FMX_AT_EVENT, j,
+                                 0, t0, 2.0) != 0)
+                    return -1;
+                if (term) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_EVENT, j, 0, t0, 5.0);
+            }
+            if (check_status(event_call(&p->slaves[j], 3), err, FMX_AT_EVENT, j, 0, t0, 3.0) != 0) return -1;
+        }
     }
     return 0;
 }

@@ -8,6 +8,9 @@
  *        signal_values[signal][n]) and set the destination; Jacobi: every source first, then every set;
  *     2. if n is the next of record_at: row = t and the recorded variables, one get per variable;
  *     3. unless n is the last point, every FMU in step order does doStep(t, steps[n]).
+ * With cut and event slaves (FMI 3.0 event mode), the loop also stops at the event slaves' announced time
+ * events and iterates Event Mode there, exactly as plan.py's docstring says (fmx_run follows it line by
+ * line; signal k at t in [times[n], times[n+1]) is signal_values[k][n] + signal_slopes[k][n] (t - times[n])).
  *
  * This header is also the cffi cdef: the Python side drops the lines that start with '#', and reads the
  * enum constants below (error kinds and places, coupling, variable types) from it. */
@@ -41,6 +44,9 @@ typedef int (*fmx3_get_i32_fn)(void *c, const uint32_t vr[], size_t nvr, int32_t
 typedef int (*fmx3_set_i32_fn)(void *c, const uint32_t vr[], size_t nvr, const int32_t values[], size_t nvalues);
 typedef int (*fmx3_get_bool_fn)(void *c, const uint32_t vr[], size_t nvr, bool values[], size_t nvalues);
 typedef int (*fmx3_set_bool_fn)(void *c, const uint32_t vr[], size_t nvr, const bool values[], size_t nvalues);
+typedef int (*fmx3_update_fn)(void *c, bool *discrete_states_need_update, bool *terminate_simulation,
+                              bool *nominals_changed, bool *values_changed, bool *next_event_time_defined,
+                              double *next_event_time);
 
 /* Variable types (the master's "Real", "Integer", "Boolean"). */
 enum { FMX_REAL = 0, FMX_INTEGER = 1, FMX_BOOLEAN = 2 };
@@ -60,8 +66,13 @@ enum {
     FMX_AT_SETUP = 7,      /* index: slave (fmi2SetupExperiment) */
     FMX_AT_ENTER_INIT = 8, /* index: slave */
     FMX_AT_INIT_LINK = 9,  /* index: initialisation link (its set; a failing get is skipped) */
-    FMX_AT_EXIT_INIT = 10  /* index: slave */
+    FMX_AT_EXIT_INIT = 10, /* index: slave */
+    FMX_AT_EVENT = 11      /* index: slave; value: 1 enterEventMode, 2 updateDiscreteStates, 3 enterStepMode,
+                              4 still needing updates after FMX_MAX_EVENT_ITERATIONS, 5 asked to terminate */
 };
+
+/* updateDiscreteStates calls per event instant before the loop gives up (frictionfmu.fmu.MAX_EVENT_ITERATIONS). */
+enum { FMX_MAX_EVENT_ITERATIONS = 100 };
 
 /* What went wrong (fmx_error.kind). */
 enum {
@@ -95,6 +106,10 @@ typedef struct {
     fmx3_set_i32_fn set_i32;
     fmx3_get_bool_fn get_bool3;
     fmx3_set_bool_fn set_bool3;
+    int event_mode;                 /* instantiated with eventModeUsed (FMI 3.0) */
+    fmx_instance_fn enter_event3;   /* fmi3EnterEventMode */
+    fmx3_update_fn update3;         /* fmi3UpdateDiscreteStates */
+    fmx_instance_fn enter_step3;    /* fmi3EnterStepMode */
 } fmx_slave;
 
 /* A variable of one slave. */
@@ -129,6 +144,13 @@ typedef struct {
     const double *steps;          /* n_steps step sizes, s */
     int64_t n_rows;
     const int64_t *record_at;     /* the n_rows recorded points, increasing */
+    const double *signal_slopes;  /* n_signals x (n_steps + 1): slope of signal k on [times[n], times[n+1]);
+                                     NULL: all 0 */
+    int cut;                      /* stop at the event slaves' time events */
+    int n_event;
+    const int *event_slaves;      /* slave indices, in order, driven in event mode */
+    double *next_event;           /* n_slaves doubles: each slave's next time event, s (set by fmx_initialise) */
+    double event_tol;             /* plan.EVENT_TOL */
 } fmx_plan;
 
 /* The initialisation, as frictionfmu.master.Master.run does it: optionally reset every slave (in order);

@@ -29,10 +29,34 @@ is respected within a communication point; ``"jacobi"`` reads every link's sourc
 (every FMU steps on outputs no input of this point has changed: all links act as feedback links), the fixed-
 step Jacobi scheme of libcosim, as an exact reference for it. Initialisation is the same in both.
 
-Extending (the seam): a new kind of signal (linear, CSV) implements ``Signal.values_at`` in
-:mod:`frictionfmu.scenario` and both engines follow. Step cutting at event times changes only
-:func:`time_grid`: the engines already walk ``times`` and ``steps`` (per-step sizes), and the recorded rows
-are ``record_at``. A new per-run decision is a new Plan field, read by both engines.
+Signals and step cutting (issues 17, 19). ``times`` is the user's grid ``start + n step`` together with
+every signal breakpoint between (:func:`time_grid`); ``record_at`` holds the grid points only, so the
+recorded grid stays the user's. Signal row ``j`` at a time ``t`` of ``[times[n], times[n+1])`` is
+``signal_values[j, n] + signal_slopes[j, n] * (t - times[n])`` (slope 0 for held values); a linear signal
+with a rate input (``rate_to``, or the destination FMU's input ``d<variable>``) has a second row, its slope,
+linked to that input, so the FMU sees ``u + du (t - t_k)`` exactly over each step.
+
+FMI 3.0 event mode. ``event_slaves`` are the FMUs driven with eventModeUsed (:func:`frictionfmu.fmu.
+uses_event_mode`); they leave initialisation through Event Mode (updateDiscreteStates until settled, their
+first next event time, enterStepMode). When ``cut`` (every FMU can handle a variable communication step;
+the signal breakpoints are then in ``times`` too), the loop also stops at the earliest announced time
+event ``te``:
+
+    t, n = times[0], 0; te = the least next event time of the event slaves (inf if none or not cut)
+    repeat:
+      if t is an event point: every event slave (in order) enterEventMode;
+      links at t;
+      if t is an event point: iterate (at most MAX_EVENT_ITERATIONS): every event slave updateDiscreteStates,
+        its next event time kept; stop when none needs another update, else links again; then (Gauss-Seidel
+        only) links again, so that outputs the update changed reach their inputs; every event slave
+        enterStepMode; te = the least kept next event time;
+      record if t is times[n] and n is in record_at; stop after the last point;
+      grid = times[n + 1]: if te < grid - tol(grid): step to te (an event point inside the interval);
+      else step to grid (n += 1), an event point if |te - grid| <= tol(grid); tol(t) = EVENT_TOL max(1, |t|);
+      every FMU in order: doStep(t, t_next - t).
+
+Without event mode (FMI 2.0, or FMUs that lack it) the loop is the fixed one above, with the controllers'
+own warnings when their instants fall between communication points.
 """
 
 from __future__ import annotations
@@ -43,10 +67,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .fmu import FmuNotBuiltError, ModelInfo, VarRef, fmu_path, model_info
+from .fmu import FmuNotBuiltError, ModelInfo, VarRef, fmu_path, model_info, uses_event_mode
 from .scenario import Scenario, ScenarioError, Signal
 
 COUPLINGS = ("gauss-seidel", "jacobi")
+EVENT_TOL = 1e-14  # a time event within EVENT_TOL max(1, |t|) [s] of a grid point happens at that point
+
+
+def event_tol(t: float) -> float:
+    """The distance [s] within which a time event and a grid point are one instant (see the docstring)."""
+    return EVENT_TOL * max(1.0, abs(t))
 
 
 class AlgebraicLoopError(RuntimeError):
@@ -108,8 +138,12 @@ class Plan:
     times: np.ndarray = field(default_factory=lambda: np.zeros(1))  # communication points t_0 .. t_N, s
     steps: np.ndarray = field(default_factory=lambda: np.zeros(0))  # doStep sizes h_0 .. h_{N-1}, s
     record_at: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))  # recorded points n
-    signal_values: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))  # [signal, n]
+    signal_values: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))  # [signal row, n]
     models: tuple[ModelInfo, ...] = ()
+    signal_slopes: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))  # [signal row, n], unit/s
+    signal_rows: tuple[tuple[int, str], ...] = ()  # per row: (index in ``signals``, "value" or "rate")
+    event_slaves: tuple[int, ...] = ()  # slave indices, in ``order``, driven in FMI 3.0 event mode
+    cut: bool = False  # steps end at signal breakpoints and at the event slaves' time events
 
     @property
     def n_steps(self) -> int:
@@ -136,9 +170,11 @@ class Plan:
             changes["starts"] = _starts(self.file, self.instances, self.models, self.order, self.scenario_starts,
                                         dict(parameters))
         if (stop, step, every) != (self.stop, self.step, self.every):
-            times, steps, record_at = time_grid(self.file, self.start, stop, step, every)
+            times, steps, record_at = time_grid(self.file, self.start, stop, step, every,
+                                                _breakpoints(self.signals) if self.cut else ())
+            values, slopes = _signal_table(self.signals, self.signal_rows, times)
             changes.update(stop=stop, step=step, every=every, times=times, steps=steps, record_at=record_at,
-                           signal_values=_signal_table(self.signals, times))
+                           signal_values=values, signal_slopes=slopes)
         return dataclasses.replace(self, **changes) if changes else self  # type: ignore[arg-type]
 
 
@@ -163,10 +199,11 @@ def dependency_order(names: list[str], edges: set[tuple[str, str]]) -> list[str]
     return order
 
 
-def time_grid(file: Path, start: float, stop: float, step: float,
-              every: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Communication points ``start + n step`` (from n: no drift), the step sizes, and the recorded points
-    (every ``every``-th and the last). Raises :class:`ScenarioError` when the step does not divide."""
+def time_grid(file: Path, start: float, stop: float, step: float, every: int = 1,
+              breakpoints: tuple[float, ...] = ()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Communication points ``start + n step`` (from n: no drift) and the ``breakpoints`` between them (those
+    within :func:`event_tol` of a grid point are that point), the step sizes, and the recorded points: every
+    ``every``-th grid point and the last. Raises :class:`ScenarioError` when the step does not divide."""
     if not step > 0:
         raise ScenarioError(file, "scenario.step", f"step {step} must be > 0")
     if isinstance(every, bool) or int(every) != every or every < 1:
@@ -174,19 +211,57 @@ def time_grid(file: Path, start: float, stop: float, step: float,
     n_steps = round((stop - start) / step)
     if abs(start + n_steps * step - stop) > 1e-9 * max(1.0, abs(stop)):
         raise ScenarioError(file, "scenario.step", f"step {step} does not divide stop - start = {stop - start}")
-    times = start + np.arange(n_steps + 1, dtype=np.float64) * step
-    steps = np.full(n_steps, step, dtype=np.float64)
-    record_at = np.arange(0, n_steps + 1, int(every), dtype=np.int64)
-    if record_at[-1] != n_steps:
-        record_at = np.append(record_at, np.int64(n_steps))
-    return times, steps, record_at
+    grid = start + np.arange(n_steps + 1, dtype=np.float64) * step
+    rec_grid = np.arange(0, n_steps + 1, int(every), dtype=np.int64)
+    if rec_grid[-1] != n_steps:
+        rec_grid = np.append(rec_grid, np.int64(n_steps))
+    extra = sorted({float(b) for b in breakpoints if grid[0] < b < grid[-1]})
+    if extra:
+        pos = np.searchsorted(grid, extra)
+        keep = [b for b, i in zip(extra, pos, strict=True)
+                if abs(b - grid[i - 1]) > event_tol(b) and abs(grid[i] - b) > event_tol(b)]
+        extra = [b for k, b in enumerate(keep) if k == 0 or b - keep[k - 1] > event_tol(b)]
+    if not extra:
+        return grid, np.full(n_steps, step, dtype=np.float64), rec_grid
+    times = np.union1d(grid, np.asarray(extra, dtype=np.float64))
+    at = np.searchsorted(times, grid)  # where the grid points went
+    steps = np.diff(times)
+    whole = at[1:] == at[:-1] + 1  # a grid interval with no breakpoint inside keeps the exact step
+    steps[at[:-1][whole]] = step
+    return times, steps, at[rec_grid].astype(np.int64)
 
 
-def _signal_table(signals: tuple[Signal, ...], times: np.ndarray) -> np.ndarray:
-    table = np.empty((len(signals), times.size), dtype=np.float64)
-    for k, sg in enumerate(signals):
-        table[k] = sg.values_at(times)
-    return table
+def _breakpoints(signals: tuple[Signal, ...]) -> tuple[float, ...]:
+    return tuple(b for sg in signals for b in sg.breakpoints())
+
+
+def _signal_table(signals: tuple[Signal, ...], rows: tuple[tuple[int, str], ...],
+                  times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per signal row: the value at each of ``times`` and the slope on [times[n], times[n+1]) (0 for held
+    values and for rate rows, which are constant there)."""
+    values = np.empty((len(rows), times.size), dtype=np.float64)
+    slopes = np.zeros((len(rows), times.size), dtype=np.float64)
+    for j, (k, kind) in enumerate(rows):
+        sg = signals[k]
+        rates = sg.rates_at(times)
+        values[j] = rates if kind == "rate" else sg.values_at(times)
+        if kind == "value" and sg.interpolation == "linear":
+            slopes[j] = rates
+    return values, slopes
+
+
+def _rate_input(sc: Scenario, models: dict[str, ModelInfo], sg: Signal) -> str:
+    """The input that takes a linear signal's slope: ``rate_to``, else ``<inst>.d<variable>`` if that FMU has
+    such an input that nothing else drives, else none ("")."""
+    if sg.interpolation != "linear":
+        return ""
+    if sg.rate_to:
+        return sg.rate_to
+    inst, name = sg.dst.split(".")
+    cand = f"{inst}.d{name}"
+    v = models[inst].vars.get(f"d{name}")
+    driven = {c.dst for c in sc.connections} | {s.dst for s in sc.signals} | {s.rate_to for s in sc.signals}
+    return cand if v is not None and v.causality == "input" and cand not in driven else ""
 
 
 def _var(models: dict[str, ModelInfo], index: dict[str, int], sc: Scenario, ref: str, key: str) -> Var:
@@ -293,9 +368,14 @@ def build_plan(sc: Scenario, fmi_version: int | None = None, parameters: dict[st
         _need(sc, models, c.src, f"connections[{i}].from", "output")
         _var(models, index, sc, c.dst, f"connections[{i}].to")
         _need(sc, models, c.dst, f"connections[{i}].to", "input")
+    rate_refs: list[str] = []
     for i, sg in enumerate(sc.signals):
         _var(models, index, sc, sg.dst, f"signals[{i}].to")
         _need(sc, models, sg.dst, f"signals[{i}].to", "input")
+        rate_refs.append(_rate_input(sc, models, sg))
+        if rate_refs[-1]:
+            _var(models, index, sc, rate_refs[-1], f"signals[{i}].rate_to")
+            _need(sc, models, rate_refs[-1], f"signals[{i}].rate_to", "input")
     names = list(record if record is not None else (sc.record or default_record(sc, models)))
     extra = [*(checked_variables(sc) if record_checks else []), *(record_extra or [])]
     names += [r for r in dict.fromkeys(extra) if r not in names]
@@ -317,13 +397,26 @@ def build_plan(sc: Scenario, fmi_version: int | None = None, parameters: dict[st
     for c in sc.connections:
         dst, src = _var(models, index, sc, c.dst, ""), _var(models, index, sc, c.src, "")
         per_dst[dst.inst].append(Link(dst, src))
+    signal_rows: list[tuple[int, str]] = []
     for k, sg in enumerate(sc.signals):
-        per_dst[sg.dst.split(".")[0]].append(Link(_var(models, index, sc, sg.dst, ""), None, k))
+        per_dst[sg.dst.split(".")[0]].append(Link(_var(models, index, sc, sg.dst, ""), None, len(signal_rows)))
+        signal_rows.append((k, "value"))
+        if rate_refs[k]:
+            rv = _var(models, index, sc, rate_refs[k], "")
+            per_dst[rv.inst].append(Link(rv, None, len(signal_rows)))
+            signal_rows.append((k, "rate"))
     links, n_ordered = _loop_links(per_dst, order_names)
     t_stop = sc.stop if stop is None else float(stop)
     h = sc.step if step is None else float(step)
-    times, steps, record_at = time_grid(sc.file, sc.start, t_stop, h, every)
     signals = tuple(sc.signals)
+    variable_step = all(bool(getattr(m.md.coSimulation, "canHandleVariableCommunicationStepSize", False))
+                        for m in models.values())
+    event_slaves = tuple(index[i] for i in order_names if uses_event_mode(models[i].md))
+    cut = variable_step
+    times, steps, record_at = time_grid(sc.file, sc.start, t_stop, h, every,
+                                        _breakpoints(signals) if cut else ())
+    rows = tuple(signal_rows)
+    values, slopes = _signal_table(signals, rows, times)
     order = tuple(index[i] for i in order_names)
     model_tuple = tuple(models[i] for i in instances)
     scenario_starts = {inst: dict(spec.parameters) for inst, spec in sc.fmus.items()}
@@ -333,5 +426,6 @@ def build_plan(sc: Scenario, fmi_version: int | None = None, parameters: dict[st
                 init_links=tuple(tuple(per_dst[i]) for i in order_names), links=tuple(links),
                 n_ordered=n_ordered, record=rec, signals=signals, start=sc.start, stop=t_stop, step=h,
                 every=int(every), overrides=overrides, scenario_starts=scenario_starts, times=times, steps=steps,
-                record_at=record_at, signal_values=_signal_table(signals, times), models=model_tuple)
+                record_at=record_at, signal_values=values, models=model_tuple, signal_slopes=slopes,
+                signal_rows=rows, event_slaves=event_slaves, cut=cut)
     return plan

@@ -153,6 +153,10 @@ class Signal:
         (:attr:`frictionfmu.plan.Plan.signal_values`), so the signal rule stays here, in one place."""
         return np.array([self.value(float(x)) for x in np.asarray(t, dtype=np.float64)], dtype=np.float64)
 
+    def rates_at(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`rate` at each of the times ``t`` [s] (the plan's slope rows)."""
+        return np.array([self.rate(float(x)) for x in np.asarray(t, dtype=np.float64)], dtype=np.float64)
+
     def breakpoints(self) -> tuple[float, ...]:
         """Where the signal (held) or its slope (linear) may jump: the table's times [s]."""
         return self.times

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import bench_dostep
+import bench_events
 import bench_floor
 import bench_loop
 import bench_scipy
@@ -55,6 +56,11 @@ def _rows(res: dict[str, dict[str, Any]], fmi_version: int) -> list[tuple[str, s
     ]
     rows += [(*r[:5], _ok(r[5]) if r[4] else "")
              for r in bench_floor.rows(res["e"], fmi_version, a["native_us_per_step"])]
+    f = res["f"]
+    rows += [("f. event-exact loop per recorded step", f"{f['event_us_per_recorded_step']:.2f} us FMI 3 events",
+              f"{f['fixed_us_per_recorded_step']:.2f} us fixed h", f"{f['ratio']:.1f}x", "", ""),
+             ("   vs the exact fixed grid (10 us)", "", f"{f['fixed_exact_us_per_recorded_step']:.2f} us",
+              f"{f['ratio_vs_exact_fixed']:.2f}x", "", "")]
     return rows
 
 
@@ -75,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
     ap.add_argument("--quick", action="store_true", help="shorter runs (a smoke test, not the numbers)")
-    ap.add_argument("--only", default="abcde", help="which benchmarks to run, e.g. 'ab'")
+    ap.add_argument("--only", default="abcdef", help="which benchmarks to run, e.g. 'ab'")
     ap.add_argument("--before", type=Path, default=os.environ.get("FRICTIONFMU_BENCH_BEFORE") or None,
                     help="build directory of an earlier commit: the floor (e) measures its FMUs beside ours")
     ap.add_argument("--out", type=Path, default=ROOT / "build" / "bench")
@@ -85,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     if load0 > 1.0:
         print(f"note: load average {load0:.1f} on {os.cpu_count()} CPUs before the run: other processes "
               "compete; ratios are measured side by side, absolute times and the Dask speed-up suffer")
-    mods = {"a": bench_loop, "b": bench_scipy, "c": bench_dostep, "d": bench_sweep, "e": bench_floor}
+    mods = {"a": bench_loop, "b": bench_scipy, "c": bench_dostep, "d": bench_sweep, "e": bench_floor, "f": bench_events}
     res: dict[str, dict[str, Any]] = {}
     t0 = time.perf_counter()
     for key in args.only:
@@ -102,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "results.json").write_text(json.dumps({"meta": meta, "results": res}, indent=2) + "\n")
     if "e" in res:
         print(f"\nfloor (benchmarks/floor.c), per call:\n{bench_floor.breakdown(res['e'])}")
-    if set(args.only) == set("abcde"):
+    if set(args.only) == set("abcdef"):
         table = _table(_rows(res, args.fmi_version))
         print()
         print(table)

@@ -6,11 +6,12 @@ of the FMUs: on each segment v is a quadratic in t, so stop and breakaway instan
 
 from __future__ import annotations
 
+import csv
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import fmu_file
+from conftest import ROOT, fmu_file
 from fmpy import simulate_fmu
 from frictionfmu import scenario as scn
 from frictionfmu.inputs import piecewise_linear
@@ -169,3 +170,20 @@ def test_fmpy_trace_with_several_breakpoints_matches_closed_form(version: int) -
     assert len(ev) >= 4 and r["events"][-1] == len(ev)
     np.testing.assert_allclose(r["x"], x, rtol=0, atol=1e-13)
     np.testing.assert_allclose(r["v"], v, rtol=0, atol=1e-13)
+def test_chirp_scenario_checks_are_the_traces_closed_forms() -> None:
+    """The numbers in the measured-trace scenario are the integrals of its CSV (straight segments)."""
+    f = ROOT / "scenarios" / "signals" / "chirp_floating_oscillator.toml"
+    sc = scn.load(f)
+    with (f.parent / "chirp_force.csv").open() as fh:
+        rows = list(csv.reader(fh))[1:]
+    t = np.array([float(a) for a, _ in rows])
+    u = np.array([float(b) for _, b in rows])
+    big_t, m = sc.stop, 180.0
+    seg = np.diff(t)
+    impulse = float(np.sum(seg * (u[1:] + u[:-1]) / 2))  # trapezoid: exact for a linear u
+    g = lambda s, us: (big_t - s) * us  # noqa: E731  (T - s) u(s) is quadratic per segment: Simpson is exact
+    moment = float(np.sum(seg / 6 * (g(t[:-1], u[:-1]) + 4 * g((t[1:] + t[:-1]) / 2, (u[1:] + u[:-1]) / 2)
+                                     + g(t[1:], u[1:]))))
+    expected = {c.variable: c.options["expected"] for c in sc.checks if c.kind == "final"}
+    assert expected["plant_free.dtheta"] == pytest.approx(impulse / m, abs=1e-15)
+    assert expected["plant_free.theta"] == pytest.approx(moment / m, abs=1e-15)

@@ -41,6 +41,11 @@ class Master:
         self.slaves: dict[str, Slave] = {}
         for inst, path in zip(self.plan.instances, self.plan.fmus, strict=True):
             self.slaves[inst] = slaves[inst] if slaves and inst in slaves else Slave(path, instance_name=inst)
+        for k in self.plan.event_slaves:
+            s = self.slaves[self.plan.instances[k]]
+            if not s.event_mode:
+                raise FmuError(f"{s.name}: the plan drives it in FMI 3 event mode, but it was instantiated "
+                               "without eventModeUsed")
         self._list = [self.slaves[i] for i in self.plan.instances]
         self.order = [self.plan.instances[k] for k in self.plan.order]
 

@@ -2,7 +2,7 @@
 the FMUs' FMI 3 time events and at signal breakpoints, the user's grid stays the recorded grid.
 
 References are independent of the FMUs: the exact sampled-friction simulation of Budai & Kovacs
-(analytic/sampled_friction_sim.py, states at every t_j, propagated here to the recorded points with its own
+(analytic/budai_kovacs/simulation.py, states at every t_j, propagated here to the recorded points with its own
 closed-form slide), the commanded displacement d of Kim & Singh Sec. 8, and polynomial closed forms of a
 Coulomb mass under straight-segment forces (tests/test_signals.py).
 """
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from conftest import ROOT
 from frictionfmu import scenario as scn
-from frictionfmu.analytic.sampled_friction_sim import simulate_sampled_p_control, slide_propagate, time_to_rest
+from frictionfmu.analytic.budai_kovacs.simulation import simulate_sampled_p_control, slide_propagate, time_to_rest
 from frictionfmu.master import Master
 from frictionfmu.native import NativeMaster
 from frictionfmu.runner import run_to_dir

@@ -5,8 +5,8 @@ x86_64), under wine (Windows x86_64) or under qemu-aarch64 with the Debian cross
 library the archive carries for it. Every job of :func:`jobs` runs in one importer process per target (wine and
 qemu start once); :func:`results` returns ``{job key: (exit status, output lines)}``.
 
-``python tests/cross_importer.py`` prints the cross-platform comparison (max relative difference per output,
-number of values not bit-identical) against the Linux x86_64 build.
+``python tests/cross_importer.py`` prints the cross-platform comparison against the Linux x86_64 build: the
+number of values not bit-identical and, per output that differs, the largest relative difference.
 """
 
 from __future__ import annotations
@@ -74,8 +74,8 @@ CASES: dict[str, dict] = {
     "FrictionMass-breakaway": {"model": "FrictionMass", "h": 0.01, "n": 300, "ramp": 1.7,
                                "set": {"m": 1.0, "b": 0.5, "fc": 2.0, "fs": 3.0, "x0": 0.0, "v0": 0.0}},
     "FloatingOscillator-mass1_stuck": {"model": "FloatingOscillator", "h": 1e-3, "n": 500, "ramp": None,
-                                       "set": {"m1": 80.0, "m2": 100.0, "k": 1e5, "c": 0.0, "fc": 111.0, "fs": 137.0,
-                                               "x1_0": 0.0, "v1_0": 0.0, "x2_0": 1e-3, "v2_0": 0.0}},
+                                       "set": {"m1": 80.0, "m2": 100.0, "k": 1e7 / 90, "c": 0.0, "fc": 111.0,
+                                               "fs": 137.0, "x1_0": 0.0, "v1_0": 0.0, "x2_0": 1e-3, "v2_0": 0.0}},
     "FloatingOscillator-frictionless": {"model": "FloatingOscillator", "h": 1e-3, "n": 500, "ramp": None,
                                         "set": {"m1": 80.0, "m2": 100.0, "k": 1e5, "c": 0.0, "fc": 0.0, "fs": 0.0,
                                                 "x1_0": 0.0, "v1_0": 0.5, "x2_0": 0.0, "v2_0": -0.2}},
@@ -182,18 +182,16 @@ def table(lines: list[str]) -> list[list[float]]:
 
 
 def compare(ref: list[list[float]], got: list[list[float]]) -> tuple[list[float], int, int]:
-    """Per column: max |a - b| / max |a| over the column (relative to the signal's size); values not
-    bit-identical; values compared."""
-    cols = len(ref[0])
-    worst = [0.0] * cols
+    """Per column: max |a - b| / max(|a|, |b|) over the values (the relative difference the tests bound);
+    values not bit-identical; values compared."""
+    worst = [0.0] * len(ref[0])
     differ = 0
-    for j in range(cols):
-        scale = max(abs(r[j]) for r in ref) or 1.0
-        for r, g in zip(ref, got, strict=True):
-            if r[j] != g[j]:
+    for r, g in zip(ref, got, strict=True):
+        for j, (a, b) in enumerate(zip(r, g, strict=True)):
+            if a != b:
                 differ += 1
-                worst[j] = max(worst[j], abs(r[j] - g[j]) / scale)
-    return worst, differ, cols * len(ref)
+                worst[j] = max(worst[j], abs(a - b) / max(abs(a), abs(b)))
+    return worst, differ, len(ref[0]) * len(ref)
 
 
 def main() -> int:

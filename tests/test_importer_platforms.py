@@ -6,8 +6,8 @@ and FMI version: the conformance sequences (life cycle, illegal calls, FMU state
 closed forms computed here, independently of the C code (FrictionMass slide to rest and breakaway under a
 ramp, FloatingOscillator free vibration with mass 1 stuck and frictionless); and every printed value against the
 Linux x86_64 build within 1e-12 relative (integers exactly). Under wine the DLLs use mingw-w64's libm (linked in)
-and msvcrt's cosh/sinh instead of glibc: a few values near zero crossings differ in the last bit
-(``python tests/cross_importer.py`` prints the counts).
+and msvcrt's acos/cosh/sinh/_hypot instead of glibc: in the stuck-mass case (the paper's k) 3 values near zero
+crossings differ by one ulp (``python tests/cross_importer.py`` prints the counts).
 
 All jobs of a target run in one importer process, once per test session (shared by the xdist workers).
 """

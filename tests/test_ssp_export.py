@@ -152,15 +152,11 @@ def test_libcosim_loads_as_exported_and_applies_every_parameter(libcosim_runs: d
 def test_libcosim_equals_our_jacobi_master(libcosim_runs: dict[str, dict[str, Any]], name: str) -> None:
     """libcosim's rows are the points after each step: an input holds what it used during that step (our
     master's row before), an output what it gave after it (our master's row after). The reference is our
-    master with coupling = "jacobi" on libcosim's grid (integer nanoseconds), initial values propagated.
-
-    Not compared: the plant's event bookkeeping (events, t_event). libcosim iterates Initialization Mode
-    to a fixed point, so the plant leaves it with u = u(t0); our master's single ordered pass leaves the
-    plant before the controller has computed u(t0), and sets it at t0 in Step Mode, which the plant counts
-    as an event at t = 0 (the motion is the same)."""
+    master with coupling = "jacobi" on libcosim's grid (integer nanoseconds), initial values propagated
+    (libcosim iterates Initialization Mode N times; our master makes one ordered pass)."""
     sc = _scenario(name)
     got = libcosim_runs[name]
-    cols = [c for c in compared(sc) if c.split(".")[1] not in ("events", "t_event")]
+    cols = compared(sc)
     ref = jacobi_master(sc, libcosim_grid(sc.start, sc.stop, sc.step), cols, propagate_init=True)
     inputs = {c.dst for c in sc.connections}
     for var in cols:

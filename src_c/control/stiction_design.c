@@ -840,7 +840,8 @@ double stiction_profile_next_switch(const StictionDesign *s, double t, double ep
     if (isnan(after) || isnan(s->tau)) {
         return HUGE_VAL;
     }
-    const double fixed[5] = {T[0], T[1], s->tau, T[2], T[3]}; /* increasing: T2 < tau < T3 */
+    /* increasing: T2 < tau < T3; without compensation u is 0 on both sides of tau (Eq. 59): no switch there */
+    const double fixed[5] = {T[0], T[1], s->compensation == SC_NONE ? T[1] : s->tau, T[2], T[3]};
     double next = HUGE_VAL;
     for (int i = 0; i < 5; ++i) {
         if (fixed[i] > after) {

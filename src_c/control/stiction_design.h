@@ -93,7 +93,7 @@ int stiction_design_from(const PulsePlant *p, double d, double T1, double T2, do
  * tau + n Ts, or Eq. 69). 0 for t < 0 and t >= T4. NaN if the design did not get as far as tau. */
 double stiction_profile_u(const StictionDesign *s, double t);
 
-/* The profile's first switch time later than t + eps [s] (T1, T2, the stop time tau where the compensation
+/* The profile's first switch time later than t + eps [s] (T1, T2, the stop time tau where a compensation
  * starts, each Eq. 68 sample tau + n Ts before T3, T3, T4), or HUGE_VAL after T4 (or without a design up to
  * tau). Times relative to the start of the move, as for stiction_profile_u. */
 double stiction_profile_next_switch(const StictionDesign *s, double t, double eps);

@@ -74,6 +74,13 @@ COUPLINGS = ("gauss-seidel", "jacobi")
 EVENT_TOL = 1e-14  # a time event within EVENT_TOL max(1, |t|) [s] of a grid point happens at that point
 
 
+def lands_on_time_events(sc: Scenario, fmi_version: int | None = None) -> bool:
+    """Whether a run of ``sc`` stops at its FMUs' announced time events (FMI 3.0 event mode and variable
+    steps, see the module docstring), so that no controller instant waits for the communication grid."""
+    p = build_plan(sc, fmi_version)
+    return p.cut and bool(p.event_slaves)
+
+
 def event_tol(t: float) -> float:
     """The distance [s] within which a time event and a grid point are one instant (see the docstring)."""
     return EVENT_TOL * max(1.0, abs(t))

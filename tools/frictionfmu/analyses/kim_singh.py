@@ -34,6 +34,7 @@ import numpy as np
 from ..analytic import kim_singh as ks
 from ..checks import CheckResult
 from ..parallel import run_sweep
+from ..plan import lands_on_time_events
 from ..scenario import Scenario, parse
 from ..simulation import Run, resolve_engine, simulate
 from ..tables import write_array_csv, write_rows
@@ -507,7 +508,10 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
             dev = max(float(np.max(np.abs(own.res[f"plant.{n}"] - r_unc[f"plant.{n}"]))) for n in ("x1", "x2"))
             out.checks.append(_check("compensation = 0 in the FMU vs the signal table", dev, 0.0, "max |d x| [m]"))
         out.notes.append("Sec. 8: compensation = 0: " + (warn[0][9:300] if warn else own.refused[:300]))
-        delay = math.ceil((tau - 1e-12) / sc.step) * sc.step - tau
+        # FMI 2: the compensation waits for the first communication point after tau; FMI 3 event mode: the
+        # sequencer announces tau and the engines stop there, so there is no onset delay on any step
+        exact = lands_on_time_events(sc, ctx.fmi_version)
+        delay = 0.0 if exact else math.ceil((tau - 1e-12) / sc.step) * sc.step - tau
         a_back = max(0.0, (plant.k * abs(des.psi0) - plant.fc) / plant.m1)
         main["onset_delay"] = delay
         out.checks.append(_check("compensated: backward velocity only while the compensation waits for the grid",
@@ -522,10 +526,17 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
             stop = hs * math.ceil((tf + 0.01) / hs)  # at rest for good shortly after Tf
             rs = _need(simulate(sc, ctx.fmi_version, ctx.engine, step=hs, stop=stop), f"Sec. 8, step {hs}")
             c = _sec8_case(f"co-simulation, compensation = {comp}, step {hs:g} s", rs, d, plant, tau, T[2])
-            c["onset_delay"] = math.ceil((tau - 1e-12) / hs) * hs - tau
+            c["onset_delay"] = 0.0 if exact else math.ceil((tau - 1e-12) / hs) * hs - tau
             cases.append(c)
             runs.append(c)
-        if len(runs) >= 3:
+        if exact:
+            worst = max(abs(r["error1"]) for r in runs)
+            out.checks.append(_check("compensated, FMI 3 event mode: final error at round-off on every step (the "
+                                     "compensation starts at tau itself)", worst, 1e-12, "max |x1 - d| [m]"))
+            out.notes.append("Sec. 8: FMI 3 event mode lands on tau and on every compensation sample, so the "
+                             "onset-delay study (error ~ delay^2, FMI 2) does not apply: |x1 - d| = "
+                             + ", ".join(f"{abs(r['error1']):.2g}" for r in runs) + " m")
+        elif len(runs) >= 3:
             x = np.log([r["onset_delay"] for r in runs])
             y = np.log([abs(r["error1"]) for r in runs])
             slope = float(np.polyfit(x, y, 1)[0])

@@ -375,8 +375,8 @@ def test_successive_application_reduces_the_error_until_no_move_is_feasible(e: f
     "least D pi^2 m2/(2 M k) = 0.27 mm whatever its switch times, and with fc 10% low a move of d < ~0.5 mm has "
     "less net force than D and stops short by most of d (tests/test_pulse_design_initial_state.py). A move from "
     "a vibrating state must also travel at least hypot(x2 - x1, v2/omega_s). Removing the error to 1e-6 m needs "
-    "moves with stick phases (the Sec. 7 profile designed from the measured state; stiction_design assumes "
-    "rest) or an adapted fc (Sec. 6: 'enhanced if the uncertain parameters are adapted')."))
+    "moves with stick phases (the Sec. 7 profile designed from the measured state, stiction_design_from, in an "
+    "instance with profile = 1) or an adapted fc (Sec. 6: 'enhanced if the uncertain parameters are adapted')."))
 @pytest.mark.parametrize("e", [-0.1, 0.1])
 def test_successive_application_reaches_one_micrometre(e: float) -> None:
     res, _ = _successive(e)

@@ -15,13 +15,15 @@ import os
 import re
 import shutil
 import subprocess
+import time
 import zipfile
 from pathlib import Path
 from typing import Any
 
 import fmpy
-from common import POINT_A, ROOT, TABLE1
+from common import POINT_A, ROOT, TABLE1, budai_loop
 from fmpy import read_model_description
+from frictionfmu.native import NativeMaster
 
 SOURCE = Path(__file__).with_name("floor.c")
 PLATFORM = {2: "linux64", 3: "x86_64-linux"}
@@ -108,6 +110,25 @@ def callgrind_counts(exe: Path, args: list[str], out_dir: Path, steps: int) -> d
     return counts
 
 
+def native_ns(fmi: int, steps: int, repeat: int) -> float:
+    """The native loop's cost per macro step [ns] on the floor's terms: the Budai loop recording plant x, plant v
+    and ctrl u, CPU time, best of ``repeat``; the difference of two run lengths cancels initialisation."""
+    h = 1e-4
+    n1, n2 = 1000, 1000 + steps
+    nat = NativeMaster(budai_loop(fmi, step=h, stop=n2 * h), fmi_version=fmi)
+    try:
+        def best(n: int) -> float:
+            t = float("inf")
+            for _ in range(repeat):
+                t0 = time.process_time()
+                nat.run(stop=n * h)
+                t = min(t, time.process_time() - t0)
+            return t
+        return (best(n2) - best(n1)) / steps * 1e9
+    finally:
+        nat.close()
+
+
 def _best(runs: list[dict[str, Any]]) -> dict[str, float]:
     return {k: min(r["ns"][k] for r in runs) for k in runs[0]["ns"]}
 
@@ -126,6 +147,7 @@ def run(fmi_version: int = 2, quick: bool = False, before: Path | None = None) -
             if theirs:
                 runs_before.append(_run(exe, theirs, steps, repeat))
         r: dict[str, Any] = {"ns": _best(runs_now), "x_end": runs_now[0]["x_end_bits"],
+                             "native_ns": min(native_ns(fmi, steps, repeat) for _ in range(rounds)),
                              "ir": callgrind_counts(exe, ours, out_dir, steps)}
         if theirs:
             r["before"] = {"ns": _best(runs_before), "x_end": runs_before[0]["x_end_bits"],
@@ -141,15 +163,14 @@ def run(fmi_version: int = 2, quick: bool = False, before: Path | None = None) -
     return res
 
 
-def rows(res: dict[str, Any], fmi_version: int, native_us: float | None) -> list[tuple[str, str, str, str, str, bool]]:
+def rows(res: dict[str, Any], fmi_version: int) -> list[tuple[str, str, str, str, str, bool]]:
     """Table rows: (benchmark, measured, baseline, ratio, target, met) for the FMI version of the run."""
     r = res[f"fmi{fmi_version}"]
     ns, ir = r["ns"], r["ir"]
-    out: list[tuple[str, str, str, str, str, bool]] = []
-    if native_us is not None:
-        q = native_us * 1e3 / ns["macro_rec"]
-        out.append(("e. native loop / floor (3 recorded)", f"{native_us * 1e3:.0f} ns", f"{ns['macro_rec']:.0f} ns",
-                    f"{q:.2f}x", "<= 1.1x", q <= 1.1))
+    q = r["native_ns"] / ns["macro_rec"]
+    out: list[tuple[str, str, str, str, str, bool]] = [
+        ("e. native loop / floor (3 recorded)", f"{r['native_ns']:.0f} ns", f"{ns['macro_rec']:.0f} ns", f"{q:.2f}x",
+         "<= 1.1x", q <= 1.1)]
     if "before" in r:
         b = r["before"]["ns"]
         q = ns["macro"] / b["macro"]
@@ -167,12 +188,10 @@ def rows(res: dict[str, Any], fmi_version: int, native_us: float | None) -> list
         q = ns[key] / ns["step_integ"]
         out.append((f"   {label} / Integrator", f"{ns[key]:.0f} ns", f"{ns['step_integ']:.0f} ns", f"{q:.2f}x",
                     f"<= {target:g}x", q <= target))
-    now_ir = " ".join(f"{k} {v:.0f}" for k, v in ir.items() if k != "copy")
-    out.append(("   Ir per call (callgrind)", now_ir, f"copy {ir['copy']:.0f}", "", "", True))
-    if "before" in r:
-        bir = r["before"]["ir"]
-        out.append(("   Ir per call before", " ".join(f"{k} {bir[k]:.0f}" for k in ir if k != "copy"), "", "", "",
-                    True))
+    bir = r["before"]["ir"] if "before" in r else None
+    for key, label in (("get_plant_x", "get"), ("set_plant_u", "set"), ("step_plant", "doStep plant (loop)")):
+        out.append((f"   Ir per {label} (callgrind)", f"{ir[key]:.0f}", f"{bir[key]:.0f} before" if bir else "",
+                    f"{ir[key] / bir[key]:.2f}x" if bir else "", "", True))
     return out
 
 

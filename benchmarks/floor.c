@@ -2,7 +2,7 @@
  * dlopen and drives them with nothing but the FMI calls themselves (no recording buffers beyond one row, no
  * plan, no Python). `make bench` (benchmarks/bench_floor.py) compiles and runs it.
  *
- * What it measures, each the best of `repeat` runs of `steps` iterations (h = 1e-4 s):
+ * What it measures, each the best of `repeat` runs of `steps` iterations (h = 1e-4 s), in CPU time:
  *   macro      the Budai & Kovacs point-A loop per macro step: GetReal(plant x), SetReal(ctrl x),
  *              GetReal(ctrl u), SetReal(plant u), DoStep(ctrl), DoStep(plant); every run from a reset
  *   macro_rec  the same plus the three values the native loop records each step (plant x, plant v, ctrl u)
@@ -211,9 +211,10 @@ NOINLINE static int w_step_osc(const Bench *b, double t) { return step1(b->fmi, 
 /* The plain function call of the get/set baseline (called through a volatile pointer, as dlsym'd calls are). */
 NOINLINE static void copy_double(const double *src, double *dst) { *dst = *src; }
 
+/* CPU time of this process [s]: on a machine shared with other work, wall time would count preemptions. */
 static double now(void) {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 

@@ -55,7 +55,7 @@ def _rows(res: dict[str, dict[str, Any]], fmi_version: int) -> list[tuple[str, s
          f"{d['kib_per_closed_loop']:.0f} KiB/loop", "", "", ""),
     ]
     rows += [(*r[:5], _ok(r[5]) if r[4] else "")
-             for r in bench_floor.rows(res["e"], fmi_version, a["native_us_per_step"])]
+             for r in bench_floor.rows(res["e"], fmi_version)]
     f = res["f"]
     rows += [("f. event-exact loop per recorded step", f"{f['event_us_per_recorded_step']:.2f} us FMI 3 events",
               f"{f['fixed_us_per_recorded_step']:.2f} us fixed h", f"{f['ratio']:.1f}x", "", ""),

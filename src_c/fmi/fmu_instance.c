@@ -218,13 +218,16 @@ static void outputs_save(const Instance *in, SavedOutputs *saved) {
     for (int k = 0; k < N_OUTPUTS; ++k) saved->v[k] = in->v[OUTPUT_IX[k]];
 }
 
-/* After a model call that may change outputs: if it failed or left an output non-finite, say why, put back
- * the values of the last good communication point (`saved`; so that nothing non-finite is ever returned) and
- * enter Error. */
-static FmuStatus outputs_checked(Instance *in, FmuStatus st, const SavedOutputs *saved, const char *fn) {
-    int finite = 1;
-    for (int k = 0; k < N_OUTPUTS; ++k) finite &= isfinite(in->v[OUTPUT_IX[k]]) != 0;
-    if (st < FMU_ERROR && finite) return st; /* the common path: one pass, no branch per output */
+/* Whether every output is finite, in one pass without a branch per output: x * 0 is (+-)0 for a finite x and
+ * NaN for an infinite or NaN one, and a NaN makes the sum NaN. */
+static int outputs_finite(const Instance *in) {
+    double z = 0.0;
+    for (int k = 0; k < N_OUTPUTS; ++k) z += in->v[OUTPUT_IX[k]] * 0.0;
+    return z == 0.0;
+}
+
+/* outputs_checked's failure path: name every non-finite output, restore, enter Error. */
+static NOINLINE FmuStatus outputs_failed(Instance *in, FmuStatus st, const SavedOutputs *saved, const char *fn) {
     for (int k = 0; st < FMU_ERROR && k < N_OUTPUTS; ++k) {
         const int i = OUTPUT_IX[k];
         if (!isfinite(in->v[i])) {
@@ -238,6 +241,14 @@ static FmuStatus outputs_checked(Instance *in, FmuStatus st, const SavedOutputs 
         in->state = LS_ERROR;
     }
     return st;
+}
+
+/* After a model call that may change outputs: if it failed or left an output non-finite, say why, put back
+ * the values of the last good communication point (`saved`; so that nothing non-finite is ever returned) and
+ * enter Error. */
+static inline FmuStatus outputs_checked(Instance *in, FmuStatus st, const SavedOutputs *saved, const char *fn) {
+    if (st < FMU_ERROR && outputs_finite(in)) return st;
+    return outputs_failed(in, st, saved, fn);
 }
 
 FmuStatus fmu_exit_init(Instance *in) {
@@ -408,12 +419,25 @@ static NOINLINE FmuStatus get_checked(Instance *in, const char *fn, VarType type
     return FMU_OK;
 }
 
+FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, double out[]);
+
+/* A get in Step or Event Mode after a set that made the outputs stale: evaluate them, then get. */
+static NOINLINE FmuStatus get_refreshed(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
+                                        double out[]) {
+    SavedOutputs saved;
+    outputs_save(in, &saved);
+    FmuStatus st = outputs_checked(in, model_eval_outputs(in), &saved, fn);
+    if (st >= FMU_ERROR) return st;
+    in->dirty = 0;
+    return fmu_get(in, fn, type, vr, n, out);
+}
+
 /* The common path (outputs valid, every reference names a variable of the type): copies, nothing else; any
  * other case takes get_checked from the start (nothing has changed but out[]). */
 FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, double out[]) {
-    if (!(GET_STATES & ST(in->state)) || (in->dirty && (in->state == LS_STEP_MODE || in->state == LS_EVENT_MODE)) ||
-        vr == NULL || out == NULL)
-        return get_checked(in, fn, type, vr, n, out);
+    if (!(GET_STATES & ST(in->state)) || vr == NULL || out == NULL) return get_checked(in, fn, type, vr, n, out);
+    if (in->dirty && (in->state == LS_STEP_MODE || in->state == LS_EVENT_MODE))
+        return get_refreshed(in, fn, type, vr, n, out);
     for (size_t i = 0; i < n; ++i) {
         const unsigned ix = vr[i] - 1u; /* vr 0 (time) wraps to UINT_MAX */
         if (ix >= (unsigned)N_VARS || VAR_FAST[ix].type != type) return get_checked(in, fn, type, vr, n, out);

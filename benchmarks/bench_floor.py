@@ -163,6 +163,14 @@ def run(fmi_version: int = 2, quick: bool = False, before: Path | None = None) -
     return res
 
 
+MACRO_CALLS = ("get_plant_x", "set_ctrl_x", "get_ctrl_u", "set_plant_u", "step_ctrl", "step_plant")
+
+
+def macro_ir(ir: dict[str, float]) -> float:
+    """Instructions of one coupled macro step: its six calls as made in the loop."""
+    return sum(ir[k] for k in MACRO_CALLS)
+
+
 def rows(res: dict[str, Any], fmi_version: int) -> list[tuple[str, str, str, str, str, bool]]:
     """Table rows: (benchmark, measured, baseline, ratio, target, met) for the FMI version of the run."""
     r = res[f"fmi{fmi_version}"]
@@ -189,6 +197,10 @@ def rows(res: dict[str, Any], fmi_version: int) -> list[tuple[str, str, str, str
         out.append((f"   {label} / Integrator", f"{ns[key]:.0f} ns", f"{ns['step_integ']:.0f} ns", f"{q:.2f}x",
                     f"<= {target:g}x", q <= target))
     bir = r["before"]["ir"] if "before" in r else None
+    m_now, m_before = macro_ir(ir), macro_ir(bir) if bir else None
+    out.append(("   Ir per macro step (callgrind)", f"{m_now:.0f}", f"{m_before:.0f} before" if m_before else "",
+                f"{m_now / m_before:.2f}x" if m_before else "", "<= 0.5x" if m_before else "",
+                m_now <= 0.5 * m_before if m_before else True))
     for key, label in (("get_plant_x", "get"), ("set_plant_u", "set"), ("step_plant", "doStep plant (loop)")):
         out.append((f"   Ir per {label} (callgrind)", f"{ir[key]:.0f}", f"{bir[key]:.0f} before" if bir else "",
                     f"{ir[key] / bir[key]:.2f}x" if bir else "", "", True))
@@ -212,6 +224,12 @@ def breakdown(res: dict[str, Any]) -> str:
         for v, b in cols:
             r = res[v][b] if b else res[v]
             cells.append(f"{r['ns'][k]:.1f}")
-            cells.append(f"{r['ir'][irkey[k]]:.0f}" if k in irkey else "")
+            cells.append(f"{macro_ir(r['ir']):.0f}" if k == "macro" else f"{r['ir'][irkey[k]]:.0f}" if k in irkey
+                         else "")
         lines.append("| " + " | ".join(cells) + " |")
+    cells = ["step_plant (in the loop)"]
+    for v, b in cols:
+        r = res[v][b] if b else res[v]
+        cells += ["", f"{r['ir']['step_plant']:.0f}"]
+    lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)

@@ -661,6 +661,19 @@ def test_too_many_events_in_one_step_is_an_error():
     assert lib.fosc_step(s, p, s.t, 1.0, 0.0, 0.0) == lib.FR_OK  # and it can go on from there
 
 
+def test_stiff_viscous_friction_step_is_bounded():
+    """b1 = 9e15 N s/m (fuzzer case): a step over the sample budget is refused, one just under it completes."""
+    ffi, lib = core()
+    p = ffi.new("FloatingOscillatorParams *", dict(KS, c=0.0, b1=9e15))
+    s = ffi.new("FloatingOscillatorState *")
+    lib.fosc_init(s, p, 0.0, 0.0, 20.0, 0.0, 0.0, 500.0)
+    budget = lib.FOSC_MAX_SAMPLES_PER_STEP_VISCOUS * s.consts.dt_w
+    assert lib.fosc_step(s, p, 0.0, 1e-3, 500.0, 0.0) == lib.FR_ERR_STEP_TOO_LONG
+    for i in range(4):  # the force flips every step: the mass reverses, one event per step
+        assert lib.fosc_step(s, p, s.t, 0.9 * budget, 1e18 if i % 2 == 0 else -1e18, 0.0) == lib.FR_OK
+    assert s.events >= 3
+
+
 def test_event_callback_and_counters():
     """on_event is called at every mode change with (t, old, new); events/t_last_event follow."""
     ffi, lib = core()

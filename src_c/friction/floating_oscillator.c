@@ -507,7 +507,9 @@ int fosc_step(FloatingOscillatorState *s, const FloatingOscillatorParams *p, dou
     const double t_end = t_start + h;
     Osc c;
     osc_bind(&c, s, p);
-    if (!c.frictionless && !(h <= FR_MAX_SAMPLES_PER_STEP * fmin(s->consts.dt_w, s->consts.dt_s)))
+    /* each sample of the viscous slip phase is a matrix exponential (~100x a modal one): a smaller budget */
+    const double max_samples = s->consts.b1 > 0.0 ? FOSC_MAX_SAMPLES_PER_STEP_VISCOUS : FR_MAX_SAMPLES_PER_STEP;
+    if (!c.frictionless && !(h <= max_samples * fmin(s->consts.dt_w, s->consts.dt_s)))
         return FR_ERR_STEP_TOO_LONG;
     const int same_input = !new_params && du == 0.0 && s->seg_du == 0.0 && u0 == s->seg_u;
     if (same_input) { /* the segment goes on */

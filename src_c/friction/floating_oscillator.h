@@ -33,6 +33,11 @@
  * (affine in time), G = -k (x2(0) - x1(0)) the constant one on mass 2. */
 #define FOSC_NW 7
 
+/* With b1 > 0 a step may span at most this many event-sampling intervals (else FR_ERR_STEP_TOO_LONG): the
+ * slip phase samples at 1/8 of its shortest time constant too, and each sample is a matrix exponential, so a
+ * stiff b1 (say 1e15 N s/m) with a long step would otherwise take minutes. */
+#define FOSC_MAX_SAMPLES_PER_STEP_VISCOUS 10000
+
 /* Constants derived from the parameters (internal; derived again only when a parameter changes). */
 typedef struct {
     double m1, m2, k, c, fc, fs, b1;   /* the parameters they were derived from */

@@ -24,7 +24,8 @@ const char *fr_status_text(int status) {
         case FR_ERR_NONFINITE:
             return "the state became non-finite";
         case FR_ERR_STEP_TOO_LONG:
-            return "the step spans more than 1e7 event-sampling intervals (1/8 of an oscillation period each): use a "
+            return "the step spans more than 1e7 event-sampling intervals (1/8 of an oscillation period each; 1e4 "
+                   "intervals, also 1/8 of the shortest time constant, with viscous friction b1 on mass 1): use a "
                    "shorter step";
         default:
             return "unknown failure";

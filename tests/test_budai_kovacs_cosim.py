@@ -26,6 +26,9 @@ from frictionfmu.scenario import ScenarioError
 from frictionfmu.simulation import resolve_engine
 from frictionfmu.simulation import simulate_array as run_scenario_with
 from frictionfmu.tables import read_rows
+from pngcheck import assert_plotted
+from scipy.linalg import expm
+from scipy.optimize import brentq
 
 ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "scenarios" / "budai_kovacs_2017"
@@ -44,6 +47,26 @@ def _fmus_built() -> None:
     for v in (2, 3):
         fmu_file("FrictionMass", v)
         fmu_file("SampledPController", v)
+
+
+def got(checks: list, fragment: str) -> float:
+    """The measured value of the one check whose name contains ``fragment``."""
+    hits = [c for c in checks if fragment in c.name]
+    assert len(hits) == 1, [c.name for c in checks]
+    return float(hits[0].got)
+
+
+def frictionless_limit(tau: float, m: float, b: float) -> float:
+    """The gain at which the sampled loop m x'' + b x' = -kp x(t_j) (zero-order hold) loses stability, by an
+    independent formulation: the ZOH discretisation by the matrix exponential of the augmented system, its
+    spectral radius, and a root in kp (no closed form of the paper's)."""
+    def radius(kp: float) -> float:
+        M = np.array([[0.0, 1.0, 0.0], [0.0, -b / m, 1.0 / m], [0.0, 0.0, 0.0]])
+        E = expm(M * tau)  # (x, v) and the held force u
+        Phi = E[:2, :2] + np.outer(E[:2, 2], [-kp, 0.0])  # u = -kp x_j
+        return float(np.max(np.abs(np.linalg.eigvals(Phi)))) - 1.0
+
+    return brentq(radius, 1e-6, 50.0, xtol=1e-14)
 
 
 def point_scenario(name: str) -> scenario.Scenario:
@@ -216,7 +239,16 @@ def test_point_study_checks_pass(tmp_path: Path) -> None:
     for c in r.checks:
         print(c.row())
     assert r.checks and all(c.passed for c in r.checks)
-    assert {p.name for p in r.plots} == {"point_C.png"} and all(p.stat().st_size > 10_000 for p in r.plots)
+    # key numbers against independent values: Eq. 10 from the scenario's own fc and v0, and Table 1's print
+    fc, v0 = sc.fmus["plant"].parameters["fc"], sc.fmus["plant_eff"].parameters["v0"]
+    b_c = got(r.checks, "effective damping")
+    assert b_c == pytest.approx(4.0 * fc / (math.pi * v0), rel=1e-6)  # the scenario's b is Table 1's 5 digits
+    assert b_c == pytest.approx(0.41187e-3, rel=1e-9)
+    assert got(r.checks, "Coulomb friction: co-simulated peaks") <= 1e-12  # the exact reference simulator
+    assert got(r.checks, "Coulomb friction: co-simulated states follow") <= 1e-12  # the closed form of Eq. 3
+    assert {p.name for p in r.plots} == {"point_C.png"}
+    for p in r.plots:
+        assert_plotted(p, min_colours=2)  # the Coulomb and the viscous loop
     rows = read_rows(tmp_path / "point_C_peaks.csv")
     assert {r_["model"] for r_ in rows} == {"coulomb", "viscous"}
     # a wrong verdict in the scenario makes the study's check fail
@@ -263,7 +295,7 @@ def test_quick_map_equals_reference_point_for_point(tmp_path: Path) -> None:
     assert any(f"Eq. 24 agrees with the co-simulation at {n_agree} of {n_decided}" in n for n in r.notes)
     assert all(c.passed for c in r.checks), [c.row() for c in r.checks if not c.passed]
     assert sum(c.name.startswith("stability limit at tau") for c in r.checks) == 1  # quick: one bisection
-    assert (tmp_path / "stability_map.png").stat().st_size > 10_000
+    assert_plotted(tmp_path / "stability_map.png", min_colours=2)
 
 
 @pytest.mark.parametrize("version", [2, 3])
@@ -287,8 +319,14 @@ def test_charts_study(tmp_path: Path) -> None:
     for c in r.checks:
         print(c.row())
     assert len(r.checks) == 8 and all(c.passed for c in r.checks)
+    # point D (tau = 0.33 ms, kp = 0.6 N m/rad) against the frictionless limit found independently
+    kp_lim = frictionless_limit(0.33e-3, P.m, P.b)
+    assert kp_lim == pytest.approx(0.6061, abs=5e-5)  # as the study prints it
+    assert got(r.checks, "point D lies on the frictionless") == pytest.approx((0.6 - kp_lim) / kp_lim, abs=1e-9)
     assert sorted(p.name for p in r.plots) == ["fig1_frictionless.png", "fig3_dimensionless.png",
                                                "fig4_stability_chart.png"]
+    for p in r.plots:
+        assert_plotted(p, min_colours=2)
     rows = read_rows(tmp_path / "fig4_boundaries.csv")
     assert all(r_["kp_eq24"] > r_["kp_frictionless"] for r_ in rows if r_["tau_ms"] < 3.0)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import zipfile
 from pathlib import Path
@@ -14,6 +15,8 @@ from frictionfmu import cli
 from frictionfmu.analyses import AnalysisResult, register
 from frictionfmu.checks import CheckResult
 from frictionfmu.tables import read_array_csv
+from ks_exact import three_pulse_end
+from pngcheck import assert_plotted
 
 # Budai & Kovacs point A loop for 0.1 s; sample count and the start value checked exactly
 LOOP = """
@@ -82,7 +85,7 @@ def test_run_writes_csv_plots_checks_json(tmp_path: Path, capsys: pytest.Capture
     assert len(res) == 101 and res["ctrl.samples"][-1] == 51 and res["plant.x"][0] == 0.4
     np.testing.assert_allclose(res["time"], np.arange(101) * 1e-3, rtol=0, atol=1e-15)
     for png in ("plant.png", "ctrl.png"):
-        assert (folder / png).stat().st_size > 5_000
+        assert_plotted(folder / png)
     rec = json.loads((folder / "checks.json").read_text())
     assert rec["status"] == "PASS" and rec["simulated"] and len(rec["checks"]) == 2
     assert rec["checks"][0]["got"] == 51.0 and rec["checks"][0]["passed"] is True
@@ -142,14 +145,23 @@ def test_analysis_only_scenario_has_no_time_run(tmp_path: Path, capsys: pytest.C
 
 
 def test_design_prints_amplitudes_and_checks(capsys: pytest.CaptureFixture[str]) -> None:
-    from frictionfmu.analytic import kim_singh as ks
-
+    """The printed design, checked by an independent formulation: the floating oscillator (Eq. 1-2) driven by
+    the printed amplitudes, integrated exactly (matrix exponential of the linear system, friction fc on the
+    sliding mass 1), must end at rest at d at the printed Tf with mass 1 sliding forward all the way."""
+    m1, m2, omega, fc, d, T = 80.0, 100.0, 50.0, 111.0, 0.1, (0.1, 0.2, 0.3)
     rc = cli.main(["design", "--m1", "80", "--m2", "100", "--omega", "50", "--fc", "111", "--fs", "137",
                    "--u-max", "1000", "--d", "0.1", "--T", "0.1", "0.2", "0.3"])
     out = capsys.readouterr().out
     assert rc == 0
-    des = ks.design_three_pulse(ks.TABLE1, 0.1, ks.MAIN_TIMES)
-    assert f"A0 = {des.A[0]:.9g} N" in out and f"Tc = {des.Tc:.9g} s" in out and f"Tf = {des.Tf:.9g} s" in out
+    A = [float(re.search(rf"A{j} = ([-0-9.e+]+) N", out).group(1)) for j in range(4)]  # type: ignore[union-attr]
+    tf = float(re.search(r"final time Tf = ([0-9.e+-]+) s", out).group(1))  # type: ignore[union-attr]
+    k = omega**2 * m1 * m2 / (m1 + m2)  # Eq. 8
+    assert abs(A[0] - A[1] + A[2] - A[3]) < 1e-5  # the input is off after T3
+    z, v1_min = three_pulse_end(m1, m2, k, fc, A, T, tf)
+    assert z[0] == pytest.approx(d, abs=1e-6) and z[2] == pytest.approx(d, abs=1e-6)  # both masses at d
+    assert abs(z[1]) < 1e-6 and abs(z[3]) < 1e-6  # at rest at Tf
+    assert v1_min > 0.0  # mass 1 slides forward on (0, Tf): the friction force was fc throughout
+    assert max(abs(A[0]), abs(A[0] - A[1]), abs(A[0] - A[1] + A[2])) <= 1000.0 and A[0] > 137.0  # Eq. 27
     assert out.count("[PASS]") >= 5 and "[FAIL]" not in out and "feasible: yes" in out
 
 
@@ -206,7 +218,8 @@ def test_chart_draws_three_figures(tmp_path: Path) -> None:
     assert cli.main(["chart", "--out", str(tmp_path)]) == 0
     pngs = sorted((tmp_path / "charts").glob("*.png"))
     assert [p.name for p in pngs] == ["budai_kovacs_fig1.png", "budai_kovacs_fig3.png", "budai_kovacs_fig4.png"]
-    assert all(p.stat().st_size > 20_000 for p in pngs)
+    for p in pngs:
+        assert_plotted(p, min_colours=2)
 
 
 def test_report_and_demo(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -24,6 +24,9 @@ from frictionfmu.analytic import kim_singh as ks
 from frictionfmu.scenario import load
 from frictionfmu.simulation import resolve_engine
 from frictionfmu.simulation import simulate as cosimulate
+from frictionfmu.tables import read_rows
+from ks_exact import three_pulse_end
+from pngcheck import assert_plotted
 
 SCEN = Path(__file__).resolve().parents[1] / "scenarios" / "kim_singh_2005"
 ENGINE = resolve_engine("auto")[0]
@@ -34,6 +37,13 @@ MU = PLANT.m1 * PLANT.m2 / PLANT.total_mass
 def _all_pass(result: study.AnalysisResult) -> None:
     failed = [c.row() for c in result.checks if not c.passed]
     assert not failed, "\n".join(failed)
+
+
+def _got(result: study.AnalysisResult, fragment: str) -> float:
+    """The measured value of the one check whose name contains ``fragment``."""
+    hits = [c for c in result.checks if fragment in c.name]
+    assert len(hits) == 1, [c.name for c in result.checks]
+    return float(hits[0].got)
 
 
 def _reason(run_refused: str) -> str:
@@ -85,8 +95,15 @@ def test_fmi2_fmi3_and_native_loop_agree_bit_for_bit() -> None:
 def test_fig3_5_study_checks_pass(tmp_path: Path) -> None:
     out = study.fig3_5(load(SCEN / "fig3_5.toml"), AnalysisContext(out_dir=tmp_path, engine=ENGINE))
     _all_pass(out)
+    # key numbers against an independent formulation: the FMU's own design, driven through the plant by the
+    # matrix exponential (tests/ks_exact.py), ends at rest at d at its Tf with mass 1 sliding forward
+    fmu = next(r for r in read_rows(tmp_path / "fig3_5_design.csv") if r["source"].startswith("FMU"))
+    z, v1_min = three_pulse_end(PLANT.m1, PLANT.m2, PLANT.k, PLANT.fc, [fmu[f"A{j}"] for j in range(4)],
+                                ks.MAIN_TIMES, fmu["Tf"])
+    assert np.max(np.abs(z - [0.1, 0.0, 0.1, 0.0])) <= 1e-9 and v1_min > 0.0
     assert {p.name for p in out.plots} == {"fig3_input.png", "fig4_response.png", "fig5_decoupled.png"}
-    assert all(p.stat().st_size > 10_000 for p in out.plots)
+    for p in out.plots:
+        assert_plotted(p)
     print("\n" + "\n".join(out.notes))
 
 
@@ -233,10 +250,23 @@ def test_sec8_study_checks_pass(name: str, tmp_path: Path) -> None:
     sc = load(SCEN / f"{name}.toml")
     out = study.sec8(sc, AnalysisContext(out_dir=tmp_path, engine=ENGINE))
     _all_pass(out)
+    # key numbers, tighter than the study's own tolerances, against independent values: the Python
+    # shooting design (tau), the exact event-driven Python simulation, and the paper's d/2 remark
+    assert _got(out, "tau: FMU design vs Python design") <= 1e-13
+    if name == "sec8_d10mm":
+        assert _got(out, "no compensation: final error, co-simulation vs Python") <= 1e-14
+        assert _got(out, "no compensation: residual vibration") <= 1e-14
+        assert _got(out, "final error shrinks with the onset delay squared") <= 0.01
+    else:
+        assert _got(out, "stuck position vs Python design") <= 1e-15
+        assert _got(out, "mass 1 sticks close to d/2") <= 0.005
+        assert _got(out, "no compensation needed") == 4.0  # breakaway, rest at tau, breakaway at T3, rest
     expected = ({"fig13_input.png", "fig14_input_compensated.png", "fig15_response.png",
                  "fig16_response_compensated.png"} if name == "sec8_d10mm" else
                 {"fig17_input.png", "fig18_response.png", "fig19_decoupled.png"})
     assert {p.name for p in out.plots} == expected
+    for p in out.plots:
+        assert_plotted(p)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -390,8 +420,6 @@ def test_fig8_9_quick_map_is_consistent(tmp_path: Path) -> None:
     sc = load(SCEN / "fig8_9.toml")
     out = study.fig8_9(sc, AnalysisContext(out_dir=tmp_path, engine=ENGINE, quick=True))
     _all_pass(out)
-    from frictionfmu.tables import read_rows
-
     rows = read_rows(tmp_path / "fig8_9_map.csv")
     ek, ef = study.map_grid(sc, quick=True)
     assert len(rows) == len(ek) * len(ef) == 25
@@ -417,6 +445,8 @@ def test_fig8_9_quick_map_is_consistent(tmp_path: Path) -> None:
           f"(vibration {over['vibration_energy']:.3g} J); fc -20%: {under['error1'] * 1e3:+.3f} mm, "
           f"{under['residual_energy']:.3g} J (vibration {under['vibration_energy']:.3g} J)")
     assert {p.name for p in out.plots} == {"fig8_error.png", "fig9_residual_energy.png", "fig9_vibration_energy.png"}
+    for p in out.plots:
+        assert_plotted(p, min_colours=3)  # colour maps
 
 
 # --------------------------------------------------------------------------------------------------
@@ -428,4 +458,7 @@ def test_fig6_fig7_quick_studies_pass(name: str, tmp_path: Path) -> None:
     sc = replace(sc, analysis={**sc.analysis, "workers": 0})
     out = getattr(study, name)(sc, AnalysisContext(out_dir=tmp_path, engine=ENGINE, quick=True))
     _all_pass(out)
+    if name == "fig6":  # every accepted design ends exactly at d (closed form), inside the Eq. 27-41 bounds
+        assert _got(out, "accepted designs: |x1 - d| at rest") <= 1e-12
+        assert _got(out, "no accepted design outside the analytic bounds") == 0.0
     print("\n" + "\n".join(out.notes))

@@ -275,7 +275,7 @@ def test_run_scenario_is_the_engine_of_the_cli() -> None:
     run = simulate(sc, 3, name, {"ctrl.kp": 0.4})
     assert run.engine == "native"
     assert_same(fmpy_run(sc, fmi_version=3, parameters={"ctrl.kp": 0.4}), run.res)
-    assert_same(fmpy_run(sc, fmi_version=3), native.run_scenario(sc, fmi_version=3))
+    assert_same(fmpy_run(sc, fmi_version=3), simulate(sc, 3, "native").res)
 
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[1] / "scenarios").rglob("*.toml"))

@@ -29,9 +29,15 @@ def test_adaptive_successive_application_reaches_one_micrometre(version: int, fc
     moves = int(r["ctrl.moves"][-1])
     err1 = float(r["plant.x1"][-1] - D)
     err2 = float(r["plant.x2"][-1] - D)
-    fc_est = float(r["ctrl.fc_est"][-1]) if "ctrl.fc_est" in r.dtype.names else None
+    fc_est = float(r["ctrl.fc_est"][-1])
     print(f"fc error {fc_error:+.0%}, FMI {version}: {moves} moves, x1 - d = {err1:.3g} m, x2 - d = {err2:.3g} m, "
           f"fc estimate {fc_est}")
+    # the estimate is the plant's true Coulomb friction (the plant instance's own parameter), to round-off,
+    # and the first move was designed with the mis-estimated value the test set
+    assert sc.fmus["plant"].parameters["fc"] == FC_TRUE
+    assert abs(fc_est - FC_TRUE) <= 1e-9 * FC_TRUE
+    first = r["ctrl.fc_est"][r["ctrl.moves"] == 1]
+    assert first.size and first[0] == pytest.approx(FC_TRUE * (1 + fc_error), rel=1e-15)
     assert r["ctrl.done"][-1] == 1.0
     assert moves <= 3
     assert abs(err1) <= 1e-6 and abs(err2) <= 1e-6

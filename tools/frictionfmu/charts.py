@@ -12,6 +12,7 @@ Each chart is drawn from :mod:`frictionfmu.analytic.budai_kovacs` alone (no co-s
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -20,6 +21,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .analytic import budai_kovacs as bk
+from .plots import save_figure
 
 
 def fig1(path: Path, n: int = 400) -> Path:
@@ -32,14 +34,7 @@ def fig1(path: Path, n: int = 400) -> Path:
     ax.plot(theta, b.flip, "k--", lw=1.0, label="flip, z = -1")
     ax.plot(theta, b.real_low, "b:", lw=1.0, label="delta = 0 (real multipliers)")
     ax.plot(theta, b.real_high, "b:", lw=1.0)
-    ax.set_xlim(0, theta[-1])
-    ax.set_ylim(0, 10.0)
-    ax.set_xlabel("theta = b tau / m")
-    ax.set_ylabel("p = m kp / b^2")
-    ax.set_title("Budai & Kovacs (2017) Fig. 1: frictionless stability chart", fontsize=10)
-    ax.legend(fontsize=8)
-    ax.grid(True, alpha=0.3)
-    return _save(fig, path)
+    return _dimensionless_axes(fig, ax, theta, "Fig. 1: frictionless stability chart", path)
 
 
 def fig3(path: Path, sigma_over_x0: float = 1.0, n: int = 300) -> Path:
@@ -56,14 +51,7 @@ def fig3(path: Path, sigma_over_x0: float = 1.0, n: int = 300) -> Path:
     ax.plot(theta, b.frictionless, "k-", lw=1.0)
     ax.plot(theta, b.real_low, "b:", lw=1.0, label="delta = 0")
     ax.plot(theta, b.real_high, "b:", lw=1.0)
-    ax.set_xlim(0, theta[-1])
-    ax.set_ylim(0, 10.0)
-    ax.set_xlabel("theta = b tau / m")
-    ax.set_ylabel("p = m kp / b^2")
-    ax.set_title("Budai & Kovacs (2017) Fig. 3: Coulomb friction extends the stable region", fontsize=10)
-    ax.legend(fontsize=8)
-    ax.grid(True, alpha=0.3)
-    return _save(fig, path)
+    return _dimensionless_axes(fig, ax, theta, "Fig. 3: Coulomb friction extends the stable region", path)
 
 
 def fig4(path: Path, n: int = 120) -> Path:
@@ -114,12 +102,21 @@ def _fig4_pointwise(tau_ms: np.ndarray) -> bk.Fig4Boundaries:
                              **{k: np.asarray(v) for k, v in cols.items()})
 
 
+
+def _dimensionless_axes(fig: plt.Figure, ax: Any, theta: np.ndarray, title: str, path: Path) -> Path:
+    """The (theta, p) axes of Figs. 1 and 3: limits, labels, title, legend, grid; then save."""
+    ax.set_xlim(0, theta[-1])
+    ax.set_ylim(0, 10.0)
+    ax.set_xlabel("theta = b tau / m")
+    ax.set_ylabel("p = m kp / b^2")
+    ax.set_title(f"Budai & Kovacs (2017) {title}", fontsize=10)
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    return _save(fig, path)
+
+
 def _save(fig: plt.Figure, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)
 
 
 def all_charts(out_dir: Path) -> list[Path]:

@@ -61,7 +61,6 @@ def _load(arg: str) -> Scenario:
 # run
 # --------------------------------------------------------------------------------------------------
 def cmd_run(a: argparse.Namespace) -> int:
-
     sc = _load(a.scenario)
     if a.scenario.endswith(".ssp") and a.fmi not in (None, sc.fmi_version):
         raise ScenarioError(a.scenario, "--fmi", f"{a.fmi}: the archive's FMUs are FMI {sc.fmi_version}")
@@ -89,7 +88,6 @@ def cmd_run(a: argparse.Namespace) -> int:
 # sweep
 # --------------------------------------------------------------------------------------------------
 def cmd_sweep(a: argparse.Namespace) -> int:
-
     sc = _load(a.scenario)
     if sc.sweep_spec is None:
         raise ScenarioError(sc.file, "sweep",
@@ -109,7 +107,6 @@ def cmd_sweep(a: argparse.Namespace) -> int:
 # design
 # --------------------------------------------------------------------------------------------------
 def cmd_design(a: argparse.Namespace) -> int:
-
     if a.k is not None and a.omega is not None:
         raise _UsageError("give one of --k (spring constant, N/m) and --omega (flexible frequency, rad/s)")
     if a.k is None and a.omega is None:
@@ -137,14 +134,12 @@ def cmd_design(a: argparse.Namespace) -> int:
 # chart, validate, report, export-ssp
 # --------------------------------------------------------------------------------------------------
 def cmd_chart(a: argparse.Namespace) -> int:
-
     for p in all_charts(Path(a.out) / "charts"):
         print(p)
     return EXIT_OK
 
 
 def cmd_validate(a: argparse.Namespace) -> int:
-
     paths = [Path(p) for p in a.fmus] if a.fmus else built_fmus()
     if not paths:
         _err("no FMU found under build/fmus/ (run 'make fmus')")
@@ -160,7 +155,6 @@ def cmd_validate(a: argparse.Namespace) -> int:
 
 
 def cmd_report(a: argparse.Namespace) -> int:
-
     path = write_report(Path(a.out))
     entries = collect(Path(a.out))
     print(f"{path}: {len(entries)} scenarios, {sum(e.status == 'PASS' for e in entries)} pass")
@@ -168,7 +162,6 @@ def cmd_report(a: argparse.Namespace) -> int:
 
 
 def cmd_export_ssp(a: argparse.Namespace) -> int:
-
     sc = _load(a.scenario)
     out = Path(a.out)
     path = out if out.suffix == ".ssp" else out / sc.name / f"{sc.name}.ssp"
@@ -189,7 +182,6 @@ def cmd_export_ssp(a: argparse.Namespace) -> int:
 # demo
 # --------------------------------------------------------------------------------------------------
 def cmd_demo(a: argparse.Namespace) -> int:
-
     t0 = time.perf_counter()
     out = Path(a.out)
     a.engine, msg = resolve_engine(a.engine)

@@ -51,7 +51,7 @@ from .master import Master
 from .plan import EVENT_TOL, Link, Plan, Start, Var
 from .scenario import Scenario
 
-__all__ = ["NativeBuildError", "NativeMaster", "native_library", "run_scenario", "step_only"]
+__all__ = ["NativeBuildError", "NativeMaster", "native_library", "step_only"]
 
 _HERE = Path(__file__).resolve().parent
 _HEADER = _HERE / "native_loop.h"
@@ -362,13 +362,3 @@ class NativeMaster(Master):
 
 def _type_code(nat: _Native, type_: str) -> int:
     return {"Real": nat.lib.FMX_REAL, "Integer": nat.lib.FMX_INTEGER, "Boolean": nat.lib.FMX_BOOLEAN}[type_]
-
-
-def run_scenario(scenario: Scenario, fmi_version: int | None = None,
-                 parameters: dict[str, float] | None = None) -> np.ndarray:
-    """Instantiate, run in C and free: the one-call form of :class:`NativeMaster` (as master.run_scenario)."""
-    m = NativeMaster(scenario, fmi_version=fmi_version, parameters=parameters)
-    try:
-        return m.run()
-    finally:
-        m.close()

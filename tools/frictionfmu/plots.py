@@ -24,6 +24,15 @@ from .scenario import Scenario
 MAX_AXES = 8  # per figure; an instance with more recorded variables gets several figures
 
 
+def save_figure(fig: Any, path: Path, dpi: int) -> Path:
+    """Lay out, write and close a figure (the one way every figure of the tools is saved)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def _check_marks(sc: Scenario, res: np.ndarray, variable: str) -> list[tuple[str, float | None, float]]:
     """(label, time or None for a horizontal line, value) of the checks on ``variable`` with a number."""
     marks: list[tuple[str, float | None, float]] = []

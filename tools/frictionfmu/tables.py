@@ -34,8 +34,8 @@ def read_array_csv(path: Path) -> np.ndarray:
 
 
 def _cell(v: Any) -> Any:
-    if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else str(v)
+    if isinstance(v, float):  # numpy floats too (a float subclass, whose repr is "np.float64(...)")
+        return repr(float(v)) if math.isfinite(v) else str(float(v))
     return v
 
 

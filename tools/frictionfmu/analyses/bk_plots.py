@@ -18,18 +18,16 @@ import numpy as np
 from matplotlib.colors import ListedColormap
 
 from ..analytic import budai_kovacs as bk
+from ..plots import save_figure
 from .bk_runs import LoopParameters
 
 COULOMB, VISCOUS = "C0", "C2"  # blue and green, as in Figs. 5 and 6
 YELLOW, GREEN, GRAY = "#f3dc6b", "#6fbf73", "0.55"
 
 
-def _save(fig: Any, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    return save_figure(fig, path, dpi=110)
 
 
 def point_figure(res: np.ndarray, point: str, loops: dict[str, tuple[str, str]],

@@ -91,12 +91,10 @@ def _sweep(tasks: list[dict[str, Any]], ctx: AnalysisContext, workers: int) -> l
 
 
 def _rows_table(rows: list[dict[str, Any]], columns: list[str], path: Path) -> list[Path]:
-
     return write_rows(rows, columns, path)
 
 
 def _array_table(res: np.ndarray, path: Path) -> Path:
-
     return write_array_csv(res, path)
 
 

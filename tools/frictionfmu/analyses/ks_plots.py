@@ -16,15 +16,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..plots import save_figure
+
 __all__ = ["amplitude_sweep", "decoupled_states", "error_map", "input_profile", "moves", "response"]
 
 
+
 def _save(fig: plt.Figure, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def input_profile(path: Path, title: str, curves: Sequence[tuple[np.ndarray, np.ndarray, str]],

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..arrays import FloatArray
 from .coulomb import critical_gain_curve
 from .frictionless import flip_gain, frictionless_stability_boundary, is_stable_frictionless, neimark_sacker_gain
 from .parameters import (
@@ -19,13 +20,6 @@ from .parameters import (
     dimensionless_time,
     proportional_gain,
 )
-
-FloatArray = NDArray[np.float64]
-
-
-# --------------------------------------------------------------------------------------------------
-# Dimensional limits and the stability charts of Figs. 3 and 4
-# --------------------------------------------------------------------------------------------------
 
 
 def frictionless_gain_limit(tau: ArrayLike, m: float, b: float) -> FloatArray:

@@ -7,16 +7,9 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ..arrays import FloatArray
 from .simulation import EventKind, SampledRun
-
-FloatArray = NDArray[np.float64]
-
-
-# --------------------------------------------------------------------------------------------------
-# Envelope analysis and classification
-# --------------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)

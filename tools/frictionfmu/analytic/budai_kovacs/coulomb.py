@@ -6,9 +6,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
+from ..arrays import FloatArray
 from .frictionless import (
     _q,
     characteristic_coefficients,
@@ -18,13 +19,6 @@ from .frictionless import (
     real_eigenvalue_gains,
 )
 from .sampled_map import decay_integral
-
-FloatArray = NDArray[np.float64]
-
-
-# --------------------------------------------------------------------------------------------------
-# Effective continuous oscillator and the critical gain with Coulomb friction (Sec. 3.3, Eqs. 17-24)
-# --------------------------------------------------------------------------------------------------
 
 
 def effective_oscillator(

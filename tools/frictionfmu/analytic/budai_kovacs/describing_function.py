@@ -3,14 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-FloatArray = NDArray[np.float64]
-
-
-# --------------------------------------------------------------------------------------------------
-# Describing function (Sec. 3.2, Eqs. 5-13)
-# --------------------------------------------------------------------------------------------------
+from ..arrays import FloatArray
 
 
 def coulomb_effective_damping(fc: ArrayLike, V: ArrayLike) -> FloatArray:

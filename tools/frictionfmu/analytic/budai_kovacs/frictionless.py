@@ -10,14 +10,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
+from ..arrays import FloatArray
 from .sampled_map import _exp_tail, decay_double_integral, decay_integral
-
-FloatArray = NDArray[np.float64]
-
-
-# --------------------------------------------------------------------------------------------------
-# Eigenvalues and the frictionless stability chart (Sec. 3.1, Eqs. 4, 14-16, Fig. 1)
-# --------------------------------------------------------------------------------------------------
 
 
 def _q(theta: FloatArray) -> FloatArray:

@@ -41,14 +41,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-FloatArray = NDArray[np.float64]
-
-
-# --------------------------------------------------------------------------------------------------
-# Parameters (Tables 1 and 2), SI units
-# --------------------------------------------------------------------------------------------------
+from ..arrays import FloatArray
 
 
 @dataclass(frozen=True)

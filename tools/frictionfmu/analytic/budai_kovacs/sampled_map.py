@@ -6,14 +6,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-FloatArray = NDArray[np.float64]
-
-
-# --------------------------------------------------------------------------------------------------
-# Round-off safe exponential remainders used by the closed-form solution
-# --------------------------------------------------------------------------------------------------
+from ..arrays import FloatArray
 
 
 def _exp_tail(x: FloatArray, n: int) -> FloatArray:

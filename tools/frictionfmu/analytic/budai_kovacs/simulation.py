@@ -36,8 +36,7 @@ from enum import IntEnum, StrEnum
 import numpy as np
 from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
-
+from ..arrays import FloatArray
 
 #: A velocity zero predicted within this fraction of tau after the sample end is put at the sample end.
 _SNAP = 1e-12

@@ -7,15 +7,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
+from ..arrays import FloatArray
 from .plant import ThreePulseDesign
-
-FloatArray = NDArray[np.float64]
-
-# ------------------------------------------------------------------------------------------------
-# closed-form response (Eq. 7, 11) and the bounds of Sec. 5 (Eq. 27-41)
 
 
 @dataclass(frozen=True)

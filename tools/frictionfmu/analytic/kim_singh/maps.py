@@ -11,14 +11,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
+from ..arrays import FloatArray
 from .bounds import mass1_velocity_minimum, pulse_bounds
 from .plant import DesignError, FloatingOscillator, ThreePulseDesign, _check_times
 from .three_pulse import design_three_pulse, three_pulse_designs
-
-FloatArray = NDArray[np.float64]
-
-# ------------------------------------------------------------------------------------------------
-# the paper's iteration, for analysis only: Eq. 26 conditioning and the contraction of Sec. 4
 
 
 def eq26_matrix(plant: FloatingOscillator, times: Sequence[float]) -> FloatArray:

@@ -9,12 +9,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from .plant import FloatingOscillator
 
-FloatArray = NDArray[np.float64]
 
 # Closed-form pieces
 # ----------------------------------------------------------------------------------------------------------

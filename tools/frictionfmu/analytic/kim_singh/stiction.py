@@ -48,13 +48,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy.optimize import root
 
 from .plant import FloatingOscillator
 from .simulation import Mode, Phase, PiecewiseConstantInput, Trajectory, _AffineSinusoid, simulate
 
-FloatArray = NDArray[np.float64]
 
 # Design: independent shooting formulation of Sec. 7
 # ----------------------------------------------------------------------------------------------------------

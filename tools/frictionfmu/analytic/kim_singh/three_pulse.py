@@ -63,16 +63,12 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.optimize import brentq, minimize_scalar
 
+from ..arrays import FloatArray
 from .bounds import pulse_bounds
 from .plant import DesignError, FloatingOscillator, PulseTimes, ThreePulseDesign, _check_times
-
-FloatArray = NDArray[np.float64]
-
-# ------------------------------------------------------------------------------------------------
-# direct formulation: Eq. 13, 14, 15, 19 linear in A for a given Tf; Eq. 16 scalar in Tf
 
 
 def zero_placement_matrix(plant: FloatingOscillator, times: Sequence[float]) -> FloatArray:

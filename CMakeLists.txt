@@ -2,8 +2,16 @@
 #   build/fmus/fmi2/<Name>.fmu   build/fmus/fmi3/<Name>.fmu
 # Each FMU's variables are declared once, in fmus/<Name>/model.toml; tools/fmugen/fmugen.py generates both
 # modelDescription.xml files, buildDescription.xml and the C variable table from it at configure time.
+# `pip install .` / `pip wheel .` (scikit-build-core, pyproject.toml) runs this same build and installs the FMUs
+# and the scenarios into the package: frictionfmu/fmus/fmi2|fmi3/<Name>.fmu, frictionfmu/scenarios/.
 cmake_minimum_required(VERSION 3.20)
-project(frictionfmu C)
+project(frictionfmu LANGUAGES NONE)
+# An editable install (`make venv`) carries no FMUs (frictionfmu.resources finds `make fmus`'s in build/), so
+# its build stops here: it stays fast and nothing is rebuilt at import.
+if(SKBUILD_STATE STREQUAL "editable")
+  return()
+endif()
+enable_language(C)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -188,7 +196,17 @@ endforeach()
 foreach(spec ${model_specs})
   get_filename_component(d ${spec} DIRECTORY)
   add_fmu(${d} ${CMAKE_BINARY_DIR}/fmus ON)
+  if(SKBUILD)
+    get_filename_component(name ${d} NAME)
+    foreach(ver 2 3)
+      install(FILES ${CMAKE_BINARY_DIR}/fmus/fmi${ver}/${name}.fmu DESTINATION frictionfmu/fmus/fmi${ver})
+    endforeach()
+  endif()
 endforeach()
+if(SKBUILD)
+  install(DIRECTORY ${CMAKE_SOURCE_DIR}/scenarios/ DESTINATION frictionfmu/scenarios)
+  return()  # the wheel carries no benchmark FMUs
+endif()
 
 if(FRICTIONFMU_STAGE_ROOT)
   return()

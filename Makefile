@@ -13,7 +13,7 @@ all: fmus
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -q --disable-pip-version-check -r requirements.lock
-	$(VPY) -m pip install -q --disable-pip-version-check --no-deps -e .
+	$(VPY) -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
 	touch $@
 
 venv: $(STAMP)

@@ -15,8 +15,8 @@ from pathlib import Path
 
 from . import design_text
 from .charts import all_charts
-from .fmu import REPO
 from .report import collect, write_report
+from .resources import layout
 from .runner import Outcome, check_row, run_to_dir, write_outcome
 from .scenario import Scenario, ScenarioError, discover, load
 from .simulation import resolve_engine
@@ -26,7 +26,7 @@ from .sweep_study import summary_lines, sweep_to_dir
 from .validation import built_fmus, validate
 
 EXIT_OK, EXIT_FAIL, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3
-SCENARIOS = REPO / "scenarios"
+SCENARIOS = layout().scenarios
 
 
 def _err(msg: str) -> None:
@@ -142,7 +142,7 @@ def cmd_chart(a: argparse.Namespace) -> int:
 def cmd_validate(a: argparse.Namespace) -> int:
     paths = [Path(p) for p in a.fmus] if a.fmus else built_fmus()
     if not paths:
-        _err("no FMU found under build/fmus/ (run 'make fmus')")
+        _err(f"no FMU found under {layout().fmus} ({layout().how_to_build()})")
         return EXIT_ERROR
     bad = 0
     for p, problems in validate(paths).items():

@@ -23,9 +23,10 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Slave
 
+from .resources import layout
 from .scenario import ScenarioError
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[2]  # the checkout's root when run from one (see resources.layout)
 STATUS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
 
 
@@ -41,21 +42,22 @@ class FmuNotBuiltError(ScenarioError):
 
     def __init__(self, path: Path, file: str | Path = "", key: str = "") -> None:
         self.path = Path(path)
-        problem = f"{self.path} does not exist (build ours with 'make fmus')"
+        problem = f"{self.path} does not exist ({layout().how_to_build()})"
         super().__init__(file or self.path, key or "fmu", problem)
 
 
-def fmu_path(ref: str, fmi_version: int, root: Path = REPO) -> Path:
+def fmu_path(ref: str, fmi_version: int, root: Path | None = None) -> Path:
     """Resolve an FMU reference: a path to a ``.fmu`` file, or the name of one of ours.
 
-    Our FMUs live at ``build/fmus/fmi2/<Name>.fmu`` and ``build/fmus/fmi3/<Name>.fmu``.
+    Ours are where :func:`frictionfmu.resources.layout` says: ``fmi2|fmi3/<Name>.fmu`` inside the installed
+    package, or under a checkout's ``build/fmus/``. A relative ``.fmu`` path starts at ``root`` (default:
+    the checkout's root, or the current directory for an installed package).
     """
     p = Path(ref)
+    lay = layout()
     if p.suffix == ".fmu":
-        return p if p.is_absolute() else (root / p)
-    if fmi_version not in (2, 3):
-        raise ValueError(f"fmi_version = {fmi_version!r}: must be 2 or 3")
-    return root / "build" / "fmus" / f"fmi{fmi_version}" / f"{ref}.fmu"
+        return p if p.is_absolute() else ((root or lay.root or Path.cwd()) / p)
+    return lay.fmu(ref, fmi_version)
 
 
 @dataclass(frozen=True)

@@ -46,9 +46,10 @@ from typing import Any
 import cffi
 import numpy as np
 
-from .fmu import REPO, FmuError, Slave, refusal, refused
+from .fmu import FmuError, Slave, refusal, refused
 from .master import Master
 from .plan import EVENT_TOL, Link, Plan, Start, Var
+from .resources import layout
 from .scenario import Scenario
 
 __all__ = ["NativeBuildError", "NativeMaster", "native_library", "step_only"]
@@ -75,8 +76,9 @@ def _cache_dir() -> Path:
     env = os.environ.get("FRICTIONFMU_NATIVE_CACHE")
     if env:
         return Path(env)
-    if (REPO / "Makefile").exists() and os.access(REPO, os.W_OK):
-        return REPO / "build" / "native"
+    root = layout().root
+    if root is not None and os.access(root, os.W_OK):
+        return root / "build" / "native"
     return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "frictionfmu" / "native"
 
 

@@ -1,4 +1,4 @@
-"""``fmpy.validation.validate_fmu`` over every built FMU (``build/fmus/fmi2|fmi3/*.fmu``)."""
+"""``fmpy.validation.validate_fmu`` over every FMU of ours (``fmi2|fmi3/*.fmu``, see :mod:`.resources`)."""
 
 from __future__ import annotations
 
@@ -6,12 +6,12 @@ from pathlib import Path
 
 from fmpy.validation import validate_fmu
 
-from .fmu import REPO
+from .resources import layout
 
 
-def built_fmus(root: Path = REPO) -> list[Path]:
-    """Every FMU that ``make fmus`` built, FMI 2.0 first, sorted by name."""
-    return sorted((root / "build" / "fmus").glob("fmi[23]/*.fmu"), key=lambda p: (p.parent.name, p.name))
+def built_fmus(fmus: Path | None = None) -> list[Path]:
+    """Every FMU of ours (``make fmus``'s, or the installed package's), FMI 2.0 first, sorted by name."""
+    return sorted((fmus or layout().fmus).glob("fmi[23]/*.fmu"), key=lambda p: (p.parent.name, p.name))
 
 
 def validate(paths: list[Path]) -> dict[Path, list[str]]:

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..analytic import budai_kovacs as bk
-from ..fmu import REPO
+from ..resources import layout
 from ..scenario import Scenario
 from ..simulation import load_scenario, simulate_array
 from .bk_events import LoopRun, reconstruct
@@ -36,7 +36,7 @@ __all__ = [
     "reference_point",
 ]
 
-MAP_SCENARIO = REPO / "scenarios" / "budai_kovacs_2017" / "stability_map.toml"
+MAP_SCENARIO = layout().scenarios / "budai_kovacs_2017" / "stability_map.toml"
 
 
 @dataclass(frozen=True)

@@ -15,9 +15,9 @@ PKG = Path(__file__).resolve().parents[1] / "tools" / "frictionfmu"
 
 # Lowest first; a module may import modules of its own layer or below (never above).
 LAYERS: list[set[str]] = [
-    {"scenario", "tables", "parallel", "inputs", "ssp_format", "analytic"},
+    {"scenario", "tables", "parallel", "inputs", "ssp_format", "analytic", "resources", "streaming", "sinks"},
     {"fmu", "checks"},
-    {"plan", "validation", "fmu_design"},
+    {"plan", "validation", "fmu_design", "bundle"},
     {"master"},
     {"native"},
     {"simulation"},

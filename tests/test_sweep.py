@@ -3,6 +3,7 @@ their errors, the worker-side FMU cache, and ``frictionfmu sweep``."""
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterator
 from pathlib import Path
@@ -10,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import fmu_file
-from frictionfmu import cli, parallel, sweep
+from frictionfmu import bundle, cli, parallel, streaming, sweep
 from frictionfmu.scenario import load
 from frictionfmu.tables import read_rows
 
@@ -143,16 +144,26 @@ def test_dask_sweep_equals_serial_point_for_point(scenario_file: Path, cluster: 
     assert len({round(r["at(plant.x, 0.1)"], 12) for r in ok}) == 6
 
 
-def test_workers_extract_once_and_reuse_instances(scenario_file: Path, cluster: str) -> None:
-    tasks = [{"scenario": str(scenario_file), "fmi_version": 2, "parameters": {"ctrl.kp": kp},
-              "cache_info": True} for kp in [0.1, 0.2, -1.0, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]]
-    rows = parallel.run_sweep(tasks, sweep.scenario_point, scheduler=cluster, progress=False)
-    good = [r for r in rows if not r["error"]]
-    assert len(good) == 9 and rows[2]["error"]
+def test_workers_get_content_once_extract_once_and_reuse_instances(scenario_file: Path, cluster: str) -> None:
+    sc = load(scenario_file)
+    b = bundle.pack(sc, 2)
+    assert b.fmus.keys() == {"plant", "ctrl"} and len(b.blobs) == 2  # the FMU files' bytes travel
+    kps = [0.1, 0.2, -1.0, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
+    one_per_task = [[(i, {"ctrl.kp": kp})] for i, kp in enumerate(kps)]
+    rows: list = []
+    fn = functools.partial(sweep.scenario_batch, b.digest, "fmpy", with_cache_info=True)
+    streaming.stream_map(one_per_task, fn, rows.extend, scheduler=cluster,
+                         payloads=[(f"bundle-{b.digest}", bundle.install, b)])
+    rows.sort(key=lambda r: r[0])
+    assert [i for i, _ in rows] == list(range(10))  # one row per point, none doubled
+    good = [r for i, r in rows if not r["error"]]
+    assert len(good) == 9 and rows[2][1]["error"]
     assert len({r["worker_pid"] for r in good}) <= 2
-    # two FMU files per worker however many points it ran: unpacked once, instances reused via reset
+    # two FMU files per worker however many points and bundles it ran (content-addressed: the same
+    # bytes are the same file), instances reused via reset
     assert {r["worker_extracted"] for r in good} == {2}
     assert {r["worker_instances"] for r in good} == {2}
+    assert all(r["worker_bundles"] >= 1 for r in good)
 
 
 def _square_or_fail(p: dict) -> dict:

@@ -2,7 +2,8 @@
 
 Exit codes: 0 success (every check passed); 1 a check or a sweep run failed; 2 the input is invalid (a
 scenario file with an error or naming an FMU that is not built, a bad option: the message names the
-file, the key and the problem); 3 a simulation or tool failed (an FMU error).
+file, the key and the problem); 3 a simulation or tool failed (an FMU error); 130 a sweep interrupted
+with Ctrl-C (its finished rows kept for --resume).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from .sweep_study import summary_lines, sweep_to_dir
 from .validation import built_fmus, validate
 
 EXIT_OK, EXIT_FAIL, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3
+EXIT_INTERRUPTED = 130  # Ctrl-C (128 + SIGINT), as a shell reports it
 SCENARIOS = layout().scenarios
 
 
@@ -95,8 +97,14 @@ def cmd_sweep(a: argparse.Namespace) -> int:
     engine, msg = resolve_engine(a.engine)
     if msg:
         print(msg)
-    so, rows = sweep_to_dir(sc, Path(a.out), fmi_version=a.fmi, scheduler=a.scheduler, workers=a.workers,
-                            progress=not a.no_progress, engine=engine)
+    try:
+        so, rows = sweep_to_dir(sc, Path(a.out), fmi_version=a.fmi, scheduler=a.scheduler, workers=a.workers,
+                                progress=not a.no_progress, engine=engine, resume=a.resume,
+                                points_per_task=a.points_per_task)
+    except KeyboardInterrupt:
+        _err(f"interrupted: every finished point is in {Path(a.out) / sc.name}/; "
+             f"'frictionfmu sweep {a.scenario} --resume' runs only the missing ones")
+        return EXIT_INTERRUPTED
     for line in summary_lines(so, rows):
         print(line)
     print(f"  -> {Path(a.out) / sc.name}/")
@@ -285,8 +293,11 @@ def build_parser() -> argparse.ArgumentParser:
              "Run every point of SCENARIO's [sweep] table (schema: frictionfmu.scenario; mode = \"grid\" or\n"
              "\"monte_carlo\", [sweep.parameters.\"inst.var\"] tables, metrics = [\"final(plant.x)\", ...])\n"
              "on a Dask cluster: an in-process LocalCluster with one worker per core, or --scheduler ADDR.\n"
-             "Writes results/<name>/sweep.csv (and sweep.parquet when pyarrow is installed),\n"
-             "sweep_map.png and sweep.json. A failed run keeps its row with its error; exit code 1 then.",
+             "Tasks carry the scenario and the FMU files' bytes (workers need only the installed package).\n"
+             "Rows stream to disk as points finish: results/<name>/sweep.csv (+ sweep.parquet, sweep_map.png)\n"
+             "up to 100000 points, else a Parquet folder results/<name>/sweep.parquet/; and sweep.json.\n"
+             "A failed run keeps its row with its error; exit code 1 then. Ctrl-C keeps every finished row\n"
+             "(exit code 130); --resume then runs only the missing points.",
              "frictionfmu sweep scenarios/budai_kovacs_2017/kp_tau_sweep.toml --workers 2")
     p.add_argument("scenario", metavar="SCENARIO")
     p.add_argument("--scheduler", default=None, metavar="ADDR",
@@ -298,6 +309,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results", help="results root (default: results)")
     p.add_argument("--engine", choices=("fmpy", "native"), default="fmpy", help="as for 'run'")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the rows of an interrupted run in --out and run only the missing points")
+    p.add_argument("--points-per-task", type=int, default=None, metavar="N",
+                   help="points per Dask task (default: about 50 tasks per worker, at most 2000 points)")
     p.set_defaults(fn=cmd_sweep)
 
     p = _sub(subs, "design", "print a Kim & Singh (2005) pulse design and its feasibility checks",

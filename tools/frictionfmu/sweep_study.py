@@ -1,7 +1,11 @@
-"""A scenario's ``[sweep]`` into ``results/<name>/``: ``sweep.csv`` (and ``sweep.parquet`` with pyarrow),
-``sweep_map.png`` and ``sweep.json`` (summary for the report: points, failures and their errors, files).
+"""A scenario's ``[sweep]`` into ``results/<name>/``, streamed to disk as points finish.
 
-Every point has a row; a failed run keeps its parameters, NaN metrics and its error text.
+Small sweeps (at most :data:`CSV_MAX_POINTS` points): ``sweep.csv``, rewritten in the points' order when
+the sweep completes, with ``sweep.parquet``, ``sweep_map.png`` and ``sweep.json``. Large sweeps: a Parquet
+folder ``sweep.parquet/`` (part files, :class:`frictionfmu.sinks.ParquetRows`) and ``sweep.json``; memory
+stays bounded (no row list, no map). Every point has a row (``point`` is its index); a failed run keeps its
+parameters, NaN metrics and its error text. Interrupted (Ctrl-C), the files hold every row finished so far;
+``resume = True`` runs only the missing points.
 """
 
 from __future__ import annotations
@@ -15,8 +19,9 @@ from typing import Any
 
 from .plots import sweep_map
 from .scenario import Scenario, ScenarioError
-from .sweep import scenario_sweep
-from .tables import write_rows
+from .sinks import CsvRows, ParquetRows, read_parquet_rows
+from .sweep import point_count, stream_scenario_sweep
+from .tables import read_rows, write_rows
 
 
 @dataclass
@@ -33,12 +38,41 @@ class SweepOutcome:
     errors: list[str] = field(default_factory=list)  # the first few distinct error texts
     elapsed_s: float = 0.0
     engine: str = "fmpy"
+    ranges: dict[str, list[float]] = field(default_factory=dict)  # metric -> [min, max] over successful runs
+    resumed: int = 0  # points found done in the files of an interrupted run
+
+
+CSV_MAX_POINTS = 100_000
+
+
+class _Totals:
+    """Counts, the first distinct errors and each metric's range, updated as rows stream by."""
+
+    def __init__(self, metrics: list[str]) -> None:
+        self.metrics, self.rows, self.failed = metrics, 0, 0
+        self.errors: dict[str, None] = {}
+        self.ranges: dict[str, list[float]] = {}
+
+    def add(self, rows: list[dict[str, Any]]) -> None:
+        self.rows += len(rows)
+        for r in rows:
+            if r["error"]:
+                self.failed += 1
+                if len(self.errors) < 5:
+                    self.errors[r["error"]] = None
+                continue
+            for m in self.metrics:
+                v = r[m]
+                if isinstance(v, float) and math.isfinite(v):
+                    lo_hi = self.ranges.setdefault(m, [v, v])
+                    lo_hi[0], lo_hi[1] = min(lo_hi[0], v), max(lo_hi[1], v)
 
 
 def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
                  scheduler: str | None = None, workers: int | None = None,
-                 progress: bool = True, engine: str = "fmpy") -> tuple[SweepOutcome, list[dict[str, Any]]]:
-    """Run ``sc``'s sweep and write its files; returns the summary and the rows."""
+                 progress: bool = True, engine: str = "fmpy", resume: bool = False,
+                 points_per_task: int | None = None) -> tuple[SweepOutcome, list[dict[str, Any]]]:
+    """Run ``sc``'s sweep, streaming its rows to disk; returns the summary and (small sweeps) the rows."""
 
     spec = sc.sweep_spec
     if spec is None:
@@ -46,30 +80,61 @@ def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
     t0 = time.perf_counter()
     out = Path(out_root) / sc.name
     out.mkdir(parents=True, exist_ok=True)
-    rows = scenario_sweep(sc, fmi_version=fmi_version, scheduler=scheduler, workers=workers,
-                          progress=progress, engine=engine)
     params = [p.ref for p in spec.parameters]
     metrics = [m.name for m in spec.metrics]
-    files = write_rows(rows, [*params, *metrics, "error"], out / "sweep.csv")
-    shape = tuple(len(p.values) for p in spec.parameters) if spec.mode == "grid" else None
-    title = f"{sc.name}: {spec.mode} sweep, {len(rows)} runs"
-    files.append(sweep_map(rows, params, metrics, title, out / "sweep_map.png", grid_shape=shape))
-    failed = [r for r in rows if r["error"]]
-    so = SweepOutcome(scenario=sc.name, mode=spec.mode, points=len(rows), failed=len(failed),
+    n = point_count(spec)
+    small = n <= CSV_MAX_POINTS
+    sink: Any = (CsvRows(out / "sweep.csv", [*params, *metrics, "error"], resume) if small else
+                 ParquetRows(out / "sweep.parquet", [*params, *metrics, "error"], {"error"}, resume))
+    totals = _Totals(metrics)
+    resumed = len(sink.done)
+    if resume and resumed:
+        totals.add(_done_rows(sink, small, metrics))
+
+    def write(rows: list[dict[str, Any]]) -> None:
+        sink.write(rows)
+        totals.add(rows)
+
+    try:
+        stream_scenario_sweep(sc, write, fmi_version=fmi_version, scheduler=scheduler, workers=workers,
+                              engine=engine, done=sink.done, points_per_task=points_per_task, progress=progress)
+    finally:
+        sink.close()  # an interrupted sweep leaves every finished row on disk
+    rows: list[dict[str, Any]] = []
+    if small:
+        rows = sorted(read_rows(out / "sweep.csv"), key=lambda r: r["point"])
+        for r in rows:
+            r["point"] = int(r["point"])
+        files = write_rows(rows, ["point", *params, *metrics, "error"], out / "sweep.csv")
+        shape = tuple(len(p.values) for p in spec.parameters) if spec.mode == "grid" else None
+        title = f"{sc.name}: {spec.mode} sweep, {len(rows)} runs"
+        files.append(sweep_map(rows, params, metrics, title, out / "sweep_map.png", grid_shape=shape))
+    else:
+        files = [out / "sweep.parquet"]
+        assert read_parquet_rows(out / "sweep.parquet").num_rows == n
+    so = SweepOutcome(scenario=sc.name, mode=spec.mode, points=totals.rows, failed=totals.failed,
                       parameters=params, metrics=metrics, files=[f.name for f in files],
-                      errors=list(dict.fromkeys(r["error"] for r in failed))[:5],
-                      elapsed_s=round(time.perf_counter() - t0, 3), engine=engine)
+                      errors=list(totals.errors), elapsed_s=round(time.perf_counter() - t0, 3), engine=engine,
+                      ranges=totals.ranges, resumed=resumed)
     (out / "sweep.json").write_text(json.dumps(asdict(so), indent=2) + "\n")
     return so, rows
 
 
+def _done_rows(sink: Any, small: bool, metrics: list[str]) -> list[dict[str, Any]]:
+    """The rows an interrupted run left (for the totals of a resumed one)."""
+    if small:
+        return read_rows(sink.path)
+    return read_parquet_rows(sink.folder).select([*metrics, "error"]).to_pylist()
+
+
 def summary_lines(so: SweepOutcome, rows: list[dict[str, Any]]) -> list[str]:
     """Terminal summary: counts, files and the range of each metric over the successful runs."""
-    lines = [f"{so.scenario}: {so.points} runs ({so.mode}), {so.failed} failed, {so.elapsed_s:.1f} s"]
+    resumed = f" ({so.resumed} done before, resumed)" if so.resumed else ""
+    lines = [f"{so.scenario}: {so.points} runs ({so.mode}){resumed}, {so.failed} failed, {so.elapsed_s:.1f} s"]
     for m in so.metrics:
-        vals = [r[m] for r in rows if not r["error"] and isinstance(r[m], float) and math.isfinite(r[m])]
-        if vals:
-            lines.append(f"  {m}: min {min(vals):.6g}, max {max(vals):.6g}")
+        if m in so.ranges:
+            lo, hi = so.ranges[m]
+            lines.append(f"  {m}: min {lo:.6g}, max {hi:.6g}")
     for e in so.errors:
         lines.append(f"  error: {e}")
     lines.append(f"  files: {', '.join(so.files)}")

@@ -1,0 +1,164 @@
+"""A batched, streaming map on Dask that loses no point: for sweeps of any size.
+
+Points are numbered ``(index, point)``; :func:`stream_map` groups them into batches (one task per batch keeps
+Dask's per-task cost small against short runs), keeps only a bounded number of batches in flight (points
+are drawn from an iterator as batches finish, so neither the client nor the scheduler holds the whole
+sweep), and hands each finished batch's ``(index, result)`` pairs to ``on_rows`` as it finishes, once.
+
+Faults:
+
+- a worker process that dies (killed, out of memory) loses its running batch: the scheduler re-runs it on
+  another worker (Dask's ``allowed-failures``); the batch still finishes once, so no row is lost or doubled;
+- a batch that keeps killing workers (``KilledWorker``) is split into single points, each retried on its
+  own, so the one point whose FMU crashes its process ends as that point's error (bounded: the retries of
+  the batch, then of the point) while its neighbours finish normally;
+- Ctrl-C (``KeyboardInterrupt``) cancels what is in flight and propagates; every batch handed to
+  ``on_rows`` before it is complete, so the caller's files hold a consistent partial result.
+
+This module knows nothing of scenarios or FMUs (``fn`` does); what every worker process needs before
+its first task (e.g. a sweep's bundle of scenario and FMU files) goes in ``payloads``: each is sent once,
+as a Dask worker plugin, to every worker, including those that join later (a restarted one).
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+import os
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any
+
+import dask.config
+
+from .parallel import local_cluster
+
+Point = dict[str, Any]
+Result = dict[str, Any]
+Batch = list[tuple[int, Point]]
+Rows = list[tuple[int, Result]]
+
+ALLOWED_FAILURES = 2  # a batch (then a point) whose worker dies more often than this is given up
+
+
+def batch_size(n_points: int, workers: int, target_tasks_per_worker: int = 50, cap: int = 2000) -> int:
+    """Points per task: about ``target_tasks_per_worker`` tasks per worker, at most ``cap`` points each.
+
+    Enough tasks for load balance, streaming and cheap re-runs after a fault; few enough that Dask's
+    cost per task (about a millisecond) stays small against the runs it carries.
+    """
+    return max(1, min(cap, math.ceil(n_points / max(1, workers * target_tasks_per_worker))))
+
+
+def batches(points: Iterable[tuple[int, Point]], size: int) -> Iterator[Batch]:
+    it = iter(points)
+    while chunk := list(itertools.islice(it, size)):
+        yield chunk
+
+
+def _died(batch: Batch, exc: BaseException) -> Rows:
+    return [(i, {"error": f"worker process died running this point ({ALLOWED_FAILURES + 1} attempts): "
+                          f"{type(exc).__name__}: {exc}".strip()}) for i, _ in batch]
+
+
+def run_batches_serial(batch_iter: Iterable[Batch], fn: Callable[[Batch], Rows],
+                       on_rows: Callable[[Rows], None]) -> None:
+    """The same map in this process, batch after batch (the reference for tests, and ``workers = 0``)."""
+    for b in batch_iter:
+        on_rows(fn(b))
+
+
+Payload = tuple[str, Callable[[Any], None], Any]  # (unique name, setup function, its argument)
+
+
+@functools.cache
+def _payload_plugin() -> type:
+    """A Dask worker plugin class that calls ``setup(payload)`` in every worker process it reaches."""
+    from distributed.diagnostics.plugin import WorkerPlugin  # lazy: heavy optional (dask.distributed)
+
+    class PayloadPlugin(WorkerPlugin):
+        idempotent = True  # the name is the content's: registering it again changes nothing
+
+        def __init__(self, name: str, setup: Callable[[Any], None], payload: Any) -> None:
+            self.name, self._setup, self._payload = name, setup, payload
+
+        def setup(self, worker: Any) -> None:
+            self._setup(self._payload)
+
+    return PayloadPlugin
+
+
+def stream_map(batch_iter: Iterable[Batch], fn: Callable[[Batch], Rows], on_rows: Callable[[Rows], None],
+               scheduler: str | None = None, workers: int | None = None, payloads: Iterable[Payload] = (),
+               in_flight_per_thread: int = 4) -> None:
+    """Run ``fn`` over batches on a Dask cluster, ``on_rows`` for each finished batch (see the module doc).
+
+    scheduler : address of an existing scheduler, or None for a local cluster of ``workers`` processes
+    workers : local cluster size (default: the machine's cores); ``0`` runs serially in this process
+    payloads : ``(name, setup, payload)``: ``setup(payload)`` runs once in every worker process before its
+        tasks (in this process too for a serial run)
+    """
+    if workers == 0 and scheduler is None:
+        for _, setup, payload in payloads:
+            setup(payload)
+        run_batches_serial(batch_iter, fn, on_rows)
+        return
+    from distributed import Client, as_completed  # lazy: heavy optional (dask.distributed)
+    from distributed.scheduler import KilledWorker  # lazy: as above
+
+    cluster = None
+    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
+        if scheduler is None:
+            cluster = local_cluster(workers)
+            client = Client(cluster)
+        else:
+            client = Client(scheduler)
+    pending: dict[str, tuple[Batch, Any]] = {}
+    try:
+        for name, setup, payload in payloads:
+            client.register_plugin(_payload_plugin()(name, setup, payload))
+        threads = max(1, sum(client.nthreads().values()) or (workers or os.cpu_count() or 1))
+        window = threads * in_flight_per_thread
+        source: Iterator[Batch] | None = iter(batch_iter)
+        retry: list[Batch] = []  # single points split off a batch that killed its workers
+
+        def submit(b: Batch) -> Any:
+            f = client.submit(fn, b, pure=False)
+            pending[f.key] = (b, f)
+            return f
+
+        def next_batch() -> Batch | None:
+            nonlocal source
+            if retry:
+                return retry.pop()
+            b = next(source, None) if source is not None else None
+            if b is None:
+                source = None
+            return b
+
+        ac = as_completed()
+        while len(pending) < window and (b := next_batch()) is not None:
+            ac.add(submit(b))
+        for fut in ac:
+            b, _ = pending.pop(fut.key)
+            try:
+                rows = fut.result()
+            except KilledWorker as exc:
+                if len(b) > 1:
+                    retry.extend([[pt] for pt in b])
+                    rows = []
+                else:
+                    rows = _died(b, exc)
+            except Exception as exc:  # the task could not run at all (fn guards each point itself)
+                rows = [(i, {"error": f"{type(exc).__name__}: {exc}".strip()}) for i, _ in b]
+            fut.release()
+            if rows:
+                on_rows(rows)
+            while len(pending) < window and (b := next_batch()) is not None:
+                ac.add(submit(b))
+    finally:
+        if pending:  # interrupted: nothing left running for a client that is gone
+            client.cancel([f for _, f in pending.values()])
+        client.close()
+        if cluster is not None:
+            cluster.close()

@@ -67,7 +67,7 @@ def scenario_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[str]:
     """A local Dask cluster of 2 single-threaded worker processes, shared by the tests of this module."""
-    c = parallel.local_cluster(2)
+    c = parallel.local_cluster(2, fail_fast=True)
     try:
         yield c.scheduler_address
     finally:

@@ -67,9 +67,9 @@ def _same(a: Any, b: Any) -> bool:
     return (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b)) or a == b
 
 
-def _assert_equal_to_serial(rows: list[dict[str, Any]], serial: dict[int, dict[str, Any]]) -> None:
+def _assert_equal_to_serial(rows: list[dict[str, Any]], serial: dict[int, dict[str, Any]], n: int = N) -> None:
     points = [int(r["point"]) for r in rows]
-    assert sorted(points) == list(range(N)), f"lost {set(range(N)) - set(points)}, doubled " \
+    assert sorted(points) == list(range(n)), f"lost {set(range(n)) - set(points)}, doubled " \
                                              f"{sorted(p for p in set(points) if points.count(p) > 1)}"
     for r in rows:
         s = serial[int(r["point"])]
@@ -78,7 +78,7 @@ def _assert_equal_to_serial(rows: list[dict[str, Any]], serial: dict[int, dict[s
 
 @pytest.fixture()
 def cluster() -> Iterator[Any]:
-    c = parallel.local_cluster(2)
+    c = parallel.local_cluster(2, fail_fast=True)
     try:
         yield c
     finally:
@@ -129,8 +129,8 @@ def test_point_that_kills_its_worker_is_that_points_error_after_bounded_retries(
                          scheduler=cluster.scheduler_address)
     assert sorted(i for i, _ in rows) == list(range(16))  # its batch's neighbours finished too
     got = dict(rows)
-    assert "worker process died" in got[13]["error"]
-    assert f"({streaming.ALLOWED_FAILURES + 1} attempts)" in got[13]["error"]
+    assert "worker process died each time" in got[13]["error"] and "KilledWorker" in got[13]["error"]
+    assert f"({streaming.SINGLE_RUNS} runs on its own" in got[13]["error"]
     assert all(got[i] == {"y": 2.0 * i, "error": ""} for i in range(16) if i != 13)
 
 
@@ -140,9 +140,9 @@ def test_ctrl_c_leaves_a_consistent_partial_result_and_resume_runs_only_the_miss
     ran: list[float] = []
     real_run_point = sweep._run_point
 
-    def counting(sc: Any, run_sc: Any, v: int, params: dict[str, float], engine: str) -> dict[str, Any]:
+    def counting(sc: Any, v: int, params: dict[str, float], engine: str) -> dict[str, Any]:
         ran.append(params["ctrl.kp"])
-        return real_run_point(sc, run_sc, v, params, engine)
+        return real_run_point(sc, v, params, engine)
 
     monkeypatch.setattr(sweep, "_run_point", counting)
     real_write = sinks.CsvRows.write
@@ -162,6 +162,7 @@ def test_ctrl_c_leaves_a_consistent_partial_result_and_resume_runs_only_the_miss
     with open(path, newline="") as f:
         partial = list(csv.DictReader(f))
     assert [int(r["point"]) for r in partial] == list(range(12))  # 3 whole batches, nothing half-written
+    _assert_equal_to_serial(partial, serial, n=12)
     assert len(ran) == 12
     monkeypatch.setattr(sinks.CsvRows, "write", real_write)
     with open(path, "a") as f:
@@ -171,6 +172,5 @@ def test_ctrl_c_leaves_a_consistent_partial_result_and_resume_runs_only_the_miss
     assert len(ran) == N - 12 and ran == [serial[i]["ctrl.kp"] for i in range(12, N)]
     with open(path, newline="") as f:
         full = list(csv.DictReader(f))
-    _assert_equal_to_serial([{**r, "ctrl.kp": float(r["ctrl.kp"]), "ctrl.tau": float(r["ctrl.tau"])}
-                             for r in full], serial)
+    _assert_equal_to_serial(full, serial)
     assert [int(r["point"]) for r in full] == list(range(N))  # in order once complete

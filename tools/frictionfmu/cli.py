@@ -295,7 +295,7 @@ def build_parser() -> argparse.ArgumentParser:
              "on a Dask cluster: an in-process LocalCluster with one worker per core, or --scheduler ADDR.\n"
              "Tasks carry the scenario and the FMU files' bytes (workers need only the installed package).\n"
              "Rows stream to disk as points finish: results/<name>/sweep.csv (+ sweep.parquet, sweep_map.png)\n"
-             "up to 100000 points, else a Parquet folder results/<name>/sweep.parquet/; and sweep.json.\n"
+             "up to 10000 points, else a Parquet folder results/<name>/sweep.parquet/; and sweep.json.\n"
              "A failed run keeps its row with its error; exit code 1 then. Ctrl-C keeps every finished row\n"
              "(exit code 130); --resume then runs only the missing points.",
              "frictionfmu sweep scenarios/budai_kovacs_2017/kp_tau_sweep.toml --workers 2")

@@ -16,6 +16,7 @@ import os
 from collections.abc import Callable
 from typing import Any
 
+import dask.config
 from tqdm import tqdm
 
 Point = dict[str, Any]
@@ -50,17 +51,24 @@ def run_serial(points: list[Point], fn: Callable[[Point], Result], progress: boo
     return results
 
 
-def local_cluster(workers: int | None = None) -> Any:
+def local_cluster(workers: int | None = None, fail_fast: bool = False) -> Any:
     """An in-process ``LocalCluster``: ``workers`` processes (default: the machine's cores), 1 thread each.
 
     One thread per worker because FMU instances in a worker's cache are not thread-safe; the dashboard
-    (if any) listens on a free port, so several clusters on one machine do not collide.
+    (if any) listens on a free port, so several clusters on one machine do not collide. ``fail_fast``: for
+    :func:`frictionfmu.streaming.stream_map`, which handles worker deaths itself (see below); otherwise
+    Dask's defaults (a task whose worker died is re-run, up to 3 deaths).
     """
     from distributed import LocalCluster  # lazy: heavy optional (dask.distributed, ~1 s to import)
 
     n = workers or os.cpu_count() or 1
-    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                        silence_logs=40)
+    # fail_fast (frictionfmu.streaming): a task whose worker dies is given up at once (KilledWorker) and the
+    # client decides (split a batch, retry a point on its own); one task per worker thread at a time, so a
+    # dying worker takes down only the task it was running, never a queued neighbour.
+    faults = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
+    with dask.config.set(faults if fail_fast else {}):
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                            silence_logs=40)
 
 
 def run_sweep(points: list[Point], fn: Callable[[Point], Result], scheduler: str | None = None,

@@ -86,7 +86,7 @@ CHECK_KINDS = ("at_time", "final", "max_abs", "min", "max", "equal")
 SWEEP_MODES = ("grid", "monte_carlo")
 METRIC_KINDS = ("final", "initial", "min", "max", "max_abs", "mean", "rms", "at", "checks_failed")
 DISTRIBUTIONS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "std")}
-MAX_SWEEP_POINTS = 100_000
+MAX_SWEEP_POINTS = 10_000_000  # rows stream to disk (frictionfmu.sinks): the bound only catches typos
 
 
 class ScenarioError(ValueError):

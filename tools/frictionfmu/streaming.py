@@ -7,11 +7,13 @@ sweep), and hands each finished batch's ``(index, result)`` pairs to ``on_rows``
 
 Faults:
 
-- a worker process that dies (killed, out of memory) loses its running batch: the scheduler re-runs it on
-  another worker (Dask's ``allowed-failures``); the batch still finishes once, so no row is lost or doubled;
-- a batch that keeps killing workers (``KilledWorker``) is split into single points, each retried on its
-  own, so the one point whose FMU crashes its process ends as that point's error (bounded: the retries of
-  the batch, then of the point) while its neighbours finish normally;
+- a worker process that dies (killed, out of memory) loses its running batch; the scheduler gives it up
+  (``KilledWorker``: at once on ``frictionfmu.parallel.local_cluster(fail_fast=True)``, after its ``allowed-failures``
+  on another scheduler) and the batch is split into single points, each run again on its own; every
+  point still finishes once, so no row is lost or doubled;
+- a single point whose worker dies twice more (an FMU that crashes its process) ends as that point's
+  error (bounded: its batch's run, then two runs of its own) while its neighbours finish normally (the
+  second run of its own spares a neighbour that a scheduler had queued on the same dying worker);
 - Ctrl-C (``KeyboardInterrupt``) cancels what is in flight and propagates; every batch handed to
   ``on_rows`` before it is complete, so the caller's files hold a consistent partial result.
 
@@ -29,8 +31,6 @@ import os
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
-import dask.config
-
 from .parallel import local_cluster
 
 Point = dict[str, Any]
@@ -38,7 +38,7 @@ Result = dict[str, Any]
 Batch = list[tuple[int, Point]]
 Rows = list[tuple[int, Result]]
 
-ALLOWED_FAILURES = 2  # a batch (then a point) whose worker dies more often than this is given up
+SINGLE_RUNS = 2  # runs on its own after which a point whose worker dies each time is reported as an error
 
 
 def batch_size(n_points: int, workers: int, target_tasks_per_worker: int = 50, cap: int = 2000) -> int:
@@ -57,8 +57,8 @@ def batches(points: Iterable[tuple[int, Point]], size: int) -> Iterator[Batch]:
 
 
 def _died(batch: Batch, exc: BaseException) -> Rows:
-    return [(i, {"error": f"worker process died running this point ({ALLOWED_FAILURES + 1} attempts): "
-                          f"{type(exc).__name__}: {exc}".strip()}) for i, _ in batch]
+    return [(i, {"error": f"the worker process died each time this point ran ({SINGLE_RUNS} runs on its own "
+                          f"after its batch's): {type(exc).__name__}: {exc}".strip()}) for i, _ in batch]
 
 
 def run_batches_serial(batch_iter: Iterable[Batch], fn: Callable[[Batch], Rows],
@@ -107,13 +107,13 @@ def stream_map(batch_iter: Iterable[Batch], fn: Callable[[Batch], Rows], on_rows
     from distributed.scheduler import KilledWorker  # lazy: as above
 
     cluster = None
-    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
-        if scheduler is None:
-            cluster = local_cluster(workers)
-            client = Client(cluster)
-        else:
-            client = Client(scheduler)
+    if scheduler is None:
+        cluster = local_cluster(workers, fail_fast=True)
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
     pending: dict[str, tuple[Batch, Any]] = {}
+    strikes: dict[int, int] = {}  # point index -> its runs on its own that killed the worker
     try:
         for name, setup, payload in payloads:
             client.register_plugin(_payload_plugin()(name, setup, payload))
@@ -144,11 +144,16 @@ def stream_map(batch_iter: Iterable[Batch], fn: Callable[[Batch], Rows], on_rows
             try:
                 rows = fut.result()
             except KilledWorker as exc:
+                rows = []
                 if len(b) > 1:
                     retry.extend([[pt] for pt in b])
-                    rows = []
                 else:
-                    rows = _died(b, exc)
+                    i = b[0][0]
+                    strikes[i] = strikes.get(i, 0) + 1
+                    if strikes[i] < SINGLE_RUNS:
+                        retry.append(b)
+                    else:
+                        rows = _died(b, exc)
             except Exception as exc:  # the task could not run at all (fn guards each point itself)
                 rows = [(i, {"error": f"{type(exc).__name__}: {exc}".strip()}) for i, _ in b]
             fut.release()

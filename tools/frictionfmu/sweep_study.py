@@ -1,6 +1,6 @@
 """A scenario's ``[sweep]`` into ``results/<name>/``, streamed to disk as points finish.
 
-Small sweeps (at most :data:`CSV_MAX_POINTS` points): ``sweep.csv``, rewritten in the points' order when
+Small sweeps (at most :data:`CSV_MAX_POINTS` = 10000 points): ``sweep.csv``, rewritten in the points' order when
 the sweep completes, with ``sweep.parquet``, ``sweep_map.png`` and ``sweep.json``. Large sweeps: a Parquet
 folder ``sweep.parquet/`` (part files, :class:`frictionfmu.sinks.ParquetRows`) and ``sweep.json``; memory
 stays bounded (no row list, no map). Every point has a row (``point`` is its index); a failed run keeps its
@@ -42,7 +42,7 @@ class SweepOutcome:
     resumed: int = 0  # points found done in the files of an interrupted run
 
 
-CSV_MAX_POINTS = 100_000
+CSV_MAX_POINTS = 10_000
 
 
 class _Totals:

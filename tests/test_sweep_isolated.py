@@ -1,0 +1,136 @@
+"""A sweep on a Dask worker that has only the installed wheel: its own venv, the checkout hidden from it in
+its own mount namespace (``installed.hidden_checkout``), the scenario and a user's own FMU file in a folder
+under the checkout that the worker cannot see. Tasks carry content, so the sweep runs there, and its rows
+equal a serial run in this process bit for bit."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import cloudpickle
+import pytest
+from conftest import fmu_file
+from distributed import Client, LocalCluster
+from frictionfmu import sweep
+from frictionfmu.scenario import load
+from installed import ROOT, Installed, hidden_checkout, installed, need_root
+
+SCENARIO = """
+[scenario]
+name = "isolated_loop"
+stop = 0.2
+step = 1e-3
+fmi_version = 2
+[fmus.plant]
+fmu = "{user_fmu}"                       # a user's own FMU file, by path: it travels as bytes
+parameters = {{ m = 7.58e-5, b = 1e-4, fc = 1.05e-2, fs = 1.05e-2, x0 = 0.4, v0 = 0.0 }}
+[fmus.ctrl]
+fmu = "SampledPController"               # one of ours
+parameters = {{ kp = 0.5, tau = 2e-3, x_ref = 0.0 }}
+[[connections]]
+from = "plant.x"
+to = "ctrl.x"
+[[connections]]
+from = "ctrl.u"
+to = "plant.u"
+[sweep]
+mode = "grid"
+metrics = ["final(plant.x)", "max_abs(plant.v)", "rms(plant.x)", "final(ctrl.samples)"]
+[sweep.parameters."ctrl.kp"]
+values = [-1.0, 0.1, 0.3, 0.5, 1.0, 2.0]
+[sweep.parameters."ctrl.tau"]
+values = [1e-3, 2e-3, 4e-3]
+"""
+
+
+@pytest.fixture(scope="module")
+def inst(testrun_uid: str) -> Installed:
+    need_root()
+    return installed(testrun_uid)
+
+
+@pytest.fixture(scope="module")
+def hidden_scenario() -> Iterator[Path]:
+    """The scenario and the user's FMU in a folder under the checkout (invisible to the worker)."""
+    folder = ROOT / "build" / f"isolated-{os.getpid()}"
+    folder.mkdir(parents=True, exist_ok=True)
+    user_fmu = folder / "MyPlant.fmu"
+    shutil.copy(fmu_file("FrictionMass", 2), user_fmu)
+    fmu_file("SampledPController", 2)
+    p = folder / "isolated.toml"
+    p.write_text(SCENARIO.format(user_fmu=user_fmu))
+    try:
+        yield p
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+@pytest.fixture()
+def isolated_worker(inst: Installed, tmp_path: Path) -> Iterator[tuple[str, Any]]:
+    """A scheduler here and one worker from the wheel's venv with /work hidden; yields (address, worker)."""
+    cluster = LocalCluster(n_workers=0, scheduler_port=0, dashboard_address=":0", processes=True,
+                           silence_logs=40)
+    addr = cluster.scheduler_address
+    store = tmp_path / "worker-fmu-store"  # the worker's own content-addressed FMU store
+    worker = hidden_checkout(inst, [str(inst.python), "-m", "distributed.cli.dask_worker", addr, "--nthreads", "1",
+                                    "--nworkers", "1", "--no-dashboard", "--no-nanny"],
+                             tmp_path, timeout=0, env={"FRICTIONFMU_FMU_STORE": str(store)}, popen=True)
+    try:
+        with Client(addr) as c:
+            c.wait_for_workers(1, timeout=180)
+        yield addr, (worker, store)
+    finally:
+        worker.terminate()
+        try:
+            worker.wait(timeout=30)
+        except Exception:
+            worker.kill()
+        cluster.close()
+
+
+cloudpickle.register_pickle_by_value(sys.modules[__name__])  # _probe runs where this file is not
+
+
+def _probe() -> dict[str, Any]:
+    import frictionfmu
+    import frictionfmu.resources
+
+    return {"package": frictionfmu.__file__, "kind": frictionfmu.resources.layout().kind,
+            "work": sorted(os.listdir("/work")), "pid": os.getpid()}
+
+
+def test_sweep_on_a_worker_with_only_the_wheel_equals_the_serial_run(inst: Installed, hidden_scenario: Path,
+                                                                     isolated_worker: tuple[str, Any]) -> None:
+    addr, (_, store) = isolated_worker
+    with Client(addr) as c:
+        (info,) = c.run(_probe).values()
+    assert info["package"].startswith(str(inst.venv)) and info["kind"] == "installed", info
+    assert info["work"] == [], f"the worker sees the checkout: {info}"
+    sc = load(hidden_scenario)
+    t0 = time.perf_counter()
+    dist: list[dict[str, Any]] = []
+    sweep.stream_scenario_sweep(sc, dist.extend, scheduler=addr, points_per_task=3)
+    seconds = time.perf_counter() - t0
+    serial: list[dict[str, Any]] = []
+    sweep.stream_scenario_sweep(sc, serial.extend, workers=0)
+    n = 18
+    assert sorted(r["point"] for r in dist) == list(range(n)), "a row is lost or doubled"
+    by_point = {r["point"]: r for r in serial}
+    for r in dist:
+        s = by_point[r["point"]]
+        assert r.keys() == s.keys()
+        for k in s:  # bit for bit: == on floats, NaN where the serial run has NaN
+            assert (isinstance(s[k], float) and math.isnan(s[k]) and math.isnan(r[k])) or r[k] == s[k], (k, r, s)
+    failed = sorted(r["point"] for r in dist if r["error"])
+    assert failed == [0, 1, 2] and all("kp" in r["error"] for r in dist if r["error"])  # kp = -1 refused
+    assert len({r["final(plant.x)"] for r in dist if not r["error"]}) == n - 3  # the points differ
+    # the FMU files arrived as bytes into the worker's own store, once, under their content's hash
+    assert len(list(store.glob("*.fmu"))) == 2
+    print(f"\nisolated worker: {n} points in {seconds:.1f} s")

@@ -11,8 +11,8 @@ test venv's site-packages through a ``.pth`` line (installing numpy, scipy, matp
 cost a minute and test pip, not us). ``pip check`` in that venv proves the wheel's requirements are met.
 
 :func:`hidden_checkout` runs a command in its own mount namespace (``unshare -m``, root only) where a tmpfs
-covers ``/work``: the checkout, its ``build/`` and the test venv are gone; the dependencies stay visible
-through a bind mount made before the tmpfs.
+covers the checkout: its sources, ``build/`` and the test venv are gone; the dependencies stay visible
+through a bind mount made before the tmpfs. The wheel's venv lives under ``/tmp``, outside the checkout.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from typing import Any
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-HIDDEN = Path("/work")  # what a worker on another machine would not have (the checkout lives below it)
+HIDDEN = ROOT  # what a worker on another machine would not have: the checkout (with its build/ and .venv/)
 
 
 @dataclass(frozen=True)
@@ -65,7 +65,7 @@ def _build(out: Path) -> float:
 
 def installed(run_id: str) -> Installed:
     """The wheel of this checkout and a venv holding it (built by the first caller of this test run)."""
-    base = Path("/tmp") / f"frictionfmu-wheel-{run_id}"  # outside /work: visible with the checkout hidden
+    base = Path("/tmp") / f"frictionfmu-wheel-{run_id}"  # outside the checkout: visible with it hidden
     base.mkdir(parents=True, exist_ok=True)
     with open(base / "lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -89,11 +89,12 @@ def installed(run_id: str) -> Installed:
 
 def hidden_checkout(inst: Installed, command: list[str], cwd: Path, timeout: float,
                     env: dict[str, str] | None = None, popen: bool = False) -> Any:
-    """Run ``command`` in a mount namespace where ``/work`` is an empty tmpfs (see the module docstring): the
+    """Run ``command`` in a mount namespace where the checkout is an empty tmpfs (see the module docstring): the
     finished process (``subprocess.CompletedProcess``), or with ``popen`` the running one (``Popen``)."""
     site = sysconfig.get_paths()["purelib"]  # the test venv's third-party packages
-    script = (f"mount --make-rprivate / && mount --bind {shlex.quote(site)} {shlex.quote(str(inst.deps))} && "
-              f"mount -t tmpfs tmpfs {HIDDEN} && cd {shlex.quote(str(cwd))} && exec {shlex.join(command)}")
+    q = shlex.quote
+    script = (f"mount --make-rprivate / && mount --bind {q(site)} {q(str(inst.deps))} && "
+              f"mount -t tmpfs tmpfs {q(str(HIDDEN))} && cd {q(str(cwd))} && exec {shlex.join(command)}")
     full_env = {k: v for k, v in os.environ.items() if not k.startswith(("VIRTUAL_ENV", "PYTHON"))}
     full_env.update(env or {})
     args = ["unshare", "-m", "sh", "-c", script]

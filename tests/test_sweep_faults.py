@@ -7,6 +7,7 @@ import csv
 import math
 import os
 import signal
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -174,3 +175,15 @@ def test_ctrl_c_leaves_a_consistent_partial_result_and_resume_runs_only_the_miss
         full = list(csv.DictReader(f))
     _assert_equal_to_serial(full, serial)
     assert [int(r["point"]) for r in full] == list(range(N))  # in order once complete
+
+
+def test_a_cluster_left_without_workers_ends_the_sweep_instead_of_hanging() -> None:
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=0, dashboard_address=":0", silence_logs=40) as empty:
+        rows: list[tuple[int, dict[str, Any]]] = []
+        t0 = time.perf_counter()
+        with pytest.raises(streaming.NoWorkersError, match="no worker in the cluster"):
+            streaming.stream_map([[(0, {"x": 1.0})]], _dies_at_13, rows.extend, scheduler=empty.scheduler_address,
+                                 no_worker_timeout=2 * streaming.WATCH_S)
+        assert time.perf_counter() - t0 < 60 and rows == []

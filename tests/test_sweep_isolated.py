@@ -20,7 +20,7 @@ from conftest import fmu_file
 from distributed import Client, LocalCluster
 from frictionfmu import sweep
 from frictionfmu.scenario import load
-from installed import ROOT, Installed, hidden_checkout, installed, need_root
+from installed import HIDDEN, ROOT, Installed, hidden_checkout, installed, need_root
 
 SCENARIO = """
 [scenario]
@@ -74,7 +74,7 @@ def hidden_scenario() -> Iterator[Path]:
 
 @pytest.fixture()
 def isolated_worker(inst: Installed, tmp_path: Path) -> Iterator[tuple[str, Any]]:
-    """A scheduler here and one worker from the wheel's venv with /work hidden; yields (address, worker)."""
+    """A scheduler here and one worker from the wheel's venv with the checkout hidden; yields (address, worker)."""
     cluster = LocalCluster(n_workers=0, scheduler_port=0, dashboard_address=":0", processes=True,
                            silence_logs=40)
     addr = cluster.scheduler_address
@@ -103,7 +103,7 @@ def _probe() -> dict[str, Any]:
     import frictionfmu.resources
 
     return {"package": frictionfmu.__file__, "kind": frictionfmu.resources.layout().kind,
-            "work": sorted(os.listdir("/work")), "pid": os.getpid()}
+            "checkout": sorted(os.listdir(HIDDEN)), "pid": os.getpid()}
 
 
 def test_sweep_on_a_worker_with_only_the_wheel_equals_the_serial_run(inst: Installed, hidden_scenario: Path,
@@ -112,7 +112,7 @@ def test_sweep_on_a_worker_with_only_the_wheel_equals_the_serial_run(inst: Insta
     with Client(addr) as c:
         (info,) = c.run(_probe).values()
     assert info["package"].startswith(str(inst.venv)) and info["kind"] == "installed", info
-    assert info["work"] == [], f"the worker sees the checkout: {info}"
+    assert info["checkout"] == [], f"the worker sees the checkout: {info}"
     sc = load(hidden_scenario)
     t0 = time.perf_counter()
     dist: list[dict[str, Any]] = []

@@ -8,7 +8,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from installed import ROOT, Installed, hidden_checkout, installed, need_root
+from installed import HIDDEN, ROOT, Installed, hidden_checkout, installed, need_root
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def test_installed_wheel_runs_bk_point_A_from_an_empty_directory_without_the_che
     empty = tmp_path / "empty"
     empty.mkdir()
     probe = ("import frictionfmu.resources as r, frictionfmu; l = r.layout(); "
-             "print(l.kind, l.fmus, frictionfmu.__file__); import os; print(os.listdir('/work'))")
+             f"print(l.kind, l.fmus, frictionfmu.__file__); import os; print(os.listdir({str(HIDDEN)!r}))")
     p = hidden_checkout(inst, [str(inst.python), "-c", probe], empty, timeout=120)
     assert p.returncode == 0, p.stderr
     kind, fmus, init = p.stdout.splitlines()[0].split()

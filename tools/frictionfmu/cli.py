@@ -23,6 +23,7 @@ from .scenario import Scenario, ScenarioError, discover, load
 from .simulation import resolve_engine
 from .ssp import export_ssp
 from .ssp_import import load_ssp
+from .streaming import NoWorkersError
 from .sweep_study import summary_lines, sweep_to_dir
 from .validation import built_fmus, validate
 
@@ -105,6 +106,10 @@ def cmd_sweep(a: argparse.Namespace) -> int:
         _err(f"interrupted: every finished point is in {Path(a.out) / sc.name}/; "
              f"'frictionfmu sweep {a.scenario} --resume' runs only the missing ones")
         return EXIT_INTERRUPTED
+    except NoWorkersError as exc:
+        _err(f"{exc} in {Path(a.out) / sc.name}/; 'frictionfmu sweep {a.scenario} --resume' runs only the "
+             f"missing ones")
+        return EXIT_ERROR
     for line in summary_lines(so, rows):
         print(line)
     print(f"  -> {Path(a.out) / sc.name}/")

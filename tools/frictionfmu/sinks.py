@@ -8,7 +8,7 @@ Each row carries ``point`` (its index in the sweep) first, so rows may arrive in
 - **Parquet** (large sweeps, through pyarrow): a folder ``<name>.parquet/`` of part files of at most
   ``rows_per_part`` rows, each written to a temporary name and renamed when complete, so the folder is
   always a valid Parquet dataset (``pyarrow.dataset``, ``pandas.read_parquet`` read it as one table).
-  Memory: one part's rows.
+  Memory: one part's rows (20000 by default, a few MB).
 """
 
 from __future__ import annotations
@@ -68,7 +68,7 @@ class ParquetRows:
     """Rows as a folder of Parquet part files (see the module docstring)."""
 
     def __init__(self, folder: Path, columns: list[str], text_columns: set[str], resume: bool,
-                 rows_per_part: int = 100_000) -> None:
+                 rows_per_part: int = 20_000) -> None:
         import pyarrow as pa  # lazy: heavy optional (pyarrow), only large sweeps need it
         import pyarrow.parquet as pq  # lazy: as above
 
@@ -97,20 +97,23 @@ class ParquetRows:
 
     def write(self, rows: list[dict[str, Any]]) -> None:
         self._buf.extend(rows)
-        if len(self._buf) >= self.rows_per_part:
-            self.flush()
+        while len(self._buf) >= self.rows_per_part:
+            self._write_part(self._buf[: self.rows_per_part])
+            self._buf = self._buf[self.rows_per_part:]
 
     def flush(self) -> None:
-        if not self._buf:
-            return
-        cols = {c: [r.get(c) for r in self._buf] for c in self.columns}
+        if self._buf:
+            self._write_part(self._buf)
+            self._buf = []
+
+    def _write_part(self, rows: list[dict[str, Any]]) -> None:
+        cols = {c: [r.get(c) for r in rows] for c in self.columns}
         table = self._pa.table(cols, schema=self.schema)
         final = self.folder / f"part-{self._next:06d}.parquet"
         tmp = final.with_suffix(".tmp")
         self._pq.write_table(table, tmp)
         os.replace(tmp, final)
         self._next += 1
-        self._buf = []
 
     def close(self) -> None:
         self.flush()
@@ -121,3 +124,10 @@ def read_parquet_rows(folder: Path) -> Any:
     import pyarrow.dataset as ds  # lazy: heavy optional (pyarrow)
 
     return ds.dataset(str(folder), format="parquet").to_table().sort_by(POINT)
+
+
+def parquet_row_count(folder: Path) -> int:
+    """How many rows the parts of a :class:`ParquetRows` folder hold (from their metadata, reading no data)."""
+    import pyarrow.dataset as ds  # lazy: heavy optional (pyarrow)
+
+    return int(ds.dataset(str(folder), format="parquet").count_rows())

@@ -14,6 +14,8 @@ Faults:
 - a single point whose worker dies twice more (an FMU that crashes its process) ends as that point's
   error (bounded: its batch's run, then two runs of its own) while its neighbours finish normally (the
   second run of its own spares a neighbour that a scheduler had queued on the same dying worker);
+- a cluster left without any worker (nothing restarts them) for ``no_worker_timeout`` seconds ends the
+  map with :class:`NoWorkersError` instead of waiting forever;
 - Ctrl-C (``KeyboardInterrupt``) cancels what is in flight and propagates; every batch handed to
   ``on_rows`` before it is complete, so the caller's files hold a consistent partial result.
 
@@ -37,6 +39,13 @@ Point = dict[str, Any]
 Result = dict[str, Any]
 Batch = list[tuple[int, Point]]
 Rows = list[tuple[int, Result]]
+
+WATCH_S = 5.0  # how often a client with nothing finished asks the scheduler whether any worker is left
+
+
+class NoWorkersError(RuntimeError):
+    """The cluster had no worker for longer than ``no_worker_timeout``: the sweep stops instead of hanging."""
+
 
 SINGLE_RUNS = 2  # runs on its own after which a point whose worker dies each time is reported as an error
 
@@ -90,20 +99,22 @@ def _payload_plugin() -> type:
 
 def stream_map(batch_iter: Iterable[Batch], fn: Callable[[Batch], Rows], on_rows: Callable[[Rows], None],
                scheduler: str | None = None, workers: int | None = None, payloads: Iterable[Payload] = (),
-               in_flight_per_thread: int = 4) -> None:
+               in_flight_per_thread: int = 4, no_worker_timeout: float = 300.0) -> None:
     """Run ``fn`` over batches on a Dask cluster, ``on_rows`` for each finished batch (see the module doc).
 
     scheduler : address of an existing scheduler, or None for a local cluster of ``workers`` processes
     workers : local cluster size (default: the machine's cores); ``0`` runs serially in this process
     payloads : ``(name, setup, payload)``: ``setup(payload)`` runs once in every worker process before its
         tasks (in this process too for a serial run)
+    no_worker_timeout : seconds without any worker after which :class:`NoWorkersError` ends the map (the
+        rows handed over so far stay valid)
     """
     if workers == 0 and scheduler is None:
         for _, setup, payload in payloads:
             setup(payload)
         run_batches_serial(batch_iter, fn, on_rows)
         return
-    from distributed import Client, as_completed  # lazy: heavy optional (dask.distributed)
+    from distributed import Client, wait  # lazy: heavy optional (dask.distributed)
     from distributed.scheduler import KilledWorker  # lazy: as above
 
     cluster = None
@@ -136,31 +147,40 @@ def stream_map(batch_iter: Iterable[Batch], fn: Callable[[Batch], Rows], on_rows
                 source = None
             return b
 
-        ac = as_completed()
         while len(pending) < window and (b := next_batch()) is not None:
-            ac.add(submit(b))
-        for fut in ac:
-            b, _ = pending.pop(fut.key)
+            submit(b)
+        no_workers_s = 0.0
+        while pending:
             try:
-                rows = fut.result()
-            except KilledWorker as exc:
-                rows = []
-                if len(b) > 1:
-                    retry.extend([[pt] for pt in b])
-                else:
-                    i = b[0][0]
-                    strikes[i] = strikes.get(i, 0) + 1
-                    if strikes[i] < SINGLE_RUNS:
-                        retry.append(b)
+                done = wait([f for _, f in pending.values()], timeout=WATCH_S, return_when="FIRST_COMPLETED").done
+            except TimeoutError:  # nothing finished for WATCH_S: is anyone left to run it?
+                no_workers_s = 0.0 if client.scheduler_info().get("workers") else no_workers_s + WATCH_S
+                if no_workers_s >= no_worker_timeout:
+                    raise NoWorkersError(f"no worker in the cluster for {no_workers_s:.0f} s with {len(pending)} "
+                                         f"tasks unfinished; every finished row is kept") from None
+                continue
+            for fut in done:
+                b, _ = pending.pop(fut.key)
+                try:
+                    rows = fut.result()
+                except KilledWorker as exc:
+                    rows = []
+                    if len(b) > 1:
+                        retry.extend([[pt] for pt in b])
                     else:
-                        rows = _died(b, exc)
-            except Exception as exc:  # the task could not run at all (fn guards each point itself)
-                rows = [(i, {"error": f"{type(exc).__name__}: {exc}".strip()}) for i, _ in b]
-            fut.release()
-            if rows:
-                on_rows(rows)
+                        i = b[0][0]
+                        strikes[i] = strikes.get(i, 0) + 1
+                        if strikes[i] < SINGLE_RUNS:
+                            retry.append(b)
+                        else:
+                            rows = _died(b, exc)
+                except Exception as exc:  # the task could not run at all (fn guards each point itself)
+                    rows = [(i, {"error": f"{type(exc).__name__}: {exc}".strip()}) for i, _ in b]
+                fut.release()
+                if rows:
+                    on_rows(rows)
             while len(pending) < window and (b := next_batch()) is not None:
-                ac.add(submit(b))
+                submit(b)
     finally:
         if pending:  # interrupted: nothing left running for a client that is gone
             client.cancel([f for _, f in pending.values()])

@@ -19,7 +19,7 @@ from typing import Any
 
 from .plots import sweep_map
 from .scenario import Scenario, ScenarioError
-from .sinks import CsvRows, ParquetRows, read_parquet_rows
+from .sinks import CsvRows, ParquetRows, parquet_row_count, read_parquet_rows
 from .sweep import point_count, stream_scenario_sweep
 from .tables import read_rows, write_rows
 
@@ -111,7 +111,9 @@ def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
         files.append(sweep_map(rows, params, metrics, title, out / "sweep_map.png", grid_shape=shape))
     else:
         files = [out / "sweep.parquet"]
-        assert read_parquet_rows(out / "sweep.parquet").num_rows == n
+        if parquet_row_count(out / "sweep.parquet") != n:
+            raise RuntimeError(f"{out / 'sweep.parquet'}: {parquet_row_count(out / 'sweep.parquet')} rows for "
+                               f"{n} points")
     so = SweepOutcome(scenario=sc.name, mode=spec.mode, points=totals.rows, failed=totals.failed,
                       parameters=params, metrics=metrics, files=[f.name for f in files],
                       errors=list(totals.errors), elapsed_s=round(time.perf_counter() - t0, 3), engine=engine,

@@ -165,3 +165,25 @@ def test_trace_with_several_breakpoints_through_both_engines(version: int, tmp_p
     assert len(a) == 16 and a["plant.events"][-1] == len(ev) >= 4
     np.testing.assert_allclose(a["plant.x"], x, rtol=0, atol=1e-13)
     np.testing.assert_allclose(a["plant.v"], v, rtol=0, atol=1e-13)
+
+
+def test_event_points_recorded_on_request_in_both_engines() -> None:
+    """[record] events = true: a row also at every sampling instant between the 1 ms grid points; the grid
+    rows are those of the run without it, and both engines write the same rows."""
+    sc = scn.load(BK / "point_D.toml")
+    raw = {**sc.raw, "record": {**sc.raw["record"], "events": True}}
+    sce = scn.parse(raw, sc.file)
+    grid, _ = _run(sc, "native", 3, stop=0.1, step=1e-3)
+    a, _ = _run(sce, "fmpy", 3, stop=0.1, step=1e-3)
+    b, _ = _run(sce, "native", 3, stop=0.1, step=1e-3)
+    for name in a.dtype.names:
+        assert np.array_equal(a[name], b[name]), name
+    on_grid = np.isin(a["time"], grid["time"])
+    assert on_grid.sum() == len(grid)
+    for name in grid.dtype.names:
+        assert np.array_equal(a[name][on_grid], grid[name]), name
+    tj = np.arange(304) * 0.33e-3
+    tj = tj[tj <= 0.1]
+    assert np.all(np.diff(a["time"]) > 0)
+    assert max(float(np.min(np.abs(a["time"] - t))) for t in tj) < 1e-15  # every t_j is a row
+    assert len(a) == len(grid) + len(tj) - int(np.sum(np.min(np.abs(tj[:, None] - grid["time"][None, :]), 1) < 1e-14))

@@ -134,6 +134,7 @@ class Master:
         next_row, row_i = int(p.record_at[0]), 0
         n_steps = p.n_steps
         n, t, on_grid, at_event = 0, float(p.times[0]), True, False
+        extra: list[tuple[int, tuple[float, ...]]] = []  # (grid rows before it, row) of recorded event points
         while True:  # the loop of plan.py's docstring
             if at_event:
                 for s in ev:
@@ -160,6 +161,8 @@ class Master:
                     row[name] = s.get(var)
                 row_i += 1
                 next_row = int(p.record_at[row_i]) if row_i < len(p.record_at) else -1
+            elif p.record_events and at_event and not on_grid:
+                extra.append((row_i, (t, *(s.get(var) for s, var in rec))))
             if on_grid and n == n_steps:
                 break
             grid = float(p.times[n + 1])
@@ -172,6 +175,8 @@ class Master:
                 s.do_step(t, h)
             n += 1 if on_next else 0
             t, on_grid = t_next, on_next
+        if extra:
+            out = np.insert(out, [k for k, _ in extra], np.array([r for _, r in extra], dtype=p.dtype))
         return out
 
     def _links(self, p: Plan, n: int, t: float, jacobi: bool) -> None:

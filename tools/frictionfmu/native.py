@@ -275,9 +275,11 @@ class NativeMaster(Master):
         self._start_list = flat
         self._starts_of = p.starts
 
-    def _run(self, p: Plan) -> np.ndarray:
-        """Initialise and run the plan in C (the calls of :meth:`Master._run`, in the same order)."""
+    def _run(self, p: Plan, cap: int = 0) -> np.ndarray:
+        """Initialise and run the plan in C (the calls of :meth:`Master._run`, in the same order); with
+        ``record_events``, room for ``cap`` rows (run again with twice as many if they do not suffice)."""
         ffi, lib = self._nat.ffi, self._nat.lib
+        rows = max(cap, 2 * len(p.record_at) + 64) if p.record_events else len(p.record_at)
         self._marshal_starts(p)
         c = self._c_plan
         keep = [ffi.from_buffer("double[]", p.times), ffi.from_buffer("double[]", p.steps),
@@ -286,6 +288,7 @@ class NativeMaster(Master):
                 ffi.from_buffer("double[]", np.ascontiguousarray(p.signal_slopes))]
         c.times, c.steps, c.signal_values, c.record_at, c.signal_slopes = keep
         c.n_steps, c.n_rows = p.n_steps, len(p.record_at)
+        c.record_events, c.n_cap = int(p.record_events), rows
         ip = self._c_init
         ip.do_reset = 1 if self._must_reset() else 0
         ip.has_stop, ip.t_stop = 1, p.stop
@@ -297,13 +300,16 @@ class NativeMaster(Master):
             raise self._error(self._err, n_log)
         for s in self._list:
             s.time = p.start
-        buf = np.zeros((len(p.record_at), 1 + len(p.record)), dtype=np.float64)
+        buf = np.zeros((rows, 1 + len(p.record)), dtype=np.float64)
         n_log = self._log_lengths()
-        if lib.fmx_run(c, ffi.from_buffer("double[]", buf), self._err) < 0:
+        got = lib.fmx_run(c, ffi.from_buffer("double[]", buf), self._err)
+        if got == -2:  # more event rows than room: again, with twice the room (the FMUs are reset first)
+            return self._run(p, 2 * rows)
+        if got < 0:
             raise self._error(self._err, n_log)
         for s in self._list:
             s.time = p.stop
-        return buf.view(p.dtype).reshape(len(p.record_at))
+        return buf[:got].copy().view(p.dtype).reshape(int(got))
 
     def _log_lengths(self) -> dict[str, int]:
         return {inst: len(s.log) for inst, s in self.slaves.items()}

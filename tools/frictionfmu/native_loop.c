@@ -245,7 +245,8 @@ int64_t fmx_run(const fmx_plan *p, double *out, fmx_error *err) {
     double te = HUGE_VAL;
     for (int i = 0; i < n_ev; ++i)
         if (p->next_event[p->event_slaves[i]] < te) te = p->next_event[p->event_slaves[i]];
-    int64_t row = 0, n = 0;
+    int64_t row = 0, grid_rows = 0, n = 0;
+    const int64_t cap = p->record_events && p->n_cap > p->n_rows ? p->n_cap : p->n_rows;
     double t = p->times[0];
     int on_grid = 1, at_event = 0;
     for (;;) {
@@ -256,7 +257,9 @@ int64_t fmx_run(const fmx_plan *p, double *out, fmx_error *err) {
             }
         if (propagate(p, n, t, err) != 0) return -1;
         if (at_event && event_iteration(p, n, t, &te, err) != 0) return -1;
-        if (on_grid && row < p->n_rows && p->record_at[row] == n) {
+        const int grid_row = on_grid && grid_rows < p->n_rows && p->record_at[grid_rows] == n;
+        if (grid_row || (p->record_events && at_event && !on_grid)) {
+            if (row >= cap) return -2;
             double *r = out + row * cols;
             r[0] = t;
             for (int k = 0; k < p->n_record; ++k) {
@@ -266,6 +269,7 @@ int64_t fmx_run(const fmx_plan *p, double *out, fmx_error *err) {
                     return -1;
             }
             ++row;
+            grid_rows += grid_row;
         }
         if (on_grid && n == p->n_steps) break;
         const double grid = p->times[n + 1];

@@ -151,6 +151,8 @@ typedef struct {
     const int *event_slaves;      /* slave indices, in order, driven in event mode */
     double *next_event;           /* n_slaves doubles: each slave's next time event, s (set by fmx_initialise) */
     double event_tol;             /* plan.EVENT_TOL */
+    int record_events;            /* also a row at every event point between grid points */
+    int64_t n_cap;                /* rows the output holds (>= n_rows); more are needed: fmx_run returns -2 */
 } fmx_plan;
 
 /* The initialisation, as frictionfmu.master.Master.run does it: optionally reset every slave (in order);
@@ -183,8 +185,8 @@ typedef struct {
     double value;
 } fmx_error;
 
-/* Run the loop. out holds n_rows x (1 + n_record) doubles, row-major (time first). Returns the number of
- * rows written, or -1 with *err filled in. */
+/* Run the loop. out holds max(n_rows, n_cap) x (1 + n_record) doubles, row-major (time first). Returns the
+ * number of rows written, -1 with *err filled in, or -2 if record_events needs more than n_cap rows. */
 int64_t fmx_run(const fmx_plan *plan, double *out, fmx_error *err);
 
 /* Initialise (see fmx_init_plan). Returns 0, or -1 with *err filled in. */

@@ -50,7 +50,8 @@ event ``te``:
         its next event time kept; stop when none needs another update, else links again; then (Gauss-Seidel
         only) links again, so that outputs the update changed reach their inputs; every event slave
         enterStepMode; te = the least kept next event time;
-      record if t is times[n] and n is in record_at; stop after the last point;
+      record if t is times[n] and n is in record_at, or (``record_events``) if t is an event point between
+        grid points; stop after the last point;
       grid = times[n + 1]: if te < grid - tol(grid): step to te (an event point inside the interval);
       else step to grid (n += 1), an event point if |te - grid| <= tol(grid); tol(t) = EVENT_TOL max(1, |t|);
       every FMU in order: doStep(t, t_next - t).
@@ -151,6 +152,7 @@ class Plan:
     signal_rows: tuple[tuple[int, str], ...] = ()  # per row: (index in ``signals``, "value" or "rate")
     event_slaves: tuple[int, ...] = ()  # slave indices, in ``order``, driven in FMI 3.0 event mode
     cut: bool = False  # steps end at signal breakpoints and at the event slaves' time events
+    record_events: bool = False  # a row also at every event point between grid points
 
     @property
     def n_steps(self) -> int:
@@ -434,5 +436,5 @@ def build_plan(sc: Scenario, fmi_version: int | None = None, parameters: dict[st
                 n_ordered=n_ordered, record=rec, signals=signals, start=sc.start, stop=t_stop, step=h,
                 every=int(every), overrides=overrides, scenario_starts=scenario_starts, times=times, steps=steps,
                 record_at=record_at, signal_values=values, models=model_tuple, signal_slopes=slopes,
-                signal_rows=rows, event_slaves=event_slaves, cut=cut)
+                signal_rows=rows, event_slaves=event_slaves, cut=cut, record_events=sc.record_events)
     return plan

@@ -35,6 +35,7 @@ Schema (every key is checked; unknown keys, wrong types and out-of-range values 
 
     [record]
     variables = ["plant.x1"]       # recorded at every communication point (default: every output)
+    events = false                 # also a row at every time event between them (FMI 3 event mode)
 
     [[checks]]                     # see frictionfmu.checks for the kinds
     name = "x1 reaches d"
@@ -228,6 +229,7 @@ class Scenario:
     sweep: dict[str, Any] = field(default_factory=dict)
     raw: dict[str, Any] = field(default_factory=dict)
     sweep_spec: SweepSpec | None = None
+    record_events: bool = False
 
     def error(self, key: str, problem: str) -> ScenarioError:
         return ScenarioError(self.file, key, problem)
@@ -361,7 +363,8 @@ def parse(data: dict[str, Any], file: Path) -> Scenario:
         signals.append(sig)
 
     rec = _Reader(file, top.get("record", dict, {}), "record")
-    rec.only("variables")
+    rec.only("variables", "events")
+    record_events = rec.get("events", bool, False)
     record = [
         _ref(file, f"record.variables[{i}]", v, instances) if isinstance(v, str)
         else _bad(file, f"record.variables[{i}]", "must be a string 'instance.variable'")
@@ -398,7 +401,7 @@ def parse(data: dict[str, Any], file: Path) -> Scenario:
                     paper=sc.get("paper", str, ""), start=start, stop=stop, step=step,
                     fmi_version=fmi_version,
                     fmus=fmus, connections=connections, signals=signals, record=record, checks=checks,
-                    analysis=analysis, sweep=sweep, raw=data, sweep_spec=sweep_spec)
+                    analysis=analysis, sweep=sweep, raw=data, sweep_spec=sweep_spec, record_events=record_events)
 
 
 def _parse_signal(file: Path, r: _Reader, instances: set[str]) -> Signal:

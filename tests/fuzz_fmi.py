@@ -244,7 +244,7 @@ class Shadow:
     t_base: float = 0.0
     n_steps: int = 0
     h_last: float = 0.0
-    dirty: bool = True  # inputs changed since the outputs were evaluated (a get in Step mode evaluates them)
+    dirty: bool = True  # set since the outputs were evaluated (a get in Initialization or Step mode evaluates)
 
     def reset(self) -> None:
         self.state, self.time, self.t_base, self.n_steps, self.h_last = INSTANTIATED, 0.0, 0.0, 0, 0.0
@@ -687,8 +687,8 @@ class Fuzzer:
         elif n > 64 and vtype != "Real" and self.m.version == 3:
             expect = "any"  # the FMI 3 adapter converts at most 64 Int32/Boolean values per call
         else:
-            expect = "any" if sh.state == STEP and sh.dirty else "ok"  # evaluating the outputs may fail
-        evaluates = sh.state == STEP and sh.dirty and not (n > 64 and vtype != "Real" and self.m.version == 3)
+            expect = "any" if sh.state in (INIT, STEP) and sh.dirty else "ok"  # evaluating the outputs may fail
+        evaluates = sh.state in (INIT, STEP) and sh.dirty and not (n > 64 and vtype != "Real" and self.m.version == 3)
         out = self._array(vtype, n)
         fn = f"fmi{self.m.version}{self._get_fn(vtype)}"
         extra = () if self.m.version == 2 else (n,)

@@ -251,13 +251,23 @@ static inline FmuStatus outputs_checked(Instance *in, FmuStatus st, const SavedO
     return outputs_failed(in, st, saved, fn);
 }
 
-FmuStatus fmu_exit_init(Instance *in) {
-    if (!fmu_allowed(in, "exitInitializationMode", ST(LS_INITIALIZATION_MODE))) return FMU_ERROR;
+/* Initial state and every output at the start time from the parameters and inputs set so far: what
+ * exitInitializationMode establishes, computed on demand (FMI: calculated outputs are available in
+ * Initialization Mode). The model starts from a zeroed state each time, so the result depends only on the
+ * variables; it is kept, and exitInitializationMode recomputes only if something was set since. */
+static FmuStatus initial_outputs(Instance *in, const char *fn) {
     SavedOutputs saved;
     outputs_save(in, &saved);
-    FmuStatus st = outputs_checked(in, model_exit_init(in), &saved, "exitInitializationMode");
+    memset(&in->s, 0, sizeof in->s);
+    FmuStatus st = outputs_checked(in, model_exit_init(in), &saved, fn);
+    if (st < FMU_ERROR) in->dirty = 0;
+    return st;
+}
+
+FmuStatus fmu_exit_init(Instance *in) {
+    if (!fmu_allowed(in, "exitInitializationMode", ST(LS_INITIALIZATION_MODE))) return FMU_ERROR;
+    FmuStatus st = in->dirty ? initial_outputs(in, "exitInitializationMode") : FMU_OK;
     if (st >= FMU_ERROR) return st;
-    in->dirty = 0;
     in->state = in->event_mode_used ? LS_EVENT_MODE : LS_STEP_MODE; /* FMI 3.0: Event Mode first if used */
     return st;
 }
@@ -397,12 +407,16 @@ static NOINLINE FmuStatus get_checked(Instance *in, const char *fn, VarType type
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: valueReferences or values is NULL with n = %zu", fn, n);
         return FMU_ERROR;
     }
-    if (in->dirty && (in->state == LS_STEP_MODE || in->state == LS_EVENT_MODE)) {
+    FmuStatus st = FMU_OK; /* outputs are evaluated when asked for (n > 0) after a set */
+    if (n > 0 && in->dirty && (in->state == LS_STEP_MODE || in->state == LS_EVENT_MODE)) {
         SavedOutputs saved;
         outputs_save(in, &saved);
-        FmuStatus st = outputs_checked(in, model_eval_outputs(in), &saved, fn);
+        st = outputs_checked(in, model_eval_outputs(in), &saved, fn);
         if (st >= FMU_ERROR) return st;
         in->dirty = 0;
+    } else if (n > 0 && in->dirty && in->state == LS_INITIALIZATION_MODE) {
+        st = initial_outputs(in, fn);
+        if (st >= FMU_ERROR) return st;
     }
     for (size_t i = 0; i < n; ++i) {
         const unsigned ix = vr[i] - 1u; /* vr 0 wraps to UINT_MAX: the slow path below */
@@ -416,7 +430,7 @@ static NOINLINE FmuStatus get_checked(Instance *in, const char *fn, VarType type
         }
         if (lookup(in, fn, vr[i], type) < 0) return FMU_ERROR;
     }
-    return FMU_OK;
+    return st;
 }
 
 FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, double out[]);
@@ -443,7 +457,7 @@ FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[
         if (ix >= (unsigned)N_VARS || VAR_FAST[ix].type != type) return get_checked(in, fn, type, vr, n, out);
         out[i] = in->v[ix];
     }
-    return FMU_OK;
+    return st;
 }
 
 /* Whether variable `ix` may be set now (the generated VarFast.set_states); if not, say why. */

@@ -8,7 +8,10 @@
 
 #include "fmu_instance.h"
 
-/* End of initialization: cross-parameter checks, initial state, outputs at the start time. */
+/* Initial state and EVERY output at the start time from the variables in in->v: cross-parameter checks,
+ * initial state, outputs. Called with in->s zeroed, in Initialization Mode on the first get after a set
+ * (outputs are available there, as FMI requires) and by exitInitializationMode if something was set since;
+ * so it must depend on in->v and in->time only. */
 FmuStatus model_exit_init(Instance *in);
 /* Advance from communication point t by h > 0 with the inputs now in in->v; update outputs. */
 FmuStatus model_do_step(Instance *in, double t, double h);

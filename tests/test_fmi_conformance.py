@@ -14,7 +14,7 @@ from fmi_raw import default_run, slave
 from fmpy import read_model_description, simulate_fmu
 from fmpy.build import build_platform_binary
 from fmpy.validation import validate_fmu
-from frictionfmu.fmu import FmuError
+from frictionfmu.fmu import FmuError, unit_of
 
 
 def test_fmpy_validate_finds_no_problem(any_fmu: tuple[str, int, Path]) -> None:
@@ -37,7 +37,7 @@ def test_archive_is_complete(any_fmu: tuple[str, int, Path]) -> None:
     units = {u.name for u in md.unitDefinitions}
     for v in md.modelVariables:
         if v.type in ("Real", "Float64"):
-            assert v.unit in units, f"{v.name} has no declared unit"
+            assert unit_of(v) in units, f"{v.name} has no declared unit"
     html = zipfile.ZipFile(path).read("documentation/index.html").decode()
     for v in md.modelVariables:
         assert f"<code>{v.name}</code>" in html or v.name == "time"

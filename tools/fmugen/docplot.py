@@ -10,6 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from fmpy import read_model_description, simulate_fmu
+from frictionfmu.fmu import unit_of
 
 
 def main(stage: str, png: str) -> int:
@@ -20,7 +21,7 @@ def main(stage: str, png: str) -> int:
     fig, axes = plt.subplots(len(outs), 1, sharex=True, figsize=(7, 1.6 * len(outs) + 0.8), squeeze=False)
     for ax, v in zip(axes[:, 0], outs, strict=True):
         ax.plot(res["time"], res[v.name], lw=1.2)
-        ax.set_ylabel(f"{v.name} [{v.unit or '1'}]")
+        ax.set_ylabel(f"{v.name} [{unit_of(v) or '1'}]")
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle(f"{md.modelName}: default experiment (fmpy.simulate_fmu)")

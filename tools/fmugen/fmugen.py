@@ -26,29 +26,31 @@ VARIABILITIES = ("constant", "fixed", "tunable", "discrete", "continuous")
 TYPES = {"Real": ("Real", "Float64", "VT_REAL"), "Integer": ("Integer", "Int32", "VT_INTEGER"),
          "Boolean": ("Boolean", "Boolean", "VT_BOOLEAN")}
 
-# SI base-unit exponents (kg, m, s, rad) of every unit the FMUs may declare.
-UNITS: dict[str, dict[str, int]] = {
-    "1": {},
-    "s": {"s": 1},
-    "1/s": {"s": -1},
-    "kg": {"kg": 1},
-    "kg.m2": {"kg": 1, "m": 2},
-    "m": {"m": 1},
-    "m/s": {"m": 1, "s": -1},
-    "m/s2": {"m": 1, "s": -2},
-    "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1},
-    "rad/s2": {"rad": 1, "s": -2},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "N/s": {"kg": 1, "m": 1, "s": -3},
-    "N/m": {"kg": 1, "s": -2},
-    "N.s/m": {"kg": 1, "s": -1},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "N.m/s": {"kg": 1, "m": 2, "s": -3},
-    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
-    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
-    "J": {"kg": 1, "m": 2, "s": -2},
+# Every unit the FMUs may declare: the quantity it measures (also the name of its type definition, which the
+# variables reference with declaredType, as strict importers expect) and its SI base-unit exponents (kg, m, s, rad).
+UNITS: dict[str, tuple[str, dict[str, int]]] = {
+    "1": ("Dimensionless", {}),
+    "s": ("Time", {"s": 1}),
+    "1/s": ("Frequency", {"s": -1}),
+    "kg": ("Mass", {"kg": 1}),
+    "kg.m2": ("MomentOfInertia", {"kg": 1, "m": 2}),
+    "m": ("Length", {"m": 1}),
+    "m/s": ("Velocity", {"m": 1, "s": -1}),
+    "m/s2": ("Acceleration", {"m": 1, "s": -2}),
+    "rad": ("Angle", {"rad": 1}),
+    "rad/s": ("AngularVelocity", {"rad": 1, "s": -1}),
+    "rad/s2": ("AngularAcceleration", {"rad": 1, "s": -2}),
+    "N": ("Force", {"kg": 1, "m": 1, "s": -2}),
+    "N/s": ("ForceRate", {"kg": 1, "m": 1, "s": -3}),
+    "N/m": ("TranslationalSpringConstant", {"kg": 1, "s": -2}),
+    "N.s/m": ("TranslationalDampingConstant", {"kg": 1, "s": -1}),
+    "N.m": ("Torque", {"kg": 1, "m": 2, "s": -2}),
+    "N.m/s": ("TorqueRate", {"kg": 1, "m": 2, "s": -3}),
+    "N.m/rad": ("RotationalSpringConstant", {"kg": 1, "m": 2, "s": -2, "rad": -1}),
+    "N.m.s/rad": ("RotationalDampingConstant", {"kg": 1, "m": 2, "s": -1, "rad": -1}),
+    "J": ("Energy", {"kg": 1, "m": 2, "s": -2}),
 }
+assert len({q for q, _ in UNITS.values()}) == len(UNITS), "one type definition per unit"
 
 LOG_CATEGORIES = (
     ("logEvents", "Stick/slip events, switch instants and designs"),
@@ -180,15 +182,34 @@ def load(path: Path) -> Model:
         glue=str((path.parent / "model.c").resolve().relative_to(Path(__file__).resolve().parents[2])))
 
 
+def _used_units(model: Model) -> list[str]:
+    return sorted({"s"} | {v.unit for v in model.variables if v.type == "Real"})
+
+
 def _units_xml(model: Model, indent: str) -> str:
-    used = sorted({"s"} | {v.unit for v in model.variables if v.type == "Real"})
     out = [f"{indent}<UnitDefinitions>"]
-    for u in used:
-        exps = UNITS[u]
-        attrs = "".join(f' {k}="{e}"' for k, e in exps.items())
+    for u in _used_units(model):
+        attrs = "".join(f' {k}="{e}"' for k, e in UNITS[u][1].items())
         out.append(f'{indent}  <Unit name="{u}"><BaseUnit{attrs}/></Unit>')
     out.append(f"{indent}</UnitDefinitions>")
     return "\n".join(out)
+
+
+def _types_xml(model: Model, version: int, indent: str) -> str:
+    """One real type per unit (quantity and unit on the type; variables refer to it with declaredType)."""
+    out = [f"{indent}<TypeDefinitions>"]
+    for u in _used_units(model):
+        q = UNITS[u][0]
+        if version == 2:
+            out.append(f'{indent}  <SimpleType name="{q}"><Real quantity="{q}" unit="{u}"/></SimpleType>')
+        else:
+            out.append(f'{indent}  <Float64Type name="{q}" quantity="{q}" unit="{u}"/>')
+    out.append(f"{indent}</TypeDefinitions>")
+    return "\n".join(out)
+
+
+def _declared_type(v: Variable) -> str:
+    return f' declaredType="{UNITS[v.unit][0]}"' if v.type == "Real" else ""
 
 
 def _range_attrs(v: Variable) -> str:
@@ -231,24 +252,21 @@ def fmi2_xml(model: Model) -> str:
            '    canGetAndSetFMUstate="true" canSerializeFMUstate="true">',
            "    <SourceFiles>"]
     out += [f'      <File name="{n}"/>' for n in _source_names(model, 2)]
-    out += ["    </SourceFiles>", "  </CoSimulation>", _units_xml(model, "  "), _log_categories_xml("  "),
+    out += ["    </SourceFiles>", "  </CoSimulation>", _units_xml(model, "  "), _types_xml(model, 2, "  "),
+            _log_categories_xml("  "),
             f'  <DefaultExperiment startTime="{model.start!r}" stopTime="{model.stop!r}" stepSize="{model.step!r}"/>',
             "  <ModelVariables>",
             '    <!-- index 1 -->',
             '    <ScalarVariable name="time" valueReference="0" causality="independent" variability="continuous"'
             ' description="simulation time">',
-            '      <Real unit="s"/>',
+            f'      <Real declaredType="{UNITS["s"][0]}"/>',
             "    </ScalarVariable>"]
     for i, v in enumerate(model.variables):
         init = f' initial="{v.initial}"' if v.initial else ""
         out.append(f'    <!-- index {i + 2} -->')
         out.append(f'    <ScalarVariable name="{v.name}" valueReference="{v.vr}" causality="{v.causality}"'
                    f' variability="{v.variability}"{init} description="{html.escape(v.description)}">')
-        attrs = f' start="{_fmt(v.start, v.type)}"' if v.has_start else ""
-        if v.type == "Real":
-            attrs += f' unit="{v.unit}"'
-            if v.rate_of:
-                pass
+        attrs = _declared_type(v) + (f' start="{_fmt(v.start, v.type)}"' if v.has_start else "")
         attrs += _range_attrs(v)
         out.append(f"      <{v.type}{attrs}/>")
         out.append("    </ScalarVariable>")
@@ -278,17 +296,15 @@ def fmi3_xml(model: Model) -> str:
            f'  <CoSimulation modelIdentifier="{model.name}" canHandleVariableCommunicationStepSize="true"',
            '    canGetAndSetFMUState="true" canSerializeFMUState="true" providesIntermediateUpdate="false"',
            '    hasEventMode="true" mightReturnEarlyFromDoStep="true"/>',
-           _units_xml(model, "  "), _log_categories_xml("  "),
+           _units_xml(model, "  "), _types_xml(model, 3, "  "), _log_categories_xml("  "),
            f'  <DefaultExperiment startTime="{model.start!r}" stopTime="{model.stop!r}" stepSize="{model.step!r}"/>',
            "  <ModelVariables>",
            '    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"'
-           ' unit="s" description="simulation time"/>']
+           f' declaredType="{UNITS["s"][0]}" description="simulation time"/>']
     for v in model.variables:
         tag = TYPES[v.type][1]
         init = f' initial="{v.initial}"' if v.initial else ""
-        attrs = f' start="{_fmt(v.start, v.type)}"' if v.has_start else ""
-        if v.type == "Real":
-            attrs += f' unit="{v.unit}"'
+        attrs = _declared_type(v) + (f' start="{_fmt(v.start, v.type)}"' if v.has_start else "")
         attrs += _range_attrs(v)
         out.append(f'    <{tag} name="{v.name}" valueReference="{v.vr}" causality="{v.causality}"'
                    f' variability="{v.variability}"{init}{attrs} description="{html.escape(v.description)}"/>')

@@ -70,6 +70,14 @@ class VarRef:
     unit: str | None
 
 
+def unit_of(v: Any) -> str | None:
+    """Unit of an fmpy model variable: its own ``unit`` or, as our FMUs declare it, its declaredType's."""
+    unit = getattr(v, "unit", None)
+    if unit is None and getattr(v, "declaredType", None) is not None:
+        unit = getattr(v.declaredType, "unit", None)
+    return unit
+
+
 _TYPE_MAP = {"Real": "Real", "Float64": "Real", "Integer": "Integer", "Int32": "Integer", "Boolean": "Boolean"}
 INT32_MIN, INT32_MAX = -2147483648, 2147483647  # fmi2Integer / fmi3Int32
 
@@ -116,8 +124,8 @@ def model_info(path: str | Path) -> ModelInfo:
     info = _INFO.get(key)
     if info is None:
         md = read_model_description(str(p))
-        vs = {v.name: VarRef(v.name, v.valueReference, _TYPE_MAP[v.type], v.causality, v.variability,
-                             getattr(v, "unit", None)) for v in md.modelVariables if v.type in _TYPE_MAP}
+        vs = {v.name: VarRef(v.name, v.valueReference, _TYPE_MAP[v.type], v.causality, v.variability, unit_of(v))
+              for v in md.modelVariables if v.type in _TYPE_MAP}
         feed = {k: frozenset(v) for k, v in outputs_with_feedthrough(md).items()}
         info = ModelInfo(p, md, int(md.fmiVersion[0]), md.modelName, vs, feed)
         _INFO[key] = info

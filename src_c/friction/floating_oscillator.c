@@ -488,8 +488,10 @@ void fosc_init(FloatingOscillatorState *s, const FloatingOscillatorParams *p, do
         s->mode = FR_SLIDING_FORWARD;
     else if (v1 < 0.0)
         s->mode = FR_SLIDING_BACKWARD;
-    else
-        s->mode = at_rest(p, u0, 0.0, x1, x2, v2);
+    else { /* at rest: stuck, or a breakaway at t0 counted as the event it is (as when u0 arrives at t0 later) */
+        s->mode = FR_STUCK;
+        set_mode(s, t0, at_rest(p, u0, 0.0, x1, x2, v2));
+    }
     s->consts.m1 = NAN;
     derive_constants(&s->consts, p);
     Osc c;

@@ -92,7 +92,8 @@ typedef struct {
 int fosc_check_params(const FloatingOscillatorParams *p, char *msg, size_t msg_len);
 
 /* Initial state at time t0: mode from v1 and, at rest, from the holding force u0 + k (x2 - x1) + c v2
- * (stuck if its magnitude is <= fs). Clears the callback. */
+ * (stuck if its magnitude is <= fs; else a breakaway at t0, counted in events as if u0 were applied at t0 to
+ * mass 1 stuck at rest). Clears the callback. */
 void fosc_init(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t0, double x1, double v1,
                double x2, double v2, double u0);
 

@@ -209,8 +209,10 @@ void frmass_init(FrictionMassState *s, const FrictionMassParams *p, double t0, d
         s->mode = FR_SLIDING_FORWARD;
     else if (v0 < 0.0)
         s->mode = FR_SLIDING_BACKWARD;
-    else
-        s->mode = at_rest(p, u0, 0.0);
+    else { /* at rest: stuck, or a breakaway at t0 counted as the event it is (as when u0 arrives at t0 later) */
+        s->mode = FR_STUCK;
+        set_mode(s, t0, at_rest(p, u0, 0.0));
+    }
     begin_segment(s, p, t0, u0, 0.0);
     MassCtx c = {s, p, NAN, {0.0, 0.0, 0.0, 0.0, 0}};
     evaluate(s, p, &c, t0, 0.0);

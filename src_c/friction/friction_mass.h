@@ -54,7 +54,8 @@ typedef struct {
 int frmass_check_params(const FrictionMassParams *p, char *msg, size_t msg_len);
 
 /* Initial state at time t0 (Budai & Kovacs 2017, Eq. 1): mode from v0, and at rest from the initial input
- * u0 (stuck if |u0| <= fs). Clears the callback. */
+ * u0 (stuck if |u0| <= fs; else a breakaway at t0, counted in events as if u0 were applied at t0 to the mass
+ * stuck at rest). Clears the callback. */
 void frmass_init(FrictionMassState *s, const FrictionMassParams *p, double t0, double x0, double v0, double u0);
 
 /* Advances from t_start (authoritative; == s->t up to round-off) by h > 0 under u(t) = u0 + du (t - t_start),

@@ -656,8 +656,10 @@ def test_too_many_events_in_one_step_is_an_error():
     p = ffi.new("FloatingOscillatorParams *", dict(KS, c=0.0, fc=1e-3, fs=1e-3))
     s = ffi.new("FloatingOscillatorState *")
     lib.fosc_init(s, p, 0.0, 0.0, 0.0, 1e-3, 0.0, 0.0)
+    at_init = s.events  # 1: the spring force k x2 = 111 N > fs breaks mass 1 away at t = 0
+    assert at_init == 1 and s.t_last_event == 0.0
     assert lib.fosc_step(s, p, 0.0, 1000.0, 0.0, 0.0) == lib.FR_ERR_TOO_MANY_EVENTS
-    assert s.events == lib.FR_MAX_EVENTS_PER_STEP and s.t == s.t_last_event < 1000.0
+    assert s.events - at_init == lib.FR_MAX_EVENTS_PER_STEP and s.t == s.t_last_event < 1000.0
     assert lib.fosc_step(s, p, s.t, 1.0, 0.0, 0.0) == lib.FR_OK  # and it can go on from there
 
 

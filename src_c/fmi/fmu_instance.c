@@ -524,11 +524,22 @@ static NOINLINE FmuStatus set_checked(Instance *in, const char *fn, VarType type
         if (jx < 0 || !settable(in, fn, jx) || !in_range(in, fn, jx, val[i])) return FMU_ERROR;
         dirties = 1;
     }
+    int changed = 0;
     for (size_t i = 0; i < n; ++i) {
+        changed |= memcmp(&in->v[vr[i] - 1], &val[i], sizeof val[i]) != 0;
         in->v[vr[i] - 1] = val[i];
     }
-    if (dirties) in->dirty = 1;
+    /* the initial outputs are a function of the values only: in Initialization Mode, setting the values they
+     * were computed from keeps them (no second design or warning when an importer sets again what it set) */
+    if (dirties && (changed || in->state != LS_INITIALIZATION_MODE)) in->dirty = 1;
     return FMU_OK;
+}
+
+/* Initialization Mode: a set dirties only if it changes a value (see set_checked). */
+static int init_unchanged(const Instance *in, const unsigned vr[], size_t n, const double val[]) {
+    for (size_t i = 0; i < n; ++i)
+        if (memcmp(&in->v[vr[i] - 1], &val[i], sizeof val[i]) != 0) return 0;
+    return 1;
 }
 
 /* The common path: every value valid for a variable settable now; anything else takes set_checked, which
@@ -547,6 +558,7 @@ FmuStatus fmu_set(Instance *in, const char *fn, VarType type, const unsigned vr[
         if (f->type != type || !(f->set_states & now) || !(x >= f->lo && x <= f->hi) ||
             (f->integral && x != floor(x)))
             return set_checked(in, fn, type, vr, n, val);
+        if (in->state == LS_INITIALIZATION_MODE && init_unchanged(in, vr, 1, val)) return FMU_OK;
         in->v[ix] = x;
         in->dirty |= dirties | f->stale_in_step;
         return FMU_OK;
@@ -561,6 +573,7 @@ FmuStatus fmu_set(Instance *in, const char *fn, VarType type, const unsigned vr[
             return set_checked(in, fn, type, vr, n, val);
         dirties |= f->stale_in_step;
     }
+    if (in->state == LS_INITIALIZATION_MODE && init_unchanged(in, vr, n, val)) return FMU_OK;
     for (size_t i = 0; i < n; ++i) in->v[vr[i] - 1] = val[i];
     if (dirties) in->dirty = 1;
     return FMU_OK;

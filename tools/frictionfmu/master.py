@@ -118,10 +118,7 @@ class Master:
                     val = float(p.signal_values[ln.signal, 0])
                 else:
                     assert ln.src is not None
-                    try:
-                        val = sl[ln.src.slave].get(ln.src.name)
-                    except FmuError:
-                        continue  # an output not yet available during initialisation keeps the input's start
+                    val = sl[ln.src.slave].get(ln.src.name)  # FMI: outputs are available in Initialization Mode
                 sl[ln.dst.slave].set(ln.dst.name, val)
             sl[k].exit_init()
         out = np.zeros(len(p.record_at), dtype=p.dtype)

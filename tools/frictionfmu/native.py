@@ -350,6 +350,11 @@ class NativeMaster(Master):
             dst = self._init_link_list[idx].dst
             inst, name = dst.inst, dst.name
             what = f"set {name} = {value}"
+        elif where == lib.FMX_AT_INIT_GET:
+            src = self._init_link_list[idx].src
+            assert src is not None
+            inst, name = src.inst, src.name
+            what = f"get {name}"
         elif where in slave_calls:
             inst, name = insts[idx], ""
             what = slave_calls[where]

@@ -347,8 +347,8 @@ int fmx_initialise(const fmx_plan *p, const fmx_init_plan *ip, fmx_error *err) {
         for (int i = ip->link_first[k]; i < ip->link_first[k + 1]; ++i) {
             const fmx_link *ln = &ip->links[i];
             double val = 0.0;
-            const int st = link_source(p, ln, 0, t0, &val);
-            if (st < 0 || st > FMX_WARNING) continue; /* not available yet: the input keeps its start value */
+            /* FMI: outputs are available in Initialization Mode; a failing get is the FMU's error */
+            if (check_status(link_source(p, ln, 0, t0, &val), err, FMX_AT_INIT_GET, i, 0, t0, 0.0)) return -1;
             if (check_status(set_value(&p->slaves[ln->dst.slave], &ln->dst, val), err, FMX_AT_INIT_LINK, i, 0, t0,
                              val))
                 return -1;

@@ -65,10 +65,11 @@ enum {
     FMX_AT_START = 6,      /* index: start value */
     FMX_AT_SETUP = 7,      /* index: slave (fmi2SetupExperiment) */
     FMX_AT_ENTER_INIT = 8, /* index: slave */
-    FMX_AT_INIT_LINK = 9,  /* index: initialisation link (its set; a failing get is skipped) */
+    FMX_AT_INIT_LINK = 9,  /* index: initialisation link (its set) */
     FMX_AT_EXIT_INIT = 10, /* index: slave */
-    FMX_AT_EVENT = 11      /* index: slave; value: 1 enterEventMode, 2 updateDiscreteStates, 3 enterStepMode,
+    FMX_AT_EVENT = 11,     /* index: slave; value: 1 enterEventMode, 2 updateDiscreteStates, 3 enterStepMode,
                               4 still needing updates after FMX_MAX_EVENT_ITERATIONS, 5 asked to terminate */
+    FMX_AT_INIT_GET = 12   /* index: initialisation link (its get: outputs are available in Initialization Mode) */
 };
 
 /* updateDiscreteStates calls per event instant before the loop gives up (frictionfmu.fmu.MAX_EVENT_ITERATIONS). */

@@ -147,8 +147,7 @@ def test_libcosim_loads_as_exported_and_applies_every_parameter(libcosim_runs: d
         assert np.array_equal(np.asarray(col), ref[var]), var
 
 
-@pytest.mark.parametrize("name", ["ks_fig3_5"])  # bk_point_A: once the plant's outputs are valid in Initialization
-# Mode (issue 12); until then libcosim's initialization reads x = 0 from it and the controller starts on x = 0
+@pytest.mark.parametrize("name", SCENARIOS)
 def test_libcosim_equals_our_jacobi_master(libcosim_runs: dict[str, dict[str, Any]], name: str) -> None:
     """libcosim's rows are the points after each step: an input holds what it used during that step (our
     master's row before), an output what it gave after it (our master's row after). The reference is our

@@ -452,12 +452,14 @@ FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[
     if (!(GET_STATES & ST(in->state)) || vr == NULL || out == NULL) return get_checked(in, fn, type, vr, n, out);
     if (in->dirty && (in->state == LS_STEP_MODE || in->state == LS_EVENT_MODE))
         return get_refreshed(in, fn, type, vr, n, out);
+    if (in->dirty && in->state == LS_INITIALIZATION_MODE) /* the initial outputs, computed when asked for */
+        return get_checked(in, fn, type, vr, n, out);
     for (size_t i = 0; i < n; ++i) {
         const unsigned ix = vr[i] - 1u; /* vr 0 (time) wraps to UINT_MAX */
         if (ix >= (unsigned)N_VARS || VAR_FAST[ix].type != type) return get_checked(in, fn, type, vr, n, out);
         out[i] = in->v[ix];
     }
-    return st;
+    return FMU_OK;
 }
 
 /* Whether variable `ix` may be set now (the generated VarFast.set_states); if not, say why. */

@@ -13,18 +13,36 @@ libcosim logs to stdout, hence the output file.
 from __future__ import annotations
 
 import json
+import os
+import subprocess
 import sys
 from pathlib import Path
 from typing import Any
 
-from libcosimpy.CosimEnums import CosimVariableType
-from libcosimpy.CosimExecution import CosimExecution
-from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-from libcosimpy.CosimObserver import CosimObserver
-from libcosimpy.CosimSlave import CosimLocalSlave
+import numpy as np
+
+
+def run_in_subprocess(spec: dict[str, Any], tmp: Path) -> dict[str, np.ndarray]:
+    """:func:`run` in a child process (files in ``tmp``); its failure fails with libcosim's output."""
+    (tmp / "spec.json").write_text(json.dumps(spec))
+    here = Path(__file__).resolve()
+    p = subprocess.run([sys.executable, str(here), str(tmp / "spec.json"), str(tmp / "out.json")],
+                       capture_output=True, text=True, timeout=300,
+                       env={**os.environ, "PYTHONPATH": str(here.parents[1] / "tools")})
+    if p.returncode != 0:
+        raise AssertionError(f"libcosim run failed: {p.stdout[-2000:]} {p.stderr[-2000:]}")
+    return {k: np.asarray(v) for k, v in json.loads((tmp / "out.json").read_text()).items()}
 
 
 def run(spec: dict[str, Any]) -> dict[str, list[float]]:
+    """libcosim's run of SPEC (in this process: call it in the child only)."""
+    # lazy: libcosim's C++ engine is loaded only in the child process, never in the test process
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
     log_output_level(CosimLogLevel.ERROR)
     h_ns = round(float(spec["step"]) * 1e9)
     n_steps = round(float(spec["stop"]) * 1e9 / h_ns)

@@ -9,11 +9,8 @@ coupling = "jacobi" (its exact reference: the same exchange rule, implemented in
 
 from __future__ import annotations
 
-import json
-import os
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +19,7 @@ from conftest import ROOT, fmu_file
 from frictionfmu.analytic import kim_singh as ks
 from frictionfmu.analytic.budai_kovacs.simulation import slide_propagate, time_to_rest
 from frictionfmu.simulation import load_scenario, simulate
+from libcosim_run import run_in_subprocess
 
 # FrictionMass: Budai & Kovacs Table 1 plant, sliding from x0 = 0.7 m at v0 = 20 m/s with u = 0 until it sticks
 MASS = {"m": 7.58e-5, "b": 1e-4, "fc": 1.05e-2, "x0": 0.7, "v0": 20.0}
@@ -50,15 +48,6 @@ def run_fmi_sim(fmu: Path, out: Path, stop: float, step: float, init: dict[str, 
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr[-2000:]
     return np.genfromtxt(out, delimiter=",", names=True)
-
-
-def run_libcosim(spec: dict[str, object], tmp: Path) -> dict[str, np.ndarray]:
-    (tmp / "spec.json").write_text(json.dumps(spec))
-    p = subprocess.run([sys.executable, str(ROOT / "tests" / "libcosim_run.py"), str(tmp / "spec.json"),
-                        str(tmp / "out.json")], capture_output=True, text=True, timeout=300,
-                       env={**os.environ, "PYTHONPATH": str(ROOT / "tools")})
-    assert p.returncode == 0, (p.stdout[-2000:], p.stderr[-2000:])
-    return {k: np.asarray(v) for k, v in json.loads((tmp / "out.json").read_text()).items()}
 
 
 def _assert_slide_to_rest(t: np.ndarray, x: np.ndarray, v: np.ndarray, t_event: float) -> None:
@@ -107,7 +96,7 @@ def test_libcosim_friction_mass_alone_slides_to_the_closed_form_rest(tmp_path: P
     rec = ["plant.x", "plant.v", "plant.t_event"]
     spec = {"step": 1e-4, "stop": 0.3, "connections": [], "record": rec,
             "fmus": {"plant": {"path": str(fmu_file("FrictionMass", 2)), "parameters": MASS}}}
-    r = run_libcosim(spec, tmp_path)
+    r = run_in_subprocess(spec, tmp_path)
     print(f"\nlibcosim: x_rest = {float(r['plant.x'][-1])!r} (closed form {X_REST!r})")
     _assert_slide_to_rest(r["time"], r["plant.x"], r["plant.v"], float(r["plant.t_event"][-1]))
 
@@ -122,7 +111,7 @@ def test_libcosim_budai_point_a_loop_equals_the_exact_jacobi_reference(tmp_path:
             "fmus": {i: {"path": str(fmu_file(sc.fmus[i].fmu, 2)), "parameters": dict(sc.fmus[i].parameters)}
                      for i in loop},
             "connections": [[c.src, c.dst] for c in sc.connections if c.dst.split(".")[0] in loop]}
-    r = run_libcosim(spec, tmp_path)
+    r = run_in_subprocess(spec, tmp_path)
     ref = simulate(sc, 2, "fmpy", coupling="jacobi", record=rec).res
     n = len(r["time"])
     assert np.allclose(r["time"], ref["time"][1:n + 1], rtol=0, atol=1e-12)

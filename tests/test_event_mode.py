@@ -3,13 +3,19 @@
 The controllers announce their time events through fmi3UpdateDiscreteStates (nextEventTime) and, with
 earlyReturnAllowed, stop fmi3DoStep on them. Expected instants come from the parameters (t_j = j tau; the
 stiction profile's T1..T4, its published stop time tau and the Eq. 68 samples tau + n Ts), not from the FMU.
+fmi-sim (Rust, its own strict XML parser and event loop) runs a controller alone as an outside importer.
 """
 
 from __future__ import annotations
 
+import csv
 import math
 import re
+import shutil
+import subprocess
 import zipfile
+from pathlib import Path
+from typing import Any
 
 import pytest
 from conftest import MODELS, fmu_file
@@ -17,6 +23,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave
 
+FMI_SIM = Path.home() / ".cargo" / "bin" / "fmi-sim"
 SEC8 = dict(m1=80.0, m2=100.0, k=111111.11111111111, fc=111.0, fs=137.0, u_max=1000.0, d=0.01, T1=0.01, T2=0.02,
             T3=0.06, T4=0.08, profile=1, compensation=1, Ts=1e-3)
 
@@ -135,3 +142,58 @@ def test_stiction_sequencer_announces_edges_compensation_onset_and_samples() -> 
     assert 0.02 < tau < 0.06
     assert len(events) == len(expected)
     assert max(abs(a - b) for a, b in zip(events, expected, strict=True)) < 1e-15
+
+
+def _fmi_sim(fmu: Path, out: Path, stop: float, step: float, inputs: Path | None, *args: str) -> list[dict[str, float]]:
+    if not FMI_SIM.exists():
+        pytest.fail(f"{FMI_SIM} is missing: 'cargo install fmi-sim' (.ci/run installs it)")
+    cmd = [str(FMI_SIM), "--model", str(fmu), "-o", str(out)]
+    if inputs is not None:
+        cmd += ["-i", str(inputs)]
+    cmd += ["co-simulation", "-f", str(stop), "--step", str(step), *args]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=False)
+    assert res.returncode == 0, res.stderr
+    with out.open() as fh:
+        num = {"true": 1.0, "false": 0.0}
+        return [{k: num[v] if v in num else float(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def _col(rows: list[dict[str, Any]], name: str) -> list[float]:
+    key = next(k for k in rows[0] if k.strip().strip('"') == name)
+    return [r[key] for r in rows]
+
+
+def test_fmi_sim_runs_the_sampled_controller_with_event_mode_and_early_return(tmp_path: Path) -> None:
+    """Outside check: fmi-sim on a 1 ms grid with tau = 0.33 ms stops at every t_j (early return), enters Event
+    Mode there, and the controller takes all 31 samples t_j <= 10 ms; without event mode one per step (10)."""
+    fmu = tmp_path / "SampledPController.fmu"
+    shutil.copy(fmu_file("SampledPController", 3), fmu)
+    inputs = tmp_path / "in.csv"
+    inputs.write_text("time,x\n0.0,0.1\n0.01,0.1\n")
+    common = ("--init-values", "tau=0.00033", "--init-values", "kp=0.5")
+    rows = _fmi_sim(fmu, tmp_path / "ev.csv", 0.01, 1e-3, inputs, *common, "--event-mode-used",
+                    "--early-return-allowed")
+    times = _col(rows, "time")
+    for j in range(1, 31):
+        assert min(abs(t - j * 0.33e-3) for t in times) < 1e-15, j
+    assert _col(rows, "samples")[-1] == 31
+    assert _col(rows, "u")[-1] == -0.05
+    plain = _fmi_sim(fmu, tmp_path / "plain.csv", 0.01, 1e-3, inputs, *common)
+    assert _col(plain, "samples")[-1] == 10
+
+
+def test_fmi_sim_runs_the_stiction_sequencer_with_event_mode_and_early_return(tmp_path: Path) -> None:
+    """Outside check: fmi-sim on a 1 ms grid stops at the compensation onset tau (a design output, off the grid)
+    and at each Eq. 68 sample tau + n Ts before T3, and nowhere else off the grid."""
+    fmu = tmp_path / "PulseSequencer.fmu"
+    shutil.copy(fmu_file("PulseSequencer", 3), fmu)
+    inputs = tmp_path / "in.csv"
+    inputs.write_text("time,x1,v1\n0.0,0.0,0.0\n0.1,0.0,0.0\n")
+    init = [a for k, v in SEC8.items() for a in ("--init-values", f"{k}={v!r}")]
+    rows = _fmi_sim(fmu, tmp_path / "ps.csv", 0.1, 1e-3, inputs, *init, "--event-mode-used", "--early-return-allowed")
+    tau = _col(rows, "tau")[-1]
+    off = sorted({t for t in _col(rows, "time") if abs(t * 1e3 - round(t * 1e3)) > 1e-9})
+    n = math.floor((SEC8["T3"] - tau) / SEC8["Ts"] - 1e-12)
+    expected = [tau + k * SEC8["Ts"] for k in range(n + 1)]
+    assert 0.02 < tau < 0.06 and len(off) == len(expected)
+    assert max(abs(a - b) for a, b in zip(off, expected, strict=True)) < 1e-15

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 from pathlib import Path
 
 import pytest
@@ -27,3 +28,13 @@ ALL_FMUS = [(n, v) for n in MODELS for v in VERSIONS]
 def any_fmu(request: pytest.FixtureRequest) -> tuple[str, int, Path]:
     name, version = request.param
     return name, version, fmu_file(name, version)
+
+
+def fmi_sim() -> str:
+    """The fmi-sim binary: on PATH or in ~/.cargo/bin, where `cargo install fmi-sim` puts it (.ci/run installs it
+    with the same rule). A missing binary fails the test, it never skips it."""
+    exe = shutil.which("fmi-sim") or str(Path.home() / ".cargo" / "bin" / "fmi-sim")
+    if not Path(exe).is_file():
+        pytest.fail("fmi-sim is not installed: `apt-get install -y libclang-dev && cargo install fmi-sim "
+                    "--version 0.7.0` (.ci/run does it)")
+    return exe

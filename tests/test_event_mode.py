@@ -18,12 +18,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import MODELS, fmu_file
+from conftest import MODELS, fmi_sim, fmu_file
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave
 
-FMI_SIM = Path.home() / ".cargo" / "bin" / "fmi-sim"
 SEC8 = dict(m1=80.0, m2=100.0, k=111111.11111111111, fc=111.0, fs=137.0, u_max=1000.0, d=0.01, T1=0.01, T2=0.02,
             T3=0.06, T4=0.08, profile=1, compensation=1, Ts=1e-3)
 
@@ -145,9 +144,7 @@ def test_stiction_sequencer_announces_edges_compensation_onset_and_samples() -> 
 
 
 def _fmi_sim(fmu: Path, out: Path, stop: float, step: float, inputs: Path | None, *args: str) -> list[dict[str, float]]:
-    if not FMI_SIM.exists():
-        pytest.fail(f"{FMI_SIM} is missing: 'cargo install fmi-sim' (.ci/run installs it)")
-    cmd = [str(FMI_SIM), "--model", str(fmu), "-o", str(out)]
+    cmd = [fmi_sim(), "--model", str(fmu), "-o", str(out)]
     if inputs is not None:
         cmd += ["-i", str(inputs)]
     cmd += ["co-simulation", "-f", str(stop), "--step", str(step), *args]

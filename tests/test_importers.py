@@ -9,13 +9,12 @@ coupling = "jacobi" (its exact reference: the same exchange rule, implemented in
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, fmu_file
+from conftest import ROOT, fmi_sim, fmu_file
 from frictionfmu.analytic import kim_singh as ks
 from frictionfmu.analytic.budai_kovacs.simulation import slide_propagate, time_to_rest
 from frictionfmu.simulation import load_scenario, simulate
@@ -28,13 +27,6 @@ X_REST = slide_propagate(MASS["x0"], MASS["v0"], -MASS["fc"], MASS["m"], MASS["b
 REL = 1e-12
 
 
-def fmi_sim() -> str:
-    """The fmi-sim binary (PATH or ~/.cargo/bin, where `cargo install fmi-sim` puts it; .ci/run installs it)."""
-    exe = shutil.which("fmi-sim") or str(Path.home() / ".cargo" / "bin" / "fmi-sim")
-    if not Path(exe).is_file():
-        pytest.fail("fmi-sim is not installed: `apt-get install -y libclang-dev && cargo install fmi-sim` "
-                    "(.ci/run does it)")
-    return exe
 
 
 def run_fmi_sim(fmu: Path, out: Path, stop: float, step: float, init: dict[str, float],

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import shutil
 from pathlib import Path
+from typing import NoReturn
 
 import pytest
 
@@ -38,3 +39,11 @@ def fmi_sim() -> str:
         pytest.fail("fmi-sim is not installed: `apt-get install -y libclang-dev && cargo install fmi-sim "
                     "--version 0.7.0` (.ci/run does it)")
     return exe
+
+
+def missing_tool(reason: str) -> NoReturn:
+    """A tool a test needs is absent: under CI (CI=true, set by .ci/run, which installs every tool) the test
+    fails, so an install step that stops working is seen; on a developer's machine it skips with the reason."""
+    if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+        pytest.fail(f"{reason} (CI=true: .ci/run should have installed it)")
+    pytest.skip(reason)

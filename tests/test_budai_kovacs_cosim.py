@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import fmu_file
+from conftest import fmu_file, missing_tool
 from frictionfmu import scenario
 from frictionfmu.analyses import AnalysisContext, run_analysis
 from frictionfmu.analyses.bk_events import reconstruct
@@ -223,7 +223,7 @@ def test_envelopes_coulomb_differences_vs_viscous_ratios(name: str) -> None:
 def test_fmpy_master_and_native_loop_agree_on_the_points(version: int) -> None:
     """The fmpy master (step = tau) gives the native loop's trajectories bit for bit."""
     if ENGINE != "native":
-        pytest.skip("frictionfmu.native is not available here")
+        missing_tool("frictionfmu.native is not available here (a C compiler and cffi are needed)")
     for name in "BCE":
         sc = point_scenario(name)
         lp = loop_parameters(sc)

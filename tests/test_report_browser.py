@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import fmu_file
+from conftest import fmu_file, missing_tool
 from frictionfmu.report import write_report
 from frictionfmu.runner import run_to_dir
 from frictionfmu.scenario import load
@@ -58,7 +58,7 @@ def _chromium() -> str:
         exe = shutil.which(name)
         if exe:
             return exe
-    pytest.skip("chromium is not installed (Debian: apt-get install -y chromium)")
+    missing_tool("chromium is not installed (Debian: apt-get install -y chromium)")
 
 
 class _Sections(HTMLParser):

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import fmu_file
+from conftest import fmu_file, missing_tool
 from frictionfmu import cli
 from frictionfmu.master import run_scenario
 from frictionfmu.scenario import FmuSpec, Signal, load
@@ -145,7 +145,7 @@ def _fmucontainer() -> str:
     exe = Path(sys.executable).with_name("fmucontainer")
     found = str(exe) if exe.exists() else shutil.which("fmucontainer")
     if not found:
-        pytest.skip("fmu-manipulation-toolbox is not installed (pip install fmu-manipulation-toolbox==2.0): "
+        missing_tool("fmu-manipulation-toolbox is not installed (pip install fmu-manipulation-toolbox==2.0): "
                     "no 'fmucontainer' command")
     return found
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import pytest
+from conftest import missing_tool
 
 ROOT = Path(__file__).resolve().parents[1]
 HIDDEN = ROOT  # what a worker on another machine would not have: the checkout (with its build/ and .venv/)
@@ -51,7 +51,7 @@ class Installed:
 
 def need_root() -> None:
     if os.geteuid() != 0:
-        pytest.skip("needs root for 'unshare -m' (a mount namespace hiding the checkout); CI runs as root")
+        missing_tool("needs root for 'unshare -m' (a mount namespace hiding the checkout); CI runs as root")
 
 
 def _build(out: Path) -> float:

@@ -349,7 +349,7 @@ def coulomb_run(name: str, horizon: float = HORIZON) -> bk.SampledRun:
 def viscous_run(name: str, horizon: float = HORIZON) -> bk.SampledRun:
     pt = bk.TABLE2_POINTS[name]
     n = round(horizon / pt.tau)
-    return bk.simulate_effective_viscous(EFF.m, EFF.b_v, EFF.b_c, pt.kp, pt.tau, EFF.x0, EFF.v0, n, 100.0)
+    return bk.simulate_effective_viscous(EFF, pt.kp, pt.tau, n, 100.0)
 
 
 @pytest.mark.parametrize("name", ["A", "B", "C", "E"])

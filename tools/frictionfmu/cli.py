@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from . import design_text
@@ -262,12 +262,23 @@ class _Formatter(argparse.RawDescriptionHelpFormatter):
     pass
 
 
-def _sub(subs: argparse._SubParsersAction, name: str, help_: str, description: str,
-         example: str) -> argparse.ArgumentParser:
+def _sub(subs: argparse._SubParsersAction, name: str, help_: str, description: str, example: str, *,
+         fn: Callable[[argparse.Namespace], int]) -> argparse.ArgumentParser:
+    """A subcommand ``name`` run by ``fn``, with its help, description and one example."""
     p = subs.add_parser(name, help=help_, description=description, epilog=f"example:\n  {example}",
                         formatter_class=_Formatter)
-    p.set_defaults(parser=p)
+    p.set_defaults(parser=p, fn=fn)
     return p
+
+
+def _out_option(p: argparse.ArgumentParser, help_: str = "results root (default: results)") -> None:
+    """``--out``: where results go, ``results/`` unless given (one default for every command)."""
+    p.add_argument("--out", default="results", help=help_)
+
+
+def _fmi_option(p: argparse.ArgumentParser, help_: str = "FMI version (default: the scenario's)") -> None:
+    """``--fmi 2|3``; ``None`` (each scenario's own ``fmi_version``) unless given."""
+    p.add_argument("--fmi", type=int, choices=(2, 3), default=None, help=help_)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -282,17 +293,15 @@ def build_parser() -> argparse.ArgumentParser:
              "Each check is printed with what was expected, what was got, the tolerance and PASS/FAIL.\n"
              "Exit code 1 when a check fails (CI gates on it), 2 for an invalid scenario, 3 for a\n"
              "failed run.",
-             "frictionfmu run scenarios/budai_kovacs_2017/point_A.toml --fmi 3 --out results")
+             "frictionfmu run scenarios/budai_kovacs_2017/point_A.toml --fmi 3 --out results", fn=cmd_run)
     p.add_argument("scenario", metavar="SCENARIO")
-    p.add_argument("--fmi", type=int, choices=(2, 3), default=None,
-                   help="FMI version (default: the scenario's)")
+    _fmi_option(p)
     p.add_argument("--engine", choices=("fmpy", "native"), default="fmpy",
                    help="fmpy: the Python master; native: the C stepping loop (frictionfmu.native), "
                         "falling back to fmpy with a message when it is not built")
-    p.add_argument("--out", default="results", help="results root (default: results)")
+    _out_option(p)
     p.add_argument("--scheduler", default=None, help="Dask scheduler address for studies that sweep")
     p.add_argument("--quick", action="store_true", help="smaller grids in [analysis] studies")
-    p.set_defaults(fn=cmd_run)
 
     p = _sub(subs, "sweep", "run the scenario's [sweep] parameter grid or Monte Carlo sample on Dask",
              "Run every point of SCENARIO's [sweep] table (schema: frictionfmu.scenario; mode = \"grid\" or\n"
@@ -303,22 +312,20 @@ def build_parser() -> argparse.ArgumentParser:
              "up to 10000 points, else a Parquet folder results/<name>/sweep.parquet/; and sweep.json.\n"
              "A failed run keeps its row with its error; exit code 1 then. Ctrl-C keeps every finished row\n"
              "(exit code 130); --resume then runs only the missing points.",
-             "frictionfmu sweep scenarios/budai_kovacs_2017/kp_tau_sweep.toml --workers 2")
+             "frictionfmu sweep scenarios/budai_kovacs_2017/kp_tau_sweep.toml --workers 2", fn=cmd_sweep)
     p.add_argument("scenario", metavar="SCENARIO")
     p.add_argument("--scheduler", default=None, metavar="ADDR",
                    help="existing Dask scheduler, tcp://host:8786")
     p.add_argument("--workers", type=int, default=None,
                    help="local cluster size (default: the machine's cores; 0: serial, no Dask)")
-    p.add_argument("--fmi", type=int, choices=(2, 3), default=None,
-                   help="FMI version (default: the scenario's)")
-    p.add_argument("--out", default="results", help="results root (default: results)")
+    _fmi_option(p)
+    _out_option(p)
     p.add_argument("--engine", choices=("fmpy", "native"), default="fmpy", help="as for 'run'")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--resume", action="store_true",
                    help="keep the rows of an interrupted run in --out and run only the missing points")
     p.add_argument("--points-per-task", type=int, default=None, metavar="N",
                    help="points per Dask task (default: about 50 tasks per worker, at most 2000 points)")
-    p.set_defaults(fn=cmd_sweep)
 
     p = _sub(subs, "design", "print a Kim & Singh (2005) pulse design and its feasibility checks",
              "Design the pulse profile that moves the floating oscillator (m1 with friction, spring k, m2)\n"
@@ -327,7 +334,7 @@ def build_parser() -> argparse.ArgumentParser:
              "time of the stiction-aware profile (Sec. 7). Prints every feasibility check (A0 > fs,\n"
              "|u| <= u_max, v1 > 0, mass ratio, Eq. 26 regularity); exit code 1 if one fails.",
              "frictionfmu design --m1 80 --m2 100 --omega 50 --fc 111 --fs 137 --u-max 1000 --d 0.1 "
-             "--T 0.1 0.2 0.3")
+             "--T 0.1 0.2 0.3", fn=cmd_design)
     p.add_argument("--m1", type=float, default=80.0, help="mass 1 [kg] (default 80, Table 1)")
     p.add_argument("--m2", type=float, default=100.0, help="mass 2 [kg] (default 100)")
     p.add_argument("--k", type=float, default=None, help="spring constant [N/m]")
@@ -341,29 +348,25 @@ def build_parser() -> argparse.ArgumentParser:
                    help="switching times T1 T2 T3 [s]")
     p.add_argument("--T4", type=float, default=None, help="fourth switching time [s]: stiction-aware profile")
     p.add_argument("--feasible-only", action="store_true", help="least-Tc design among the feasible ones")
-    p.set_defaults(fn=cmd_design)
 
     p = _sub(subs, "chart", "draw the analytic stability charts of the sampled P controller",
              "Draw Budai & Kovacs (2017) Figs. 1, 3 and 4 from the analytic module (no co-simulation)\n"
              "into <out>/charts/budai_kovacs_fig{1,3,4}.png; 'report' shows them.",
-             "frictionfmu chart --out results")
-    p.add_argument("--out", default="results", help="results root (default: results)")
-    p.set_defaults(fn=cmd_chart)
+             "frictionfmu chart --out results", fn=cmd_chart)
+    _out_option(p)
 
     p = _sub(subs, "validate", "run fmpy's validation on every built FMU",
              "Run fmpy.validation.validate_fmu on every FMU under build/fmus/fmi2 and fmi3 (or the FMU\n"
              "files given), print each problem, exit code 1 if any FMU has one.",
-             "frictionfmu validate")
+             "frictionfmu validate", fn=cmd_validate)
     p.add_argument("fmus", nargs="*", metavar="FMU", help="FMU files (default: every built one)")
-    p.set_defaults(fn=cmd_validate)
 
     p = _sub(subs, "report", "write results/index.html from what run, sweep and chart left",
              "Write <out>/index.html: an overview table, then per paper and scenario the check table\n"
              "(analytic expectation against co-simulated value, PASS/FAIL), the plots and the sweep\n"
              "maps, and the analytic charts. Relative links, no external assets: open it offline.",
-             "frictionfmu report --out results")
-    p.add_argument("--out", default="results", help="results root (default: results)")
-    p.set_defaults(fn=cmd_report)
+             "frictionfmu report --out results", fn=cmd_report)
+    _out_option(p)
 
     p = _sub(subs, "export-ssp", "write an SSP 1.0 archive of a scenario (SSD, SSV, FMUs)",
              "Write SCENARIO as an SSP 1.0 archive that SSP engines load as it is: SystemStructure.ssd\n"
@@ -373,34 +376,31 @@ def build_parser() -> argparse.ArgumentParser:
              "feedthrough input is reported: Jacobi engines give it the value one step late.\n"
              "'frictionfmu run FILE.ssp' runs an archive through our master. Default output:\n"
              "<out>/<name>/<name>.ssp; give --out file.ssp to choose the file.",
-             "frictionfmu export-ssp scenarios/budai_kovacs_2017/point_A.toml --out point_A.ssp")
+             "frictionfmu export-ssp scenarios/budai_kovacs_2017/point_A.toml --out point_A.ssp", fn=cmd_export_ssp)
     p.add_argument("scenario", metavar="SCENARIO")
-    p.add_argument("--fmi", type=int, choices=(2, 3), default=None, help="FMI version of the FMUs")
+    _fmi_option(p, "FMI version of the FMUs")
     p.add_argument("--bindings", choices=("component", "system"), default="component",
                    help="component: a ParameterBinding in each Component (libcosim reads these); system: the "
                         "same .ssv files bound at the System with prefix '<instance>.'")
     p.add_argument("--system-connectors", action="store_true",
                    help="also System connectors for recorded outputs and signal-driven inputs (connections "
                         "with one open end: fmpy accepts them, libcosim refuses the SSD)")
-    p.add_argument("--out", default="results", help="results root or .ssp file (default: results)")
-    p.set_defaults(fn=cmd_export_ssp)
+    _out_option(p, "results root or .ssp file (default: results)")
 
     p = _sub(subs, "demo", "run every scenario under scenarios/, their sweeps, the charts, then report",
              "Run every scenario file under scenarios/ (as 'run' does, and its [sweep] if it has one), draw\n"
              "the analytic charts, write the report and print a summary. This is what 'make demo' does.\n"
              "Exit code 1 unless every scenario passes.",
-             "frictionfmu demo --out results")
-    p.add_argument("--out", default="results", help="results root (default: results)")
+             "frictionfmu demo --out results", fn=cmd_demo)
+    _out_option(p)
     p.add_argument("--scenarios", default=str(SCENARIOS), help="where the scenario files are")
-    p.add_argument("--fmi", type=int, choices=(2, 3), default=None,
-                   help="FMI version (default: each scenario's)")
+    _fmi_option(p, "FMI version (default: each scenario's)")
     p.add_argument("--engine", choices=("fmpy", "native"), default="native",
                    help="as for 'run'; default native (the C loop, which agrees with the fmpy master row for "
                         "row), falling back to fmpy with a message when it cannot be built")
     p.add_argument("--workers", type=int, default=None, help="Dask workers for sweeps (default: cores)")
     p.add_argument("--quick", action="store_true", help="smaller grids in [analysis] studies")
     p.add_argument("--no-sweeps", action="store_true", help="skip the [sweep] tables")
-    p.set_defaults(fn=cmd_demo)
     return ap
 
 

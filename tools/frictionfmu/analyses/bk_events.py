@@ -32,9 +32,6 @@ from ..analytic import budai_kovacs as bk
 
 __all__ = ["LoopRun", "reconstruct"]
 
-#: A velocity zero within this fraction of the step from its end is put at the end (as the reference does).
-_SNAP = 1e-12
-
 
 @dataclass(frozen=True)
 class LoopRun:
@@ -118,9 +115,7 @@ def reconstruct(
     x_scale = max(float(np.max(np.abs(x))), 1e-300)
     v_scale = max(float(np.max(np.abs(v))), 1e-300)
 
-    ev_t: list[float] = []
-    ev_x: list[float] = []
-    ev_k: list[bk.EventKind] = []
+    events = bk.EventLog()
     ev_step: list[int] = []  # communication step index n of each event (events at t_n belong to step n)
     modes = np.zeros(n_samples + 1, dtype=int)
     n_ev = np.zeros(n_samples, dtype=int)
@@ -130,9 +125,7 @@ def reconstruct(
     residual = 0.0
 
     def add(time: float, pos: float, kind: bk.EventKind, n: int) -> None:
-        ev_t.append(time)
-        ev_x.append(pos)
-        ev_k.append(kind)
+        events.add(time, pos, kind)
         ev_step.append(n)
         if n // k < n_samples:
             n_ev[n // k] += 1
@@ -153,9 +146,7 @@ def reconstruct(
             s = 0
         elif at_rest:
             s = 1 if u[n] > 0 else -1
-            kind = (bk.EventKind.BREAKAWAY if prev_dir == 0 else
-                    bk.EventKind.REVERSAL if s != prev_dir else bk.EventKind.STOP_AND_GO)
-            add(t[n], x[n], kind, n)
+            add(t[n], x[n], bk.departure_kind(prev_dir, s), n)
         else:
             s = 1 if v[n] > 0 else -1
         if sampling and j <= n_samples:
@@ -171,8 +162,9 @@ def reconstruct(
         else:
             force = u[n] - fc * s
             t_rest = bk.time_to_rest(v0, force, m, b) if v0 != 0.0 else math.inf
-            if t_rest <= h * (1.0 + _SNAP):
-                if t_rest >= h * (1.0 - _SNAP):  # at the end of the step: decided at t_{n+1}
+            at = bk.rest_in_step(t_rest, h)
+            if at is not bk.RestAt.NONE:
+                if at is bk.RestAt.END:  # at the end of the step: decided at t_{n+1}
                     xp, _ = bk.slide_propagate(x0, v0, force, m, b, h)
                     vp = 0.0
                     prev_dir = s
@@ -205,24 +197,8 @@ def reconstruct(
         xs = np.concatenate([xs, np.full(pad, xs[-1])])
         vs = np.concatenate([vs, np.zeros(pad)])
         modes[last:] = bk.Mode.STUCK
-    run = bk.SampledRun(
-        t=np.arange(n_samples + 1) * tau,
-        x=xs,
-        v=vs,
-        u=-kp * xs,
-        mode=modes,
-        events_in_sample=n_ev,
-        event_t=np.asarray(ev_t),
-        event_x=np.asarray(ev_x),
-        event_kind=tuple(ev_k),
-        stuck_forever_at=stuck_forever,
-        m=m,
-        b=b,
-        fc=fc,
-        kp=kp,
-        tau=tau,
-    )
-    t_err, mismatch = _compare_with_plant_events(fmu_events, fmu_t_event, ev_t, ev_step, n_rows, last * k)
+    run = bk.SampledRun.at_samples(xs, vs, modes, n_ev, events, stuck_forever, m=m, b=b, fc=fc, kp=kp, tau=tau)
+    t_err, mismatch = _compare_with_plant_events(fmu_events, fmu_t_event, events.t, ev_step, n_rows, last * k)
     return LoopRun(run, residual, t_err, mismatch, k)
 
 

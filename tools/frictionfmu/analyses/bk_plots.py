@@ -23,11 +23,21 @@ from .bk_runs import LoopParameters
 
 COULOMB, VISCOUS = "C0", "C2"  # blue and green, as in Figs. 5 and 6
 YELLOW, GREEN, GRAY = "#f3dc6b", "#6fbf73", "0.55"
-
+TAU_KP = ("sampling time tau [ms]", "proportional gain kp [N m/rad]")  # the axes of Fig. 4 and the maps
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:
     return save_figure(fig, path, dpi=110)
+
+
+def _frame(ax: Any, x_max: float, y_max: float, labels: tuple[str, str], title: str) -> None:
+    """The frame every chart shares: both axes from 0, their labels, a small title, the legend top right."""
+    ax.set_xlim(0, x_max)
+    ax.set_ylim(0, y_max)
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
 
 
 def point_figure(res: np.ndarray, point: str, loops: dict[str, tuple[str, str]],
@@ -104,12 +114,8 @@ def fig1(theta_max: float, p_max: float, n: int, path: Path) -> Path:
     ts = bk.neimark_sacker_flip_crossover()
     ax.axvline(ts, color="0.4", lw=0.7, ls="--")
     ax.text(ts, 0.55 * p_max, f" theta* = {ts:.3f}\n (NS meets flip)", fontsize=7)
-    ax.set_xlim(0, theta_max)
-    ax.set_ylim(0, p_max)
-    ax.set_xlabel("dimensionless sampling time theta = b tau / m")
-    ax.set_ylabel("dimensionless gain p = m kp / b^2")
-    ax.set_title("Fig. 1: stability chart neglecting dry friction", fontsize=9)
-    ax.legend(fontsize=7, loc="upper right")
+    _frame(ax, theta_max, p_max, ("dimensionless sampling time theta = b tau / m", "dimensionless gain p = m kp / b^2"),
+           "Fig. 1: stability chart neglecting dry friction")
     if theta_max > ts:
         ins = ax.inset_axes((0.62, 0.16, 0.35, 0.3))
         t2 = np.linspace(ts * 0.9, theta_max, n)
@@ -138,12 +144,8 @@ def fig3(theta_max: float, p_max: float, sigma_over_x0: float, n: int, path: Pat
     ax.plot(theta, f3.frictionless, "k-", lw=1.4)
     ax.plot(theta, f3.friction, "-", color="darkgreen", lw=1.4)
     ax.plot(theta, f3.real_high, "k:", lw=0.8, label="delta = 0")
-    ax.set_xlim(0, theta_max)
-    ax.set_ylim(0, p_max)
-    ax.set_xlabel("theta = b tau / m")
-    ax.set_ylabel("p = m kp / b^2")
-    ax.set_title("Fig. 3: dimensionless stability chart with viscous damping and dry friction", fontsize=9)
-    ax.legend(fontsize=7, loc="upper right")
+    _frame(ax, theta_max, p_max, ("theta = b tau / m", "p = m kp / b^2"),
+           "Fig. 3: dimensionless stability chart with viscous damping and dry friction")
     return _save(fig, path)
 
 
@@ -175,12 +177,7 @@ def fig4(f4: bk.Fig4Boundaries, tau_max_ms: float, kp_max: float, path: Path) ->
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     _boundaries(ax, f4, True, kp_max)
     _points(ax)
-    ax.set_xlim(0, tau_max_ms)
-    ax.set_ylim(0, kp_max)
-    ax.set_xlabel("sampling time tau [ms]")
-    ax.set_ylabel("proportional gain kp [N m/rad]")
-    ax.set_title("Fig. 4: stability chart with viscous damping and dry friction (Table 1)", fontsize=9)
-    ax.legend(fontsize=7, loc="upper right")
+    _frame(ax, tau_max_ms, kp_max, TAU_KP, "Fig. 4: stability chart with viscous damping and dry friction (Table 1)")
     return _save(fig, path)
 
 
@@ -212,11 +209,6 @@ def map_figure(rows: list[dict[str, Any]], taus: np.ndarray, kps: np.ndarray, lp
     for colour, label in (("#9fd8a4", "co-simulation: stable"), ("#f2a6a0", "co-simulation: unstable"),
                           ("0.8", "co-simulation: undecided")):
         ax.plot([], [], "s", color=colour, label=label)
-    ax.set_xlim(0, taus[-1] * 1e3)
-    ax.set_ylim(0, kps[-1])
-    ax.set_xlabel("sampling time tau [ms]")
-    ax.set_ylabel("proportional gain kp [N m/rad]")
-    ax.set_title(f"Stability map by co-simulation: {taus.size} x {kps.size} runs from rest at x0 = {lp.x0:g} rad",
-                 fontsize=9)
-    ax.legend(fontsize=7, loc="upper right")
+    _frame(ax, taus[-1] * 1e3, kps[-1], TAU_KP,
+           f"Stability map by co-simulation: {taus.size} x {kps.size} runs from rest at x0 = {lp.x0:g} rad")
     return _save(fig, path)

@@ -39,43 +39,17 @@ def describing_function_gain_limit(tau: ArrayLike, m: float, b_v: float, b_c: fl
 def is_stable_describing_function(
     tau: ArrayLike, kp: ArrayLike, m: float, b_v: float, b_c: float
 ) -> NDArray[np.bool_]:
-    """DF stability prediction (Sec. 3.2): the frictionless test of Eq. 4 with ``b = b_v + b_C``.
-
-    Parameters
-    ----------
-    tau : array_like
-        Sampling time, s.
-    kp : array_like
-        Proportional gain, N m/rad.
-    m, b_v, b_c : float
-        Mass (kg m^2), inherent and effective (Eq. 10) viscous damping (N m s). ``b_c`` is held fixed, as
-        in Table 1, although the describing function depends on the velocity amplitude.
-
-    Returns
-    -------
-    ndarray of bool
-    """
+    """DF stability prediction (Sec. 3.2) at ``tau`` (s), ``kp`` (N m/rad): the frictionless test of Eq. 4 with
+    ``b = b_v + b_C`` (N m s, inherent and effective by Eq. 10; mass ``m`` in kg m^2). ``b_c`` is held fixed,
+    as in Table 1, although the describing function depends on the velocity amplitude."""
     b = b_v + b_c
     return is_stable_frictionless(dimensionless_gain(kp, b, m), dimensionless_time(tau, b, m))
 
 
 def friction_gain_limit(tau: ArrayLike, m: float, b: float, fc: float, x0: float) -> FloatArray:
-    """Critical ``kp`` (N m/rad) with Coulomb friction, Eq. 24 in dimensional form.
-
-    Parameters
-    ----------
-    tau : array_like
-        Sampling time, s.
-    m, b, fc : float
-        Mass (kg m^2), viscous damping (N m s), Coulomb friction (N m).
-    x0 : float
-        Initial position at rest, rad.
-
-    Returns
-    -------
-    ndarray
-        ``kp_cr(tau)``, same shape as ``tau``.
-    """
+    """Critical ``kp`` (N m/rad) with Coulomb friction, Eq. 24 in dimensional form: ``kp_cr(tau)`` at the
+    sampling times ``tau`` (s) for mass ``m`` (kg m^2), damping ``b`` (N m s), friction ``fc`` (N m) and the
+    initial position at rest ``x0`` (rad)."""
     theta = dimensionless_time(tau, b, m)
     sigma_over_x0 = float(dimensionless_friction(fc, b, m)) / x0
     return proportional_gain(critical_gain_curve(theta, sigma_over_x0), b, m)

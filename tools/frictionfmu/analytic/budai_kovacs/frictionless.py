@@ -1,5 +1,9 @@
 """Budai & Kovacs (2017) Sec. 3.1 (Eqs. 4, 14-16, Fig. 1): eigenvalues of the sampled map and the
-frictionless stability chart."""
+frictionless stability chart.
+
+Every function takes the dimensionless gain ``p`` and sampling time ``theta > 0`` (Eq. 2) as array_like,
+broadcast together, and returns ndarrays of their broadcast shape.
+"""
 
 from __future__ import annotations
 
@@ -26,15 +30,6 @@ def characteristic_coefficients(p: ArrayLike, theta: ArrayLike) -> tuple[FloatAr
     ``a1 = epsilon (p - 1) + p theta - 2 = -trace(A)`` and
     ``a0 = (epsilon + 1)(1 - p theta) - p epsilon = det(A) = e^{-theta} + p (1 - (1 + theta) e^{-theta})``
     (Eq. 14 confirmed).
-
-    Parameters
-    ----------
-    p, theta : array_like
-        Dimensionless gain and sampling time (broadcast together).
-
-    Returns
-    -------
-    a1, a0 : ndarray
     """
     p, theta = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(theta, dtype=float))
     a1 = -(2.0 - decay_integral(theta) - p * decay_double_integral(theta))
@@ -47,17 +42,7 @@ def discriminant(p: ArrayLike, theta: ArrayLike) -> FloatArray:
 
     ``delta = p^2 (epsilon + theta)^2 + 2 p epsilon (theta - epsilon) + epsilon^2`` with
     ``epsilon = e^{-theta} - 1``. The printed Eq. 16 uses ``e^{-2 theta} - 2 e^{-theta} + 1`` for the terms
-    that are ``epsilon^2``; it does not redefine ``epsilon``.
-
-    Parameters
-    ----------
-    p, theta : array_like
-        Dimensionless gain and sampling time.
-
-    Returns
-    -------
-    ndarray
-        ``delta``; complex multipliers where ``delta < 0``.
+    that are ``epsilon^2``; it does not redefine ``epsilon``. Complex multipliers where ``delta < 0``.
     """
     p, theta = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(theta, dtype=float))
     e1 = decay_integral(theta)  # -epsilon
@@ -69,18 +54,8 @@ def characteristic_multipliers(p: ArrayLike, theta: ArrayLike) -> tuple[NDArray[
     """Characteristic multipliers ``z1, z2`` (eigenvalues of ``A``), Eq. 15.
 
     ``z_{1,2} = (epsilon (1 - p) - p theta + 2)/2 +- sqrt(delta)/2`` with ``delta`` of
-    :func:`discriminant`. For complex pairs ``z1`` has the positive imaginary part.
-
-    Parameters
-    ----------
-    p, theta : array_like
-        Dimensionless gain and sampling time.
-
-    Returns
-    -------
-    z1, z2 : ndarray of complex
-        ``|z1| >= |z2|`` for real pairs (``z1`` takes ``+sqrt(delta)``; swapped if needed so that ``z1`` is
-        the one of larger modulus).
+    :func:`discriminant`. For complex pairs ``z1`` has the positive imaginary part. For real pairs ``|z1| >= |z2|``
+    (``z1`` takes ``+sqrt(delta)``, swapped if needed so that ``z1`` is the one of larger modulus).
     """
     a1, _a0 = characteristic_coefficients(p, theta)
     delta = discriminant(p, theta)
@@ -106,18 +81,8 @@ def neimark_sacker_gain(theta: ArrayLike) -> FloatArray:
 
         e^{-theta} + p (1 - (1 + theta) e^{-theta}) < 1  <=>  p < (e^theta - 1) / (e^theta - 1 - theta).
 
-    For small ``theta`` this is ``2/theta + 1/3 + O(theta)``, i.e. ``kp tau ~ 2 b``.
-
-    Parameters
-    ----------
-    theta : array_like
-        Dimensionless sampling time, ``> 0``.
-
-    Returns
-    -------
-    ndarray
-        ``p_NS(theta)``; the eigenvalues on it are complex only for ``theta`` below
-        :func:`neimark_sacker_flip_crossover`.
+    For small ``theta`` this is ``2/theta + 1/3 + O(theta)``, i.e. ``kp tau ~ 2 b``. The eigenvalues on it are
+    complex only for ``theta`` below :func:`neimark_sacker_flip_crossover`.
     """
     theta = np.asarray(theta, dtype=float)
     return np.expm1(theta) / _exp_tail(theta, 2)
@@ -132,17 +97,7 @@ def flip_gain(theta: ArrayLike) -> FloatArray:
         p < 2 / (theta - 2 tanh(theta / 2)) = 2 (e^theta + 1) / sum_{n>=3} (n - 2) theta^n / n!.
 
     (``P(1) = p theta (1 - e^{-theta}) > 0`` holds for every ``p > 0``, so there is no fold boundary
-    other than ``p = 0``; ``a0 > -1`` is implied by ``a0 > 0``.)
-
-    Parameters
-    ----------
-    theta : array_like
-        Dimensionless sampling time, ``> 0``.
-
-    Returns
-    -------
-    ndarray
-        ``p_flip(theta)``; ``~ 24/theta^3`` for small ``theta``.
+    other than ``p = 0``; ``a0 > -1`` is implied by ``a0 > 0``.) ``p_flip ~ 24/theta^3`` for small ``theta``.
     """
     theta = np.asarray(theta, dtype=float)
     # theta (e^theta + 1) - 2 (e^theta - 1) = sum_{n>=3} (n-2) theta^n/n!,
@@ -169,16 +124,7 @@ def real_eigenvalue_gains(theta: ArrayLike) -> tuple[FloatArray, FloatArray]:
 
     The multipliers are real for ``p <= p_low`` (both in ``(0, 1)``: first-order, gray hatching) and for
     ``p >= p_high`` (both negative: alternating control, red hatching where still stable, i.e. below
-    :func:`flip_gain`), complex in between.
-
-    Parameters
-    ----------
-    theta : array_like
-        Dimensionless sampling time, ``> 0``.
-
-    Returns
-    -------
-    p_low, p_high : ndarray
+    :func:`flip_gain`), complex in between. Returns ``(p_low, p_high)``.
     """
     theta = np.asarray(theta, dtype=float)
     e = decay_integral(theta)
@@ -232,16 +178,8 @@ def frictionless_stability_boundary(theta: ArrayLike) -> FrictionlessBoundary:
     """Stability boundary ``p(theta)`` of the frictionless sampled system (Fig. 1, Sec. 3.1).
 
     From the Jury (Schur-Cohn) conditions on ``z^2 + a1 z + a0`` (Eq. 14): ``P(1) > 0`` (always, for
-    ``p > 0``), ``P(-1) > 0`` (:func:`flip_gain`) and ``|a0| < 1`` (:func:`neimark_sacker_gain`).
-
-    Parameters
-    ----------
-    theta : array_like, shape (n,)
-        Dimensionless sampling times, ``> 0``.
-
-    Returns
-    -------
-    FrictionlessBoundary
+    ``p > 0``), ``P(-1) > 0`` (:func:`flip_gain`) and ``|a0| < 1`` (:func:`neimark_sacker_gain`); ``theta``
+    of shape (n,) (a scalar is taken as one point).
     """
     theta = np.atleast_1d(np.asarray(theta, dtype=float))
     ns = neimark_sacker_gain(theta)
@@ -251,17 +189,8 @@ def frictionless_stability_boundary(theta: ArrayLike) -> FrictionlessBoundary:
 
 
 def is_stable_frictionless(p: ArrayLike, theta: ArrayLike) -> NDArray[np.bool_]:
-    """``True`` where the linear map ``x_{j+1} = A x_j`` is asymptotically stable (Eq. 4, Fig. 1).
-
-    Parameters
-    ----------
-    p, theta : array_like
-        Dimensionless gain and sampling time (broadcast).
-
-    Returns
-    -------
-    ndarray of bool
-        ``0 < p < min(p_NS, p_flip)`` (equivalently ``max |z| < 1``).
+    """``True`` where the linear map ``x_{j+1} = A x_j`` is asymptotically stable (Eq. 4, Fig. 1). Stable iff
+    ``0 < p < min(p_NS, p_flip)`` (equivalently ``max |z| < 1``).
     """
     p, theta = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(theta, dtype=float))
     return (p > 0) & (p < neimark_sacker_gain(theta)) & (p < flip_gain(theta))
@@ -277,17 +206,7 @@ class EigenvalueRegime(StrEnum):
 
 
 def eigenvalue_regime(p: float, theta: float) -> EigenvalueRegime:
-    """Classify ``(theta, p)`` into the regions of Fig. 1.
-
-    Parameters
-    ----------
-    p, theta : float
-        Dimensionless gain and sampling time.
-
-    Returns
-    -------
-    EigenvalueRegime
-    """
+    """Classify one point ``(theta, p)`` (floats) into the regions of Fig. 1."""
     if not bool(is_stable_frictionless(p, theta)):
         return EigenvalueRegime.UNSTABLE
     if float(discriminant(p, theta)) < 0.0:

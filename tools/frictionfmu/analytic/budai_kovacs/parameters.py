@@ -95,8 +95,8 @@ class EffectiveViscousParameters:
         Initial velocity, rad/s; also the velocity amplitude ``V`` of Eq. 10 (Table 1: 32.4593 rad/s).
     """
 
-    m: float = 7.58e-5
-    b_v: float = 1.0e-4
+    m: float = PlantParameters.m  # the same disk as Table 1, left
+    b_v: float = PlantParameters.b
     b_c: float = 4.1187e-4
     x0: float = 0.0
     v0: float = 32.4593

@@ -30,15 +30,16 @@ No FMU knowledge, no plotting.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import IntEnum, StrEnum
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..arrays import FloatArray
+from .parameters import EffectiveViscousParameters
 
-#: A velocity zero predicted within this fraction of tau after the sample end is put at the sample end.
+#: A velocity zero predicted within this fraction of a step from its end is put at the end.
 _SNAP = 1e-12
 
 
@@ -107,6 +108,53 @@ class SampledRun:
     def sticking_zone(self) -> float:
         """Half-width ``Delta = fc/kp`` of the sticking zone, rad."""
         return self.fc / self.kp
+
+    @classmethod
+    def at_samples(cls, x: FloatArray, v: FloatArray, mode: NDArray[np.int_], events_in_sample: NDArray[np.int_],
+                   events: EventLog, stuck_forever_at: int | None, *, m: float, b: float, fc: float, kp: float,
+                   tau: float) -> SampledRun:
+        """The run whose states at the sampling instants ``t_j = j tau`` are ``x``, ``v`` (the held control
+        ``u_j = -kp x_j`` and the instants follow from them)."""
+        return cls(t=np.arange(x.size) * tau, x=x, v=v, u=-kp * x, mode=mode, events_in_sample=events_in_sample,
+                   event_t=np.asarray(events.t), event_x=np.asarray(events.x), event_kind=tuple(events.kind),
+                   stuck_forever_at=stuck_forever_at, m=m, b=b, fc=fc, kp=kp, tau=tau)
+
+
+@dataclass
+class EventLog:
+    """The events located so far, in time order: times (s), positions (rad) and kinds."""
+
+    t: list[float] = field(default_factory=list)
+    x: list[float] = field(default_factory=list)
+    kind: list[EventKind] = field(default_factory=list)
+
+    def add(self, t: float, x: float, kind: EventKind) -> None:
+        self.t.append(t)
+        self.x.append(x)
+        self.kind.append(kind)
+
+
+def departure_kind(prev_dir: int, s: int) -> EventKind:
+    """The event of leaving rest in direction ``s`` after a slide in ``prev_dir`` (0: never slid or stuck)."""
+    if prev_dir == 0:
+        return EventKind.BREAKAWAY
+    return EventKind.REVERSAL if s != prev_dir else EventKind.STOP_AND_GO
+
+
+class RestAt(IntEnum):
+    """Where a predicted velocity zero falls in a step (:func:`rest_in_step`)."""
+
+    NONE = 0  #: not in the step: the slide lasts the whole step
+    INSIDE = 1  #: inside the step: an event there
+    END = 2  #: at the step's end (within a relative 1e-12): decided at the next step
+
+
+def rest_in_step(t_rest: float, dt: float) -> RestAt:
+    """Classify a velocity zero ``t_rest`` s ahead against a step of ``dt`` s (the snap rule of both the
+    reference simulator and the reconstruction of co-simulated loops)."""
+    if not t_rest <= dt * (1.0 + _SNAP):
+        return RestAt.NONE
+    return RestAt.END if t_rest >= dt * (1.0 - _SNAP) else RestAt.INSIDE
 
 
 def _decay_integrals(h: float) -> tuple[float, float]:
@@ -209,9 +257,7 @@ def simulate_sampled_p_control(
     vs = np.empty(n + 1)
     modes = np.zeros(n + 1, dtype=int)
     n_ev = np.zeros(n, dtype=int)
-    ev_t: list[float] = []
-    ev_x: list[float] = []
-    ev_k: list[EventKind] = []
+    events = EventLog()
     x, v = float(x0), float(v0)
     prev_dir = int(np.sign(v))  # direction of the last slide (0 if never slid)
     stuck_forever: int | None = None
@@ -227,9 +273,7 @@ def simulate_sampled_p_control(
             if abs(u) <= fc:
                 modes[j] = Mode.STUCK
                 if prev_dir != 0:  # arrived at rest exactly at t_j
-                    ev_t.append(tj)
-                    ev_x.append(x)
-                    ev_k.append(EventKind.STICK)
+                    events.add(tj, x, EventKind.STICK)
                     events_here += 1
                 stuck_forever = j
                 prev_dir = 0
@@ -238,15 +282,7 @@ def simulate_sampled_p_control(
                     n_ev[j] = events_here
                 break
             s = 1 if u > 0 else -1
-            if prev_dir == 0:
-                kind = EventKind.BREAKAWAY
-            elif s != prev_dir:
-                kind = EventKind.REVERSAL
-            else:
-                kind = EventKind.STOP_AND_GO
-            ev_t.append(tj)
-            ev_x.append(x)
-            ev_k.append(kind)
+            events.add(tj, x, departure_kind(prev_dir, s))
             events_here += 1
         else:
             s = 1 if v > 0 else -1
@@ -262,24 +298,23 @@ def simulate_sampled_p_control(
         while True:
             force = u - fc * s
             t_rest = time_to_rest(v, force, m, b) if v != 0.0 else math.inf
-            if t_rest <= remaining * (1.0 + _SNAP):
-                if t_rest >= remaining * (1.0 - _SNAP):  # at the sample end: decided at t_{j+1}
-                    x, _ = slide_propagate(x, v, force, m, b, remaining)
-                    v = 0.0
-                    prev_dir = s
-                    break
+            at = rest_in_step(t_rest, remaining)
+            if at is RestAt.END:  # at the sample end: decided at t_{j+1}
+                x, _ = slide_propagate(x, v, force, m, b, remaining)
+                v = 0.0
+                prev_dir = s
+                break
+            if at is RestAt.INSIDE:
                 x, _ = slide_propagate(x, v, force, m, b, t_rest)
                 v = 0.0
                 t += t_rest
                 remaining -= t_rest
                 events_here += 1
-                ev_t.append(t)
-                ev_x.append(x)
                 if abs(u) <= fc:  # sticks for the rest of the sample; x is held
-                    ev_k.append(EventKind.STICK)
+                    events.add(t, x, EventKind.STICK)
                     prev_dir = 0
                     break
-                ev_k.append(EventKind.REVERSAL)  # |u| > fc: F = u - fc sgn(u) drives it the other way
+                events.add(t, x, EventKind.REVERSAL)  # |u| > fc: F = u - fc sgn(u) drives it the other way
                 s = 1 if u > 0 else -1
                 continue
             x, v = slide_propagate(x, v, force, m, b, remaining)
@@ -292,43 +327,13 @@ def simulate_sampled_p_control(
         vs[last:] = 0.0
         modes[last:] = Mode.STUCK
         last = n
-    t_all = np.arange(last + 1) * tau
-    return SampledRun(
-        t=t_all,
-        x=xs[: last + 1].copy(),
-        v=vs[: last + 1].copy(),
-        u=-kp * xs[: last + 1],
-        mode=modes[: last + 1].copy(),
-        events_in_sample=n_ev[:last].copy(),
-        event_t=np.asarray(ev_t),
-        event_x=np.asarray(ev_x),
-        event_kind=tuple(ev_k),
-        stuck_forever_at=stuck_forever,
-        m=m,
-        b=b,
-        fc=fc,
-        kp=kp,
-        tau=tau,
-    )
+    return SampledRun.at_samples(xs[: last + 1].copy(), vs[: last + 1].copy(), modes[: last + 1].copy(),
+                                 n_ev[:last].copy(), events, stuck_forever, m=m, b=b, fc=fc, kp=kp, tau=tau)
 
 
-def simulate_effective_viscous(
-    m: float,
-    b_v: float,
-    b_c: float,
-    kp: float,
-    tau: float,
-    x0: float,
-    v0: float,
-    n_samples: int,
-    x_limit: float = math.inf,
-) -> SampledRun:
-    """The same sampled loop with the describing-function model: damping ``b_v + b_C``, no Coulomb term.
-
-    Parameters are those of :func:`simulate_sampled_p_control` with ``b = b_v + b_c`` (N m s) and
-    ``fc = 0``. Table 1 (right): ``b_v = 0.1 mNm s``, ``b_c = 0.41187 mNm s``, ``x0 = 0``,
-    ``v0 = 32.4593 rad/s``.
-    """
-    return simulate_sampled_p_control(m, b_v + b_c, 0.0, kp, tau, x0, v0, n_samples, x_limit)
-
-
+def simulate_effective_viscous(eff: EffectiveViscousParameters, kp: float, tau: float, n_samples: int,
+                               x_limit: float = math.inf) -> SampledRun:
+    """The same sampled loop with the describing-function model of Sec. 3.2: damping ``eff.b = b_v + b_C``, no
+    Coulomb term, from ``(eff.x0, eff.v0)`` (Table 1, right: :data:`TABLE1_EFFECTIVE`); ``kp`` (N m/rad), ``tau``
+    (s), ``n_samples`` and ``x_limit`` as for :func:`simulate_sampled_p_control`."""
+    return simulate_sampled_p_control(eff.m, eff.b, 0.0, kp, tau, eff.x0, eff.v0, n_samples, x_limit)

@@ -2,9 +2,10 @@
 #include "pulse_move.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
+
+#include "pd_internal.h" /* pd_msg_append: the message helper of the designs */
 
 static const char *const METHOD_NAME[3] = {"paper", "secant", "scan"};
 
@@ -64,16 +65,6 @@ MoveConstraint move_constraint_of_stiction(const StictionDesign *d)
     return MOVE_BAD_INPUT;
 }
 
-static void append(char *buf, size_t cap, const char *fmt, ...)
-{
-    size_t len = strlen(buf);
-    va_list ap;
-    if (len + 1 >= cap) return;
-    va_start(ap, fmt);
-    vsnprintf(buf + len, cap - len, fmt, ap);
-    va_end(ap);
-}
-
 /* The search's bookkeeping: the kept design and the verdicts a refusal quotes. */
 typedef struct {
     int found;
@@ -87,8 +78,8 @@ typedef struct {
 
 static void list_alternative(Search *sr, double scale, const char *how, double tf)
 {
-    append(sr->alternatives, sizeof sr->alternatives, "%sx %g %s Tf = %.9g s", sr->alternatives[0] ? "; " : "",
-           scale, how, tf);
+    pd_msg_append(sr->alternatives, sizeof sr->alternatives, "%sx %g %s Tf = %.9g s",
+                  sr->alternatives[0] ? "; " : "", scale, how, tf);
 }
 
 /* A feasible candidate: the kept design found again (Tf within MOVE_TF_TIE) is ignored; else kept if its Tf is
@@ -225,8 +216,8 @@ int move_design(const PulsePlant *p, const MoveSettings *s, double d, const doub
         char why[sizeof m->message];
         memcpy(why, m->message, sizeof why);
         m->message[0] = '\0';
-        append(m->message, sizeof m->message, "at the given switch times (and none at x 2^-1 .. 2^-%d) %s",
-               n_scales - 1, why);
+        pd_msg_append(m->message, sizeof m->message, "at the given switch times (and none at x 2^-1 .. 2^-%d) %s",
+                      n_scales - 1, why);
     }
     return m->status;
 }

@@ -27,48 +27,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#if defined(_WIN32)
-#include <windows.h>
-#else
-#include <dlfcn.h>
-#endif
 
-#include "fmi2FunctionTypes.h"
-#include "fmi3FunctionTypes.h"
+#include "fmi_load.h"
 
 #define MAX_VARS 64
 #define MAX_ARGS 16
-
-typedef void (*AnyFn)(void);
-
-/* ---------------------------------------------------------------- loading */
-
-static void *lib_open(const char *path) {
-#if defined(_WIN32)
-    return (void *)LoadLibraryA(path);
-#else
-    return dlopen(path, RTLD_NOW | RTLD_LOCAL);
-#endif
-}
-
-static AnyFn lib_sym(void *lib, const char *name) {
-#if defined(_WIN32)
-    return (AnyFn)GetProcAddress((HMODULE)lib, name);
-#else
-    void *p = dlsym(lib, name);
-    AnyFn f;
-    memcpy(&f, &p, sizeof f);  /* object to function pointer without a pedantic cast */
-    return f;
-#endif
-}
-
-static void lib_close(void *lib) {
-#if defined(_WIN32)
-    FreeLibrary((HMODULE)lib);
-#else
-    dlclose(lib);
-#endif
-}
 
 /* ---------------------------------------------------------------- one API over FMI 2 and FMI 3 */
 
@@ -79,41 +42,7 @@ typedef struct {
     char last_error[1024]; /* the last message logged with status Error */
     int n_errors;
     fmi2CallbackFunctions cb2;
-    /* FMI 2 */
-    fmi2InstantiateTYPE *instantiate2;
-    fmi2FreeInstanceTYPE *free2;
-    fmi2SetupExperimentTYPE *setup2;
-    fmi2EnterInitializationModeTYPE *enter2;
-    fmi2ExitInitializationModeTYPE *exit2;
-    fmi2TerminateTYPE *terminate2;
-    fmi2ResetTYPE *reset2;
-    fmi2SetRealTYPE *set_real2;
-    fmi2GetRealTYPE *get_real2;
-    fmi2GetIntegerTYPE *get_int2;
-    fmi2DoStepTYPE *do_step2;
-    fmi2GetFMUstateTYPE *get_state2;
-    fmi2SetFMUstateTYPE *set_state2;
-    fmi2FreeFMUstateTYPE *free_state2;
-    fmi2SerializedFMUstateSizeTYPE *ser_size2;
-    fmi2SerializeFMUstateTYPE *serialize2;
-    fmi2DeSerializeFMUstateTYPE *deserialize2;
-    /* FMI 3 */
-    fmi3InstantiateCoSimulationTYPE *instantiate3;
-    fmi3FreeInstanceTYPE *free3;
-    fmi3EnterInitializationModeTYPE *enter3;
-    fmi3ExitInitializationModeTYPE *exit3;
-    fmi3TerminateTYPE *terminate3;
-    fmi3ResetTYPE *reset3;
-    fmi3SetFloat64TYPE *set_real3;
-    fmi3GetFloat64TYPE *get_real3;
-    fmi3GetInt32TYPE *get_int3;
-    fmi3DoStepTYPE *do_step3;
-    fmi3GetFMUStateTYPE *get_state3;
-    fmi3SetFMUStateTYPE *set_state3;
-    fmi3FreeFMUStateTYPE *free_state3;
-    fmi3SerializedFMUStateSizeTYPE *ser_size3;
-    fmi3SerializeFMUStateTYPE *serialize3;
-    fmi3DeserializeFMUStateTYPE *deserialize3;
+    FmiApi fn;
 } Fmu;
 
 static void note_log(Fmu *f, int status, const char *msg) {
@@ -142,60 +71,15 @@ static void logger3(fmi3InstanceEnvironment env, fmi3Status status, fmi3String c
 
 static void *alloc2(size_t n, size_t size) { return calloc(n, size); }
 
-#define RESOLVE(field, type, name)                                                                                 \
-    do {                                                                                                           \
-        f->field = (type *)lib_sym(f->lib, name);                                                                  \
-        if (f->field == NULL) {                                                                                    \
-            fprintf(stderr, "importer: %s does not export %s\n", path, name);                                     \
-            return -1;                                                                                             \
-        }                                                                                                          \
-    } while (0)
-
 static int fmu_load(Fmu *f, const char *path, int ver) {
     memset(f, 0, sizeof *f);
     f->ver = ver;
-    f->lib = lib_open(path);
+    f->lib = fmi_lib_open(path);
     if (f->lib == NULL) {
         fprintf(stderr, "importer: cannot load %s\n", path);
         return -1;
     }
-    if (ver == 2) {
-        RESOLVE(instantiate2, fmi2InstantiateTYPE, "fmi2Instantiate");
-        RESOLVE(free2, fmi2FreeInstanceTYPE, "fmi2FreeInstance");
-        RESOLVE(setup2, fmi2SetupExperimentTYPE, "fmi2SetupExperiment");
-        RESOLVE(enter2, fmi2EnterInitializationModeTYPE, "fmi2EnterInitializationMode");
-        RESOLVE(exit2, fmi2ExitInitializationModeTYPE, "fmi2ExitInitializationMode");
-        RESOLVE(terminate2, fmi2TerminateTYPE, "fmi2Terminate");
-        RESOLVE(reset2, fmi2ResetTYPE, "fmi2Reset");
-        RESOLVE(set_real2, fmi2SetRealTYPE, "fmi2SetReal");
-        RESOLVE(get_real2, fmi2GetRealTYPE, "fmi2GetReal");
-        RESOLVE(get_int2, fmi2GetIntegerTYPE, "fmi2GetInteger");
-        RESOLVE(do_step2, fmi2DoStepTYPE, "fmi2DoStep");
-        RESOLVE(get_state2, fmi2GetFMUstateTYPE, "fmi2GetFMUstate");
-        RESOLVE(set_state2, fmi2SetFMUstateTYPE, "fmi2SetFMUstate");
-        RESOLVE(free_state2, fmi2FreeFMUstateTYPE, "fmi2FreeFMUstate");
-        RESOLVE(ser_size2, fmi2SerializedFMUstateSizeTYPE, "fmi2SerializedFMUstateSize");
-        RESOLVE(serialize2, fmi2SerializeFMUstateTYPE, "fmi2SerializeFMUstate");
-        RESOLVE(deserialize2, fmi2DeSerializeFMUstateTYPE, "fmi2DeSerializeFMUstate");
-    } else {
-        RESOLVE(instantiate3, fmi3InstantiateCoSimulationTYPE, "fmi3InstantiateCoSimulation");
-        RESOLVE(free3, fmi3FreeInstanceTYPE, "fmi3FreeInstance");
-        RESOLVE(enter3, fmi3EnterInitializationModeTYPE, "fmi3EnterInitializationMode");
-        RESOLVE(exit3, fmi3ExitInitializationModeTYPE, "fmi3ExitInitializationMode");
-        RESOLVE(terminate3, fmi3TerminateTYPE, "fmi3Terminate");
-        RESOLVE(reset3, fmi3ResetTYPE, "fmi3Reset");
-        RESOLVE(set_real3, fmi3SetFloat64TYPE, "fmi3SetFloat64");
-        RESOLVE(get_real3, fmi3GetFloat64TYPE, "fmi3GetFloat64");
-        RESOLVE(get_int3, fmi3GetInt32TYPE, "fmi3GetInt32");
-        RESOLVE(do_step3, fmi3DoStepTYPE, "fmi3DoStep");
-        RESOLVE(get_state3, fmi3GetFMUStateTYPE, "fmi3GetFMUState");
-        RESOLVE(set_state3, fmi3SetFMUStateTYPE, "fmi3SetFMUState");
-        RESOLVE(free_state3, fmi3FreeFMUStateTYPE, "fmi3FreeFMUState");
-        RESOLVE(ser_size3, fmi3SerializedFMUStateSizeTYPE, "fmi3SerializedFMUStateSize");
-        RESOLVE(serialize3, fmi3SerializeFMUStateTYPE, "fmi3SerializeFMUState");
-        RESOLVE(deserialize3, fmi3DeserializeFMUStateTYPE, "fmi3DeserializeFMUState");
-    }
-    return 0;
+    return fmi_api_load(&f->fn, f->lib, ver, "importer", path);
 }
 
 /* a new instance in *inst; NULL when the FMU refuses */
@@ -206,44 +90,44 @@ static void *instantiate(Fmu *f, const char *name, const char *token) {
         f->cb2.freeMemory = free;
         f->cb2.stepFinished = NULL;
         f->cb2.componentEnvironment = f;
-        return f->instantiate2(name, fmi2CoSimulation, token, "", &f->cb2, fmi2False, fmi2False);
+        return f->fn.instantiate2(name, fmi2CoSimulation, token, "", &f->cb2, fmi2False, fmi2False);
     }
-    return f->instantiate3(name, token, "", fmi3False, fmi3False, fmi3False, fmi3False, NULL, 0, f, logger3, NULL);
+    return f->fn.instantiate3(name, token, "", fmi3False, fmi3False, fmi3False, fmi3False, NULL, 0, f, logger3, NULL);
 }
 
 static void free_instance(Fmu *f, void *inst) {
-    if (f->ver == 2) f->free2(inst);
-    else f->free3(inst);
+    if (f->ver == 2) f->fn.free2(inst);
+    else f->fn.free3(inst);
 }
 
 static int enter_init(Fmu *f, void *inst, double t0) {
     if (f->ver == 2) {
-        int st = f->setup2(inst, fmi2False, 0.0, t0, fmi2False, 0.0);
-        return st != 0 ? st : (int)f->enter2(inst);
+        int st = f->fn.setup2(inst, fmi2False, 0.0, t0, fmi2False, 0.0);
+        return st != 0 ? st : (int)f->fn.enter2(inst);
     }
-    return f->enter3(inst, fmi3False, 0.0, t0, fmi3False, 0.0);
+    return f->fn.enter3(inst, fmi3False, 0.0, t0, fmi3False, 0.0);
 }
 
-static int exit_init(Fmu *f, void *inst) { return f->ver == 2 ? f->exit2(inst) : f->exit3(inst); }
-static int terminate(Fmu *f, void *inst) { return f->ver == 2 ? f->terminate2(inst) : f->terminate3(inst); }
-static int reset(Fmu *f, void *inst) { return f->ver == 2 ? f->reset2(inst) : f->reset3(inst); }
+static int exit_init(Fmu *f, void *inst) { return f->ver == 2 ? f->fn.exit2(inst) : f->fn.exit3(inst); }
+static int terminate(Fmu *f, void *inst) { return f->ver == 2 ? f->fn.terminate2(inst) : f->fn.terminate3(inst); }
+static int reset(Fmu *f, void *inst) { return f->ver == 2 ? f->fn.reset2(inst) : f->fn.reset3(inst); }
 
 static int set_real(Fmu *f, void *inst, unsigned vr, double v) {
     if (f->ver == 2) {
         fmi2ValueReference r = vr;
-        return f->set_real2(inst, &r, 1, &v);
+        return f->fn.set_real2(inst, &r, 1, &v);
     }
     fmi3ValueReference r = vr;
-    return f->set_real3(inst, &r, 1, &v, 1);
+    return f->fn.set_real3(inst, &r, 1, &v, 1);
 }
 
 static int get_real(Fmu *f, void *inst, unsigned vr, double *v) {
     if (f->ver == 2) {
         fmi2ValueReference r = vr;
-        return f->get_real2(inst, &r, 1, v);
+        return f->fn.get_real2(inst, &r, 1, v);
     }
     fmi3ValueReference r = vr;
-    return f->get_real3(inst, &r, 1, v, 1);
+    return f->fn.get_real3(inst, &r, 1, v, 1);
 }
 
 static int get_int(Fmu *f, void *inst, unsigned vr, double *v) {
@@ -251,41 +135,41 @@ static int get_int(Fmu *f, void *inst, unsigned vr, double *v) {
     if (f->ver == 2) {
         fmi2ValueReference r = vr;
         fmi2Integer i = 0;
-        st = f->get_int2(inst, &r, 1, &i);
+        st = f->fn.get_int2(inst, &r, 1, &i);
         *v = (double)i;
     } else {
         fmi3ValueReference r = vr;
         fmi3Int32 i = 0;
-        st = f->get_int3(inst, &r, 1, &i, 1);
+        st = f->fn.get_int3(inst, &r, 1, &i, 1);
         *v = (double)i;
     }
     return st;
 }
 
 static int do_step(Fmu *f, void *inst, double t, double h) {
-    if (f->ver == 2) return f->do_step2(inst, t, h, fmi2True);
+    if (f->ver == 2) return f->fn.do_step2(inst, t, h, fmi2True);
     fmi3Boolean event = fmi3False, terminate_ = fmi3False, early = fmi3False;
     fmi3Float64 last = 0.0;
-    return f->do_step3(inst, t, h, fmi3True, &event, &terminate_, &early, &last);
+    return f->fn.do_step3(inst, t, h, fmi3True, &event, &terminate_, &early, &last);
 }
 
 static int get_state(Fmu *f, void *inst, void **s) {
-    return f->ver == 2 ? f->get_state2(inst, s) : f->get_state3(inst, s);
+    return f->ver == 2 ? f->fn.get_state2(inst, s) : f->fn.get_state3(inst, s);
 }
 static int set_state(Fmu *f, void *inst, void *s) {
-    return f->ver == 2 ? f->set_state2(inst, s) : f->set_state3(inst, s);
+    return f->ver == 2 ? f->fn.set_state2(inst, s) : f->fn.set_state3(inst, s);
 }
 static int free_state(Fmu *f, void *inst, void **s) {
-    return f->ver == 2 ? f->free_state2(inst, s) : f->free_state3(inst, s);
+    return f->ver == 2 ? f->fn.free_state2(inst, s) : f->fn.free_state3(inst, s);
 }
 static int ser_size(Fmu *f, void *inst, void *s, size_t *n) {
-    return f->ver == 2 ? f->ser_size2(inst, s, n) : f->ser_size3(inst, s, n);
+    return f->ver == 2 ? f->fn.ser_size2(inst, s, n) : f->fn.ser_size3(inst, s, n);
 }
 static int serialize(Fmu *f, void *inst, void *s, unsigned char *buf, size_t n) {
-    return f->ver == 2 ? f->serialize2(inst, s, (fmi2Byte *)buf, n) : f->serialize3(inst, s, buf, n);
+    return f->ver == 2 ? f->fn.serialize2(inst, s, (fmi2Byte *)buf, n) : f->fn.serialize3(inst, s, buf, n);
 }
 static int deserialize(Fmu *f, void *inst, const unsigned char *buf, size_t n, void **s) {
-    return f->ver == 2 ? f->deserialize2(inst, (const fmi2Byte *)buf, n, s) : f->deserialize3(inst, buf, n, s);
+    return f->ver == 2 ? f->fn.deserialize2(inst, (const fmi2Byte *)buf, n, s) : f->fn.deserialize3(inst, buf, n, s);
 }
 
 /* ---------------------------------------------------------------- conformance sequences */
@@ -487,7 +371,7 @@ static int job(int argc, char **argv) {
                      argv[6]);
     else if (strcmp(argv[3], "run") == 0)
         rc = run(&f, argv[2], argc - 4, argv + 4);
-    lib_close(f.lib);
+    fmi_lib_close(f.lib);
     return rc;
 }
 

@@ -17,7 +17,6 @@
  * Exit status: 0 all checks passed, 1 a check failed, 2 bad usage or an FMI call failed.
  */
 #define _POSIX_C_SOURCE 200809L
-#include <dlfcn.h>
 #include <inttypes.h>
 #include <math.h>
 #include <pthread.h>
@@ -28,8 +27,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "fmi2FunctionTypes.h"
-#include "fmi3FunctionTypes.h"
+#include "fmi_load.h"
 
 #define MAX_OUTS 64
 #define PI 3.14159265358979323846
@@ -37,40 +35,7 @@
 typedef struct {
     int ver;
     const char *token;
-    /* FMI 2 */
-    fmi2InstantiateTYPE *instantiate2;
-    fmi2FreeInstanceTYPE *free2;
-    fmi2SetupExperimentTYPE *setup2;
-    fmi2EnterInitializationModeTYPE *enter2;
-    fmi2ExitInitializationModeTYPE *exit2;
-    fmi2TerminateTYPE *terminate2;
-    fmi2ResetTYPE *reset2;
-    fmi2SetRealTYPE *set_real2;
-    fmi2GetRealTYPE *get_real2;
-    fmi2DoStepTYPE *do_step2;
-    fmi2GetRealStatusTYPE *real_status2;
-    fmi2GetFMUstateTYPE *get_state2;
-    fmi2SetFMUstateTYPE *set_state2;
-    fmi2FreeFMUstateTYPE *free_state2;
-    fmi2SerializedFMUstateSizeTYPE *ser_size2;
-    fmi2SerializeFMUstateTYPE *serialize2;
-    fmi2DeSerializeFMUstateTYPE *deserialize2;
-    /* FMI 3 */
-    fmi3InstantiateCoSimulationTYPE *instantiate3;
-    fmi3FreeInstanceTYPE *free3;
-    fmi3EnterInitializationModeTYPE *enter3;
-    fmi3ExitInitializationModeTYPE *exit3;
-    fmi3TerminateTYPE *terminate3;
-    fmi3ResetTYPE *reset3;
-    fmi3SetFloat64TYPE *set_real3;
-    fmi3GetFloat64TYPE *get_real3;
-    fmi3DoStepTYPE *do_step3;
-    fmi3GetFMUStateTYPE *get_state3;
-    fmi3SetFMUStateTYPE *set_state3;
-    fmi3FreeFMUStateTYPE *free_state3;
-    fmi3SerializedFMUStateSizeTYPE *ser_size3;
-    fmi3SerializeFMUStateTYPE *serialize3;
-    fmi3DeserializeFMUStateTYPE *deserialize3;
+    FmiApi fn;
 } Api;
 
 typedef struct {
@@ -89,16 +54,6 @@ typedef struct {
     int errors;
     char first_error[512];
 } Inst;
-
-static void load(void *lib, const char *name, void *fp, size_t size) {
-    void *sym = dlsym(lib, name);
-    if (sym == NULL) {
-        fprintf(stderr, "fmu_stress: %s is not exported: %s\n", name, dlerror());
-        exit(2);
-    }
-    memcpy(fp, &sym, size); /* object to function pointer, the POSIX way */
-}
-#define LOAD(lib, field, name) load(lib, name, &(field), sizeof(field))
 
 static void note_error(Inst *in, const char *cat, const char *msg) {
     if (in->errors++ == 0) snprintf(in->first_error, sizeof in->first_error, "[%s] %s", cat, msg);
@@ -127,10 +82,10 @@ static void inst_new(const Setup *su, Inst *in, const char *name) {
         in->cb2.allocateMemory = calloc;
         in->cb2.freeMemory = free;
         in->cb2.componentEnvironment = in;
-        in->c = a->instantiate2(name, fmi2CoSimulation, a->token, "file:///nonexistent", &in->cb2, fmi2False,
+        in->c = a->fn.instantiate2(name, fmi2CoSimulation, a->token, "file:///nonexistent", &in->cb2, fmi2False,
                                 fmi2False);
     } else {
-        in->c = a->instantiate3(name, a->token, NULL, fmi3False, fmi3False, fmi3False, fmi3False, NULL, 0, in,
+        in->c = a->fn.instantiate3(name, a->token, NULL, fmi3False, fmi3False, fmi3False, fmi3False, NULL, 0, in,
                                 logger3, NULL);
     }
     if (in->c == NULL) die(in, "instantiate");
@@ -141,17 +96,17 @@ static void inst_init(const Setup *su, Inst *in, int job) {
     int st = 0;
     if (su->param_vr != 0) {
         double p = su->param * (1.0 + 0.002 * job);
-        st = a->ver == 2 ? (int)a->set_real2(in->c, &su->param_vr, 1, &p)
-                         : (int)a->set_real3(in->c, &su->param_vr, 1, &p, 1);
+        st = a->ver == 2 ? (int)a->fn.set_real2(in->c, &su->param_vr, 1, &p)
+                         : (int)a->fn.set_real3(in->c, &su->param_vr, 1, &p, 1);
         if (st > 1) die(in, "set parameter");
     }
     if (a->ver == 2) {
-        st = a->setup2(in->c, fmi2False, 0.0, su->start, fmi2False, 0.0);
-        if (st == fmi2OK) st = a->enter2(in->c);
-        if (st == fmi2OK) st = a->exit2(in->c);
+        st = a->fn.setup2(in->c, fmi2False, 0.0, su->start, fmi2False, 0.0);
+        if (st == fmi2OK) st = a->fn.enter2(in->c);
+        if (st == fmi2OK) st = a->fn.exit2(in->c);
     } else {
-        st = a->enter3(in->c, fmi3False, 0.0, su->start, fmi3False, 0.0);
-        if (st == fmi3OK) st = a->exit3(in->c);
+        st = a->fn.enter3(in->c, fmi3False, 0.0, su->start, fmi3False, 0.0);
+        if (st == fmi3OK) st = a->fn.exit3(in->c);
     }
     if (st > 1) die(in, "initialisation");
 }
@@ -159,8 +114,8 @@ static void inst_init(const Setup *su, Inst *in, int job) {
 static void inst_set_input(const Setup *su, Inst *in, double u) {
     if (su->input_vr == 0) return;
     const Api *a = su->api;
-    int st = a->ver == 2 ? (int)a->set_real2(in->c, &su->input_vr, 1, &u)
-                         : (int)a->set_real3(in->c, &su->input_vr, 1, &u, 1);
+    int st = a->ver == 2 ? (int)a->fn.set_real2(in->c, &su->input_vr, 1, &u)
+                         : (int)a->fn.set_real3(in->c, &su->input_vr, 1, &u, 1);
     if (st > 1) die(in, "set input");
 }
 
@@ -170,11 +125,11 @@ static double inst_step(const Setup *su, Inst *in, double t) {
     double last = NAN;
     int st;
     if (a->ver == 2) {
-        st = a->do_step2(in->c, t, su->h, fmi2True);
-        if (st <= 1) st = a->real_status2(in->c, fmi2LastSuccessfulTime, &last);
+        st = a->fn.do_step2(in->c, t, su->h, fmi2True);
+        if (st <= 1) st = a->fn.real_status2(in->c, fmi2LastSuccessfulTime, &last);
     } else {
         fmi3Boolean ev, term, early;
-        st = a->do_step3(in->c, t, su->h, fmi3True, &ev, &term, &early, &last);
+        st = a->fn.do_step3(in->c, t, su->h, fmi3True, &ev, &term, &early, &last);
     }
     if (st > 1) die(in, "doStep");
     return last;
@@ -182,7 +137,7 @@ static double inst_step(const Setup *su, Inst *in, double t) {
 
 static void inst_get(const Setup *su, Inst *in, const unsigned *vrs, size_t n, double *out) {
     const Api *a = su->api;
-    int st = a->ver == 2 ? (int)a->get_real2(in->c, vrs, n, out) : (int)a->get_real3(in->c, vrs, n, out, n);
+    int st = a->ver == 2 ? (int)a->fn.get_real2(in->c, vrs, n, out) : (int)a->fn.get_real3(in->c, vrs, n, out, n);
     if (st > 1) die(in, "get");
 }
 
@@ -193,47 +148,47 @@ static void inst_state_round_trip(const Setup *su, Inst *in) {
     size_t size = 0;
     int st;
     if (a->ver == 2) {
-        st = a->get_state2(in->c, &s1);
-        if (st == 0) st = a->ser_size2(in->c, s1, &size);
+        st = a->fn.get_state2(in->c, &s1);
+        if (st == 0) st = a->fn.ser_size2(in->c, s1, &size);
     } else {
-        st = a->get_state3(in->c, &s1);
-        if (st == 0) st = a->ser_size3(in->c, s1, &size);
+        st = a->fn.get_state3(in->c, &s1);
+        if (st == 0) st = a->fn.ser_size3(in->c, s1, &size);
     }
     if (st != 0 || size == 0) die(in, "getFMUState / serializedFMUStateSize");
     unsigned char *buf = malloc(size);
     if (buf == NULL) die(NULL, "malloc");
     if (a->ver == 2) {
-        st = a->serialize2(in->c, s1, (fmi2Byte *)buf, size);
-        if (st == 0) st = a->deserialize2(in->c, (const fmi2Byte *)buf, size, &s2);
-        if (st == 0) st = a->set_state2(in->c, s2);
-        if (st == 0) st = a->free_state2(in->c, &s1);
-        if (st == 0) st = a->free_state2(in->c, &s2);
+        st = a->fn.serialize2(in->c, s1, (fmi2Byte *)buf, size);
+        if (st == 0) st = a->fn.deserialize2(in->c, (const fmi2Byte *)buf, size, &s2);
+        if (st == 0) st = a->fn.set_state2(in->c, s2);
+        if (st == 0) st = a->fn.free_state2(in->c, &s1);
+        if (st == 0) st = a->fn.free_state2(in->c, &s2);
     } else {
-        st = a->serialize3(in->c, s1, buf, size);
-        if (st == 0) st = a->deserialize3(in->c, buf, size, &s2);
-        if (st == 0) st = a->set_state3(in->c, s2);
-        if (st == 0) st = a->free_state3(in->c, &s1);
-        if (st == 0) st = a->free_state3(in->c, &s2);
+        st = a->fn.serialize3(in->c, s1, buf, size);
+        if (st == 0) st = a->fn.deserialize3(in->c, buf, size, &s2);
+        if (st == 0) st = a->fn.set_state3(in->c, s2);
+        if (st == 0) st = a->fn.free_state3(in->c, &s1);
+        if (st == 0) st = a->fn.free_state3(in->c, &s2);
     }
     free(buf);
     if (st != 0) die(in, "serialize / deserialize / setFMUState / freeFMUState");
 }
 
 static void inst_terminate(const Setup *su, Inst *in) {
-    int st = su->api->ver == 2 ? (int)su->api->terminate2(in->c) : (int)su->api->terminate3(in->c);
+    int st = su->api->ver == 2 ? (int)su->api->fn.terminate2(in->c) : (int)su->api->fn.terminate3(in->c);
     if (st > 1) die(in, "terminate");
 }
 
 static void inst_reset(const Setup *su, Inst *in) {
-    int st = su->api->ver == 2 ? (int)su->api->reset2(in->c) : (int)su->api->reset3(in->c);
+    int st = su->api->ver == 2 ? (int)su->api->fn.reset2(in->c) : (int)su->api->fn.reset3(in->c);
     if (st > 1) die(in, "reset");
 }
 
 static void inst_free(const Setup *su, Inst *in) {
     if (su->api->ver == 2)
-        su->api->free2(in->c);
+        su->api->fn.free2(in->c);
     else
-        su->api->free3(in->c);
+        su->api->fn.free3(in->c);
     in->c = NULL;
 }
 
@@ -284,7 +239,7 @@ static int run_cycles(const Setup *su, long n) {
         inst_get(su, &in, su->outs, su->n_outs, out);
         if (i % 4 == 3) { /* an FMU state left for freeInstance to release */
             void *kept = NULL;
-            int st = su->api->ver == 2 ? (int)su->api->get_state2(in.c, &kept) : (int)su->api->get_state3(in.c, &kept);
+            int st = su->api->ver == 2 ? (int)su->api->fn.get_state2(in.c, &kept) : (int)su->api->fn.get_state3(in.c, &kept);
             if (st != 0 || kept == NULL) die(&in, "getFMUState");
         }
         if (i % 2 == 0) inst_terminate(su, &in);
@@ -428,49 +383,12 @@ int main(int argc, char **argv) {
     memset(&api, 0, sizeof api);
     api.ver = atoi(argv[2]);
     api.token = argv[3];
-    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    void *lib = fmi_lib_open(argv[1]);
     if (lib == NULL) {
-        fprintf(stderr, "fmu_stress: dlopen %s: %s\n", argv[1], dlerror());
+        fprintf(stderr, "fmu_stress: dlopen %s: %s\n", argv[1], fmi_lib_error());
         return 2;
     }
-    if (api.ver == 2) {
-        LOAD(lib, api.instantiate2, "fmi2Instantiate");
-        LOAD(lib, api.free2, "fmi2FreeInstance");
-        LOAD(lib, api.setup2, "fmi2SetupExperiment");
-        LOAD(lib, api.enter2, "fmi2EnterInitializationMode");
-        LOAD(lib, api.exit2, "fmi2ExitInitializationMode");
-        LOAD(lib, api.terminate2, "fmi2Terminate");
-        LOAD(lib, api.reset2, "fmi2Reset");
-        LOAD(lib, api.set_real2, "fmi2SetReal");
-        LOAD(lib, api.get_real2, "fmi2GetReal");
-        LOAD(lib, api.do_step2, "fmi2DoStep");
-        LOAD(lib, api.real_status2, "fmi2GetRealStatus");
-        LOAD(lib, api.get_state2, "fmi2GetFMUstate");
-        LOAD(lib, api.set_state2, "fmi2SetFMUstate");
-        LOAD(lib, api.free_state2, "fmi2FreeFMUstate");
-        LOAD(lib, api.ser_size2, "fmi2SerializedFMUstateSize");
-        LOAD(lib, api.serialize2, "fmi2SerializeFMUstate");
-        LOAD(lib, api.deserialize2, "fmi2DeSerializeFMUstate");
-    } else if (api.ver == 3) {
-        LOAD(lib, api.instantiate3, "fmi3InstantiateCoSimulation");
-        LOAD(lib, api.free3, "fmi3FreeInstance");
-        LOAD(lib, api.enter3, "fmi3EnterInitializationMode");
-        LOAD(lib, api.exit3, "fmi3ExitInitializationMode");
-        LOAD(lib, api.terminate3, "fmi3Terminate");
-        LOAD(lib, api.reset3, "fmi3Reset");
-        LOAD(lib, api.set_real3, "fmi3SetFloat64");
-        LOAD(lib, api.get_real3, "fmi3GetFloat64");
-        LOAD(lib, api.do_step3, "fmi3DoStep");
-        LOAD(lib, api.get_state3, "fmi3GetFMUState");
-        LOAD(lib, api.set_state3, "fmi3SetFMUState");
-        LOAD(lib, api.free_state3, "fmi3FreeFMUState");
-        LOAD(lib, api.ser_size3, "fmi3SerializedFMUStateSize");
-        LOAD(lib, api.serialize3, "fmi3SerializeFMUState");
-        LOAD(lib, api.deserialize3, "fmi3DeserializeFMUState");
-    } else {
-        fprintf(stderr, "fmu_stress: VERSION must be 2 or 3\n");
-        return 2;
-    }
+    if (fmi_api_load(&api.fn, lib, api.ver, "fmu_stress", argv[1]) != 0) return 2;
     Setup su;
     memset(&su, 0, sizeof su);
     su.api = &api;
@@ -500,6 +418,6 @@ int main(int argc, char **argv) {
         fprintf(stderr, "fmu_stress: unknown mode or wrong arguments: %s\n", mode);
         rc = 2;
     }
-    dlclose(lib);
+    fmi_lib_close(lib);
     return rc;
 }

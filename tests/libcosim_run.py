@@ -66,13 +66,14 @@ def run(spec: dict[str, Any]) -> dict[str, list[float]]:
             if not ok:
                 raise RuntimeError(f"libcosim refused the initial value {inst}.{name} = {value}")
     for src, dst in spec["connections"]:
-        (si, sv), (di, dv) = (s.split(".") for s in (src, dst))
+        (si, sv), (di, dv) = (s.split(".", 1) for s in (src, dst))
         (svr, t), (dvr, _) = variables[si][sv], variables[di][dv]
         if t != CosimVariableType.REAL:  # libcosimpy 0.0.6's connect_integer_variables is broken (AttributeError)
             raise ValueError(f"{src} -> {dst}: only Real connections are supported here")
         if ex.connect_real_variables(index[si], svr, index[di], dvr) != 0:  # returns a status, 0 = success
             raise RuntimeError(f"libcosim refused the connection {src} -> {dst}")
-    rec = [(r, index[r.split(".")[0]], *variables[r.split(".")[0]][r.split(".")[1]]) for r in spec["record"]]
+    refs = [(r, *r.split(".", 1)) for r in spec["record"]]  # "instance.variable" (the variable may hold dots)
+    rec = [(r, index[inst], *variables[inst][var]) for r, inst, var in refs]
     out: dict[str, list[float]] = {"time": [], **{r: [] for r, *_ in rec}}
 
     def sample(t: float) -> None:

@@ -220,3 +220,35 @@ def libcosim_algorithm(sc: Any, record: list[str]) -> dict[str, np.ndarray]:
         for s in sl.values():
             s.terminate()
             s.free()
+
+
+def fmpy_algorithm(sc: Any, record: list[str]) -> dict[str, np.ndarray]:
+    """fmpy 0.3.32's ``simulate_ssp`` (``fmpy/ssp/simulation.py``) written out over our Slave wrapper, as an
+    independent statement of what it should compute from the archive: every connector starts at 0.0; every
+    FMU is set up with its parameters and enters and leaves Initialization Mode with nothing else set; at each
+    point t_k of fmpy's grid every FMU sets its inputs from their connectors (0.0 at t_0: nothing reaches an
+    input before the first step) and does doStep(t_k, h); then every connection copies its source's value to
+    the input's connector. Row k: the connectors after step k (an input's: its source's value after it)."""
+    sl = {i: Slave(fmu_path(f.fmu, 2), instance_name=i) for i, f in sc.fmus.items()}
+    try:
+        for i, f in sc.fmus.items():
+            sl[i].setup(sc.start, sc.stop, f.parameters)
+            sl[i].exit_init()
+        conns = [(c.src.split("."), c.dst.split(".")) for c in sc.connections]
+        held = {c.dst: 0.0 for c in sc.connections}
+        times, steps = fmpy_grid(sc.start, sc.stop, sc.step)
+        rows = []
+        for t, h in zip(times[:-1], steps, strict=True):
+            for i, s in sl.items():
+                for _, (di, dv) in conns:
+                    if di == i:
+                        s.set(dv, held[f"{di}.{dv}"])
+                s.do_step(float(t), float(h))
+            for (si, sv), (di, dv) in conns:
+                held[f"{di}.{dv}"] = sl[si].get(sv)
+            rows.append([held[r] if r in held else sl[r.split(".")[0]].get(r.split(".")[1]) for r in record])
+        return {r: np.array(col) for r, col in zip(record, zip(*rows, strict=True), strict=True)}
+    finally:
+        for s in sl.values():
+            s.terminate()
+            s.free()

@@ -65,7 +65,7 @@ def _loop(tmp_path: Path, name: str = "cli_loop", samples: int = 51) -> Path:
 
 
 def test_every_command_has_help_with_an_example(capsys: pytest.CaptureFixture[str]) -> None:
-    for cmd in ("run", "sweep", "design", "chart", "validate", "report", "export-ssp", "demo"):
+    for cmd in ("run", "sweep", "design", "chart", "validate", "report", "export-ssp", "export-fmu", "demo"):
         with pytest.raises(SystemExit) as ei:
             cli.main([cmd, "--help"])
         assert ei.value.code == 0

@@ -97,3 +97,38 @@ def test_invalid_parameters_read_in_initialization_mode_give_an_error_naming_the
         s.get("x")
     assert "fs" in str(exc.value) and "fc" in str(exc.value), str(exc.value)
     s.free()
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_the_sample_at_t0_is_of_the_last_x_set_before_the_first_step(version: int) -> None:
+    """FMI: a set in Step Mode sets the input at the current communication point, so x(t0) is the last value
+    set before the first doStep (x = 0.4 set in Initialization Mode, then 0.25 or 0.3 at t0 as a Jacobi or a
+    Gauss-Seidel importer may do), and a get only observes: u(t0) = -kp (x(t0) - x_ref), held over the step
+    whether or not u was read in between. With FMI 3.0 Event Mode the sample is a discrete state, taken in
+    the Event Mode that follows exitInitializationMode from the x set there: a set in Step Mode keeps it."""
+    kp, x_ref = 2.0, 0.1
+    cases = {"no_get": [0.25], "get_between": [0.25, None], "set_again": [0.25, None, 0.3]}
+    if version == 3:
+        cases["event_mode"] = [0.25, None]
+    held = {}
+    for name, calls in cases.items():
+        s = Slave(fmu_file("SampledPController", version), instance_name=name, event_mode=name == "event_mode")
+        s.setup(0.0, None, {})
+        for k, val in {"kp": kp, "x_ref": x_ref, "x": 0.4}.items():
+            s.set(k, val)
+        assert s.get("u") == -kp * (0.4 - x_ref)
+        s.exit_init()
+        for x in calls:
+            if x is None:
+                assert s.get("u") == -kp * ((0.4 if name == "event_mode" else 0.25) - x_ref)
+            else:
+                s.set("x", x)
+        s.do_step(0.0, s.get("tau") / 5)
+        held[name] = (s.get("u"), s.get("x_sampled"), s.get("samples"))
+        s.terminate()
+        s.free()
+    want = {"no_get": (-kp * (0.25 - x_ref), 0.25, 1.0), "get_between": (-kp * (0.25 - x_ref), 0.25, 1.0),
+            "set_again": (-kp * (0.3 - x_ref), 0.3, 1.0)}
+    if version == 3:
+        want["event_mode"] = (-kp * (0.4 - x_ref), 0.4, 1.0)
+    assert held == want

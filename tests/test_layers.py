@@ -21,7 +21,7 @@ LAYERS: list[set[str]] = [
     {"master"},
     {"native"},
     {"simulation"},
-    {"sweep", "plots", "ssp", "ssp_import", "design_text", "charts"},
+    {"sweep", "plots", "ssp", "ssp_import", "design_text", "charts", "container"},
     {"analyses", "sweep_study"},
     {"runner"},
     {"report"},

@@ -30,6 +30,7 @@ from lxml import etree
 from ssp_engines import (
     archive_parameters,
     compared,
+    fmpy_algorithm,
     fmpy_grid,
     jacobi_master,
     libcosim_algorithm,
@@ -167,22 +168,25 @@ def test_libcosim_equals_our_jacobi_master(libcosim_runs: dict[str, dict[str, An
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_fmpy_runs_the_archive_with_its_bindings(archives: dict[tuple[str, int], Path], name: str) -> None:
     """fmpy's rows are its points t_k with the values after the step from t_k; every connector starts at
-    0.0 and nothing reaches an input before the first step (no initial propagation), so the reference is
-    our Jacobi master on fmpy's grid (t += h) without it. For bk_point_A that is all; in ks_fig3_5 the
-    plant's first step also gets the connector's 0.0 where our master's loop gives it u(t0) = A0, the
-    impulse P = A0 h missing (bound as in test_ssp.py)."""
+    0.0 and nothing reaches an input before the first step. For bk_point_A the reference is fmpy's algorithm
+    written out over our FMUs (ssp_engines.fmpy_algorithm): ctrl.x is 0.0 at t0, so the controller's first
+    sample is u = -kp (0 - x_ref), where our master's Jacobi loop gives it x(t0) = x0 at t0. In ks_fig3_5 the
+    reference is our Jacobi master on fmpy's grid without initial propagation: the plant's first step gets
+    the connector's 0.0 where our master's loop gives it u(t0) = A0, the impulse P = A0 h missing (bound as
+    in test_ssp.py)."""
     sc = _scenario(name)
     params = archive_parameters(archives[name, 2])
     assert params == _params(sc)
     res, read_back = run_fmpy(archives[name, 2], params, sc.start, sc.stop, sc.step)
     assert read_back == params  # every parameter, read back from fmpy's FMU instances
     cols = [c for c in compared(sc) if c in res.dtype.names]  # fmpy records the connectors
+    if name == "bk_point_A":
+        want = fmpy_algorithm(sc, cols)
+        assert {v: float(np.max(np.abs(res[v] - want[v]))) for v in cols} == dict.fromkeys(cols, 0.0)
+        return
     ref = jacobi_master(sc, fmpy_grid(sc.start, sc.stop, sc.step), cols, propagate_init=False)
     assert len(ref) == len(res) + 1
     diffs = {v: float(np.max(np.abs(res[v] - ref[v][1:]))) for v in cols}
-    if name == "bk_point_A":
-        assert diffs == dict.fromkeys(cols, 0.0)
-        return
     inputs = {c.dst for c in sc.connections}
     exact = [v for v in cols if v.startswith("ctrl.") and v not in inputs] + ["plant.u"]  # design, input
     assert {v: diffs[v] for v in exact} == dict.fromkeys(exact, 0.0)

@@ -20,13 +20,30 @@ static void publish(Instance *in) {
     in->v[IX_samples] = in->s.samples;
 }
 
-/* Take the sample due at the current communication point, if any. */
-static void maybe_sample(Instance *in) {
+/* Take the sample due at the current communication point, if any. The sample of t_j is a function of the
+ * input x at t_j, and the input at a communication point is the last value set there (FMI: a set in Step
+ * Mode sets the input at the current communication point; one set in Initialization Mode holds at the start
+ * time until it is set again). So while the FMU is still at the instant of its last sample, inputs set since
+ * (new_inputs) make it take that sample again from them: u(t_j) = f(x(t_j)) whenever and however often the
+ * importer sets x before doStep leaves t_j, and a get only observes. With FMI 3.0 Event Mode the sample is a
+ * discrete state: it is retaken only in Event Mode (the event iteration), a set in Step Mode changes nothing. */
+static void maybe_sample(Instance *in, int new_inputs) {
     ModelState *s = &in->s;
     double t = in->time;
     double eps = 1e-9 * s->p.tau;
+    int may_retake = !in->event_mode_used || in->state == LS_EVENT_MODE;
+    if (new_inputs && may_retake && s->samples > 0.0 && fabs(t - s->t_last) <= eps) {
+        s->u_hold = s->u_hold_before;
+        s->u_pending = s->u_pending_before;
+        s->j_next = s->j_before;
+        s->samples -= 1.0;
+    }
     double t_next = s->t0 + s->j_next * s->p.tau;
     if (t < t_next - eps) return;
+    s->u_hold_before = s->u_hold;
+    s->u_pending_before = s->u_pending;
+    s->j_before = s->j_next;
+    s->t_last = t;
     if (t > t_next + eps && !s->warned) {
         fmu_log(in, FMU_WARNING, LOG_STATUS_WARNING,
                 "sampling instant t_j = %.9g s falls between communication points; sampling at t = %.9g s instead "
@@ -62,13 +79,13 @@ FmuStatus model_exit_init(Instance *in) {
     in->s.u_hold = in->s.u_pending = 0.0;
     in->s.samples = 0.0;
     in->s.warned = 0;
-    maybe_sample(in);
+    maybe_sample(in, 0);
     publish(in);
     return FMU_OK;
 }
 
 FmuStatus model_eval_outputs(Instance *in) {
-    maybe_sample(in);
+    maybe_sample(in, 1);
     return FMU_OK;
 }
 
@@ -81,7 +98,7 @@ FmuStatus model_do_step(Instance *in, double t, double h) {
                 h, in->s.p.tau);
         in->s.warned = 1;
     }
-    maybe_sample(in); /* the sample due now, if no get has taken it yet */
+    maybe_sample(in, 0); /* the sample due now, if no get has taken it yet */
     return FMU_OK;
 }
 

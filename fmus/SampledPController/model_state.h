@@ -10,6 +10,8 @@ typedef struct {
     double u_pending;   /* value computed at the last sample, applied at the next one when delay = 1 [N] */
     double x_sampled;   /* [m] */
     double samples;
+    double t_last;        /* [s] time of the last sample */
+    double u_hold_before, u_pending_before, j_before; /* before the last sample (it is retaken if x changes then) */
     int warned;
 } ModelState;
 #endif

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from . import design_text
 from .charts import all_charts
+from .container import export_fmu
 from .report import collect, write_report
 from .resources import layout
 from .runner import Outcome, check_row, run_to_dir, write_outcome
@@ -171,6 +172,16 @@ def cmd_report(a: argparse.Namespace) -> int:
     path = write_report(Path(a.out))
     entries = collect(Path(a.out))
     print(f"{path}: {len(entries)} scenarios, {sum(e.status == 'PASS' for e in entries)} pass")
+    return EXIT_OK
+
+
+def cmd_export_fmu(a: argparse.Namespace) -> int:
+
+    sc = _load(a.scenario)
+    ex = export_fmu(sc, Path(a.out), fmi_version=a.fmi)
+    print(f"{ex.path}: {len(ex.order)} FMUs stepped in the order {' -> '.join(ex.order)}; outputs "
+          f"{', '.join(ex.outputs)}")
+    print(f"  equal to our master: max relative difference of the plants' outputs {ex.max_rel_diff:.3g}")
     return EXIT_OK
 
 
@@ -386,6 +397,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also System connectors for recorded outputs and signal-driven inputs (connections "
                         "with one open end: fmpy accepts them, libcosim refuses the SSD)")
     _out_option(p, "results root or .ssp file (default: results)")
+
+    p = _sub(subs, "export-fmu", "write a scenario's closed loop as one FMI 2.0 FMU (a container of its FMUs)",
+             "Write SCENARIO's FMUs, parameters and connections as ONE co-simulation FMU (fmu-manipulation-\n"
+             "toolbox's FMU Container, sequential mode) that steps them in an order reproducing our\n"
+             "Gauss-Seidel master, so that an importer coupling FMUs by Jacobi (libcosim, fmpy's SSP runner)\n"
+             "runs the loop exactly. The container is simulated once and compared with our master; the\n"
+             "export fails if no order reproduces it. Outputs: the scenario's recorded outputs.",
+             "frictionfmu export-fmu scenarios/budai_kovacs_2017/point_A.toml --out loop.fmu")
+    p.add_argument("scenario", metavar="SCENARIO")
+    p.add_argument("--out", required=True, help="the .fmu file to write")
+    p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the embedded FMUs (2)")
+    p.set_defaults(fn=cmd_export_fmu)
 
     p = _sub(subs, "demo", "run every scenario under scenarios/, their sweeps, the charts, then report",
              "Run every scenario file under scenarios/ (as 'run' does, and its [sweep] if it has one), draw\n"

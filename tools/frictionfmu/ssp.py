@@ -201,7 +201,8 @@ def export_ssp(sc: Scenario, out: Path, fmi_version: int | None = None, bindings
                         "depends on it at once), so the scenario's results need Gauss-Seidel order, source first, "
                         "as our master runs them; a Jacobi engine (libcosim, fmpy's simulate_ssp) passes that "
                         "output on one communication step late and its results differ: "
-                        + "; ".join(gauss_seidel) + " (listed in the SSD's org.frictionfmu.scenario annotation)")
+                        + "; ".join(gauss_seidel) + " (listed in the SSD's org.frictionfmu.scenario annotation; "
+                        "'frictionfmu export-fmu' writes the loop as one FMU that a Jacobi engine runs exactly)")
     if fmi != 2:
         notes.append(f"the FMUs are FMI {fmi}: libcosim 0.0.6 and fmpy's simulate_ssp run FMI 2.0 FMUs only "
                      "(frictionfmu run FILE.ssp runs both versions)")

@@ -1,0 +1,55 @@
+"""`frictionfmu export-fmu`: the Budai point A loops as ONE FMU (FMU Container of our FMUs) that a Jacobi importer
+runs exactly. In libcosim (Jacobi: the plain loop there turns unstable, test_importers.py) the container's loop
+sticks as in our Gauss-Seidel master and the paper: x = -0.0196698444 rad, v = 0 at 2 s (the exact sampled
+simulation of analytic/budai_kovacs, independent of the FMUs, gives the stuck position)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import ROOT, fmu_file
+from frictionfmu import cli
+from frictionfmu.analytic.budai_kovacs.simulation import simulate_sampled_p_control
+from frictionfmu.container import stepping_order
+from frictionfmu.simulation import load_scenario, simulate
+from libcosim_run import run_in_subprocess
+
+POINT_A = ROOT / "scenarios" / "budai_kovacs_2017" / "point_A.toml"
+
+
+@pytest.fixture(scope="module")
+def container(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    for m in ("FrictionMass", "SampledPController"):
+        fmu_file(m, 2)
+    out = tmp_path_factory.mktemp("container") / "loop.fmu"
+    rc = cli.main(["export-fmu", str(POINT_A), "--out", str(out)])
+    assert rc == 0 and out.is_file()
+    return out
+
+
+def test_the_sampled_controllers_step_before_their_plants() -> None:
+    assert stepping_order(load_scenario(POINT_A)) == ["ctrl", "ctrl_eff", "plant", "plant_eff"]
+
+
+def test_libcosim_runs_the_container_loop_as_our_master(container: Path, tmp_path: Path) -> None:
+    sc = load_scenario(POINT_A)
+    rec = ["loop.plant.x", "loop.plant.v", "loop.plant_eff.x"]
+    spec = {"step": sc.step, "stop": sc.stop, "connections": [], "record": rec,
+            "fmus": {"loop": {"path": str(container), "parameters": {}}}}
+    r = run_in_subprocess(spec, tmp_path)
+    ref = simulate(sc, 2, "fmpy", record=["plant.x", "plant.v", "plant_eff.x"]).res
+    n = len(r["time"])
+    p, c = sc.fmus["plant"].parameters, sc.fmus["ctrl"].parameters
+    exact = simulate_sampled_p_control(p["m"], p["b"], p["fc"], c["kp"], c["tau"], p["x0"], p["v0"],
+                                       round((sc.stop - sc.start) / c["tau"]))
+    x_stuck = float(exact.x[-1])  # the exact loop is at rest from before its last sample on
+    assert float(exact.v[-1]) == 0.0 and abs(x_stuck - -0.0196698444) <= 1e-10  # the issue's value
+    print(f"\nlibcosim, container: x(2 s) = {r['loop.plant.x'][-1]:.12g} rad, v = {r['loop.plant.v'][-1]!r}")
+    assert abs(r["loop.plant.x"][-1] - x_stuck) <= 1e-9 and r["loop.plant.v"][-1] == 0.0
+    for v in ("plant.x", "plant.v", "plant_eff.x"):
+        got, want = r[f"loop.{v}"], ref[v][1:n + 1]
+        rel = float(np.max(np.abs(got - want))) / float(np.max(np.abs(want)))
+        print(f"  {v}: max |libcosim container - our master| / max |ours| = {rel:.3g}")
+        assert rel <= 1e-9, v

@@ -176,9 +176,8 @@ def cmd_report(a: argparse.Namespace) -> int:
 
 
 def cmd_export_fmu(a: argparse.Namespace) -> int:
-
     sc = _load(a.scenario)
-    ex = export_fmu(sc, Path(a.out), fmi_version=a.fmi)
+    ex = export_fmu(sc, Path(a.out))
     print(f"{ex.path}: {len(ex.order)} FMUs stepped in the order {' -> '.join(ex.order)}; outputs "
           f"{', '.join(ex.outputs)}")
     print(f"  equal to our master: max relative difference of the plants' outputs {ex.max_rel_diff:.3g}")
@@ -404,11 +403,9 @@ def build_parser() -> argparse.ArgumentParser:
              "Gauss-Seidel master, so that an importer coupling FMUs by Jacobi (libcosim, fmpy's SSP runner)\n"
              "runs the loop exactly. The container is simulated once and compared with our master; the\n"
              "export fails if no order reproduces it. Outputs: the scenario's recorded outputs.",
-             "frictionfmu export-fmu scenarios/budai_kovacs_2017/point_A.toml --out loop.fmu")
+             "frictionfmu export-fmu scenarios/budai_kovacs_2017/point_A.toml --out loop.fmu", fn=cmd_export_fmu)
     p.add_argument("scenario", metavar="SCENARIO")
     p.add_argument("--out", required=True, help="the .fmu file to write")
-    p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the embedded FMUs (2)")
-    p.set_defaults(fn=cmd_export_fmu)
 
     p = _sub(subs, "demo", "run every scenario under scenarios/, their sweeps, the charts, then report",
              "Run every scenario file under scenarios/ (as 'run' does, and its [sweep] if it has one), draw\n"

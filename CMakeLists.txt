@@ -80,7 +80,8 @@ function(add_fmu model_dir out_dir with_cross)
   get_filename_component(name ${model_dir} NAME)
   set(spec ${model_dir}/model.toml)
   set(gen ${CMAKE_BINARY_DIR}/gen/${name})
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${spec} ${CMAKE_SOURCE_DIR}/tools/fmugen/fmugen.py)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${spec} ${CMAKE_SOURCE_DIR}/tools/fmugen/fmugen.py
+               ${CMAKE_SOURCE_DIR}/tools/fmugen/docspec.py)
   if(EXISTS ${model_dir}/doc.html)
     set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${model_dir}/doc.html)
   endif()
@@ -159,9 +160,10 @@ function(add_fmu model_dir out_dir with_cross)
               -DSOURCES=${sources_arg} -DHEADERS=${headers_arg} -DPLATFORMS=${platforms_arg}
               -DPYTHON=${Python3_EXECUTABLE}
               -DDOCPLOT=${CMAKE_SOURCE_DIR}/tools/fmugen/docplot.py -DDOC_PLOTS=${FRICTIONFMU_DOC_PLOTS}
-              -P ${CMAKE_SOURCE_DIR}/cmake/package_fmu.cmake
+              -DSPEC=${spec} -P ${CMAKE_SOURCE_DIR}/cmake/package_fmu.cmake
       DEPENDS ${target} ${cross_libs} ${gen}/fmi${ver}/modelDescription.xml ${CMAKE_SOURCE_DIR}/cmake/package_fmu.cmake
-              ${CMAKE_SOURCE_DIR}/tools/fmugen/docplot.py ${headers}
+              ${CMAKE_SOURCE_DIR}/tools/fmugen/docplot.py ${CMAKE_SOURCE_DIR}/tools/fmugen/docspec.py
+              ${gen}/documentation/index.html ${headers}
       COMMENT "Packaging ${fmu}" VERBATIM)
     add_custom_target(${target}_fmu ALL DEPENDS ${fmu})
     foreach(tag ${cross_tags})

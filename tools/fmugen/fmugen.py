@@ -21,6 +21,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from docspec import PlotSpec, load_plot
+
 CAUSALITIES = ("parameter", "calculatedParameter", "input", "output", "local")
 VARIABILITIES = ("constant", "fixed", "tunable", "discrete", "continuous")
 TYPES = {"Real": ("Real", "Float64", "VT_REAL"), "Integer": ("Integer", "Int32", "VT_INTEGER"),
@@ -107,6 +109,7 @@ class Model:
     stop: float
     step: float
     uses_input_derivatives: bool
+    plot: PlotSpec  # the documentation plot ([documentation_plot], docspec.py)
     glue: str  # the model's glue source, e.g. fmus/<Name>/model.c, relative to the repository root
 
 
@@ -174,11 +177,17 @@ def load(path: Path) -> Model:
             if dep not in names or names[dep].causality != "input":
                 raise SpecError(f"{where}: {v.name}.depends_on entry {dep!r} is not an input")
     doc_file = path.parent / m.get("doc", "doc.html")
+    start, stop = float(exp.get("start", 0.0)), float(exp.get("stop", 1.0))
+    try:
+        plot = load_plot(where, data, {v.name: v.causality for v in variables},
+                         {v.rate_of: v.name for v in variables if v.rate_of}, start, stop)
+    except ValueError as exc:
+        raise SpecError(str(exc)) from None
     return Model(
         name=name, description=m.get("description", ""), token=m["token"], sources=list(m["sources"]),
         variables=variables, doc_html=doc_file.read_text() if doc_file.exists() else "",
-        start=float(exp.get("start", 0.0)), stop=float(exp.get("stop", 1.0)), step=float(exp.get("step", 1e-3)),
-        uses_input_derivatives=any(v.rate_of for v in variables),
+        start=start, stop=stop, step=float(exp.get("step", 1e-3)),
+        uses_input_derivatives=any(v.rate_of for v in variables), plot=plot,
         glue=str((path.parent / "model.c").resolve().relative_to(Path(__file__).resolve().parents[2])))
 
 
@@ -410,6 +419,19 @@ def _platforms_html(platforms: dict[int, list[str]]) -> str:
             + "\n".join(rows) + "\n</table>\n")
 
 
+def _plot_caption(model: Model) -> str:
+    """What result.png shows (docplot.py draws exactly this)."""
+    text = (f"The default experiment (t = {model.start:g} to {model.stop:g} s, communication step "
+            f"{model.step:g} s, no input set)")
+    inp = model.plot.input
+    if inp is not None:
+        unit = next(v.unit for v in model.variables if v.name == inp.name)
+        points = ", ".join(f"({t:g} s, {u:g} {unit})" for t, u in zip(inp.t, inp.values, strict=True))
+        text += (f" and, dashed, the same experiment with the input <code>{inp.name}</code> piecewise linear "
+                 f"through {points} (held after the last point), given exactly through <code>{inp.rate}</code>")
+    return f"{text}. {html.escape(model.plot.caption)}".rstrip()
+
+
 def doc_html(model: Model, platforms: dict[int, list[str]] | None = None) -> str:
     rows = []
     for v in model.variables:
@@ -438,6 +460,7 @@ source of truth, <code>fmus/{model.name}/model.toml</code>.</p>
 </table>
 {_platforms_html(platforms or {})}<h2>Result</h2>
 <p><img src="result.png" alt="result plot of the default experiment"></p>
+<p>{_plot_caption(model)}</p>
 </body></html>
 """
 

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from conftest import ROOT, fmu_file
 from frictionfmu import cli
+from frictionfmu import container as container_mod
 from frictionfmu.analytic.budai_kovacs.simulation import simulate_sampled_p_control
 from frictionfmu.container import stepping_order
 from frictionfmu.simulation import load_scenario, simulate
@@ -53,3 +54,13 @@ def test_libcosim_runs_the_container_loop_as_our_master(container: Path, tmp_pat
         rel = float(np.max(np.abs(got - want))) / float(np.max(np.abs(want)))
         print(f"  {v}: max |libcosim container - our master| / max |ours| = {rel:.3g}")
         assert rel <= 1e-9, v
+
+
+def test_the_export_checks_the_order_against_our_master(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """Offered the plants first, the export finds that order off our master and keeps the other one."""
+    sc = load_scenario(POINT_A)
+    monkeypatch.setattr(container_mod, "stepping_order", lambda sc, v=2: ["plant", "plant_eff", "ctrl", "ctrl_eff"])
+    ex = container_mod.export_fmu(sc, tmp_path / "loop.fmu")
+    (first, d_first), (second, d_second) = ex.tried
+    assert first[0] == "plant" and d_first > 1e-3, ex.tried
+    assert ex.order == second and second[0] == "ctrl_eff" and d_second == ex.max_rel_diff <= 1e-9, ex.tried

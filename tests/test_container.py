@@ -64,3 +64,11 @@ def test_the_export_checks_the_order_against_our_master(monkeypatch: pytest.Monk
     (first, d_first), (second, d_second) = ex.tried
     assert first[0] == "plant" and d_first > 1e-3, ex.tried
     assert ex.order == second and second[0] == "ctrl_eff" and d_second == ex.max_rel_diff <= 1e-9, ex.tried
+
+
+def test_a_scenario_with_signals_is_refused_naming_the_key(capsys: pytest.CaptureFixture[str],
+                                                           tmp_path: Path) -> None:
+    chirp = ROOT / "scenarios" / "signals" / "chirp_floating_oscillator.toml"
+    assert cli.main(["export-fmu", str(chirp), "--out", str(tmp_path / "loop.fmu")]) == 2
+    err = capsys.readouterr().err
+    assert "signals" in err and str(chirp.name) in err and not (tmp_path / "loop.fmu").exists(), err

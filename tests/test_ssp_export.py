@@ -112,7 +112,7 @@ def test_gauss_seidel_connections_are_reported(archives: dict[tuple[str, int], P
         assert got == pairs, name
     assert cli.main(["export-ssp", "bk_point_A", "--out", str(tmp_path / "a.ssp")]) == 0
     err = capsys.readouterr().err
-    assert "warning:" in err and "plant.x -> ctrl.x" in err and "Gauss-Seidel" in err
+    assert "warning:" in err and "plant.x -> ctrl.x" in err and "Gauss-Seidel" in err and "export-fmu" in err
 
 
 def _params(sc: Scenario) -> dict[str, float]:

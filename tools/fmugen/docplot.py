@@ -12,6 +12,9 @@ from pathlib import Path
 
 import matplotlib
 
+# the build runs this script from the source tree, in whatever Python CMake found (pip's isolated build
+# environment has fmpy and matplotlib, not frictionfmu): the package is imported from the tree beside it
+sys.path.insert(1, str(Path(__file__).resolve().parents[1]))
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from docspec import PlotSpec

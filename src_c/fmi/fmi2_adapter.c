@@ -28,8 +28,34 @@ static void log_trampoline(void *env, const char *name, FmuStatus st, const char
 #define GUARD(c, fn)                                                                                                 \
     do {                                                                                                             \
         if ((c) == NULL) return fmi2Error;                                                                           \
-        if (fmu_log_on(INST(c), LOG_CALLS)) fmu_log(INST(c), FMU_OK, LOG_CALLS, "%s", fn);                           \
+        if (fmu_log_on(INST(c), LOG_CALLS)) fmu_log_call(INST(c), fn);                                                \
     } while (0)
+
+/* The calls of a master's inner loop (GetReal, SetReal, DoStep): the NULL check, then a tail call. Logging the
+ * call (logCalls on) goes through a cold function that logs and makes the same call, so the common path saves
+ * no register (GUARD's call of fmu_log_call would keep the arguments across it). */
+#if defined(__GNUC__)
+#define COLD_PATH __attribute__((cold, noinline))
+#else
+#define COLD_PATH
+#endif
+
+static COLD_PATH fmi2Status get_real_logged(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                            fmi2Real value[]) {
+    fmu_log_call(INST(c), "fmi2GetReal");
+    return (fmi2Status)fmu_get(INST(c), "fmi2GetReal", VT_REAL, vr, nvr, value);
+}
+
+static COLD_PATH fmi2Status set_real_logged(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                            const fmi2Real value[]) {
+    fmu_log_call(INST(c), "fmi2SetReal");
+    return (fmi2Status)fmu_set(INST(c), "fmi2SetReal", VT_REAL, vr, nvr, value);
+}
+
+static COLD_PATH fmi2Status do_step_logged(fmi2Component c, fmi2Real t, fmi2Real h) {
+    fmu_log_call(INST(c), "fmi2DoStep");
+    return (fmi2Status)fmu_do_step(INST(c), t, h);
+}
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
@@ -108,7 +134,8 @@ static fmi2Status get_as(Instance *in, const char *fn, VarType t, const fmi2Valu
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
-    GUARD(c, "fmi2GetReal");
+    if (c == NULL) return fmi2Error;
+    if (fmu_log_on(INST(c), LOG_CALLS)) return get_real_logged(c, vr, nvr, value);
     return (fmi2Status)fmu_get(INST(c), "fmi2GetReal", VT_REAL, vr, nvr, value);
 }
 
@@ -148,7 +175,8 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
-    GUARD(c, "fmi2SetReal");
+    if (c == NULL) return fmi2Error;
+    if (fmu_log_on(INST(c), LOG_CALLS)) return set_real_logged(c, vr, nvr, value);
     return (fmi2Status)fmu_set(INST(c), "fmi2SetReal", VT_REAL, vr, nvr, value);
 }
 
@@ -263,7 +291,8 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
-    GUARD(c, "fmi2DoStep");
+    if (c == NULL) return fmi2Error;
+    if (fmu_log_on(INST(c), LOG_CALLS)) return do_step_logged(c, currentCommunicationPoint, communicationStepSize);
     return (fmi2Status)fmu_do_step(INST(c), currentCommunicationPoint, communicationStepSize);
 }
 

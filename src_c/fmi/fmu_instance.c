@@ -153,6 +153,8 @@ void fmu_log(const Instance *in, FmuStatus status, LogCategory cat, const char *
     in->log(in->log_env, in->name, status, CATEGORY_NAMES[cat], msg);
 }
 
+void fmu_log_call(const Instance *in, const char *fn) { fmu_log(in, FMU_OK, LOG_CALLS, "%s", fn); }
+
 FmuStatus fmu_set_debug_logging(Instance *in, int on, size_t n, const char *const categories[]) {
     if (n > 0 && categories == NULL) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "setDebugLogging: categories is NULL but nCategories = %zu", n);
@@ -433,8 +435,6 @@ static NOINLINE FmuStatus get_checked(Instance *in, const char *fn, VarType type
     return st;
 }
 
-FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, double out[]);
-
 /* A get in Step or Event Mode after a set that made the outputs stale: evaluate them, then get. */
 static NOINLINE FmuStatus get_refreshed(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
                                         double out[]) {
@@ -443,7 +443,12 @@ static NOINLINE FmuStatus get_refreshed(Instance *in, const char *fn, VarType ty
     FmuStatus st = outputs_checked(in, model_eval_outputs(in), &saved, fn);
     if (st >= FMU_ERROR) return st;
     in->dirty = 0;
-    return fmu_get(in, fn, type, vr, n, out);
+    for (size_t i = 0; i < n; ++i) { /* fmu_get's common path from here (the state and pointers are checked) */
+        const unsigned ix = vr[i] - 1u;
+        if (ix >= (unsigned)N_VARS || VAR_FAST[ix].type != type) return get_checked(in, fn, type, vr, n, out);
+        out[i] = in->v[ix];
+    }
+    return FMU_OK; /* as fmu_get's common path (a warning of the evaluation was logged) */
 }
 
 /* The common path (outputs valid, every reference names a variable of the type): copies, nothing else; any
@@ -544,27 +549,14 @@ static int init_unchanged(const Instance *in, const unsigned vr[], size_t n, con
     return 1;
 }
 
-/* The common path: every value valid for a variable settable now; anything else takes set_checked, which
- * names the problem (nothing has been written before all are validated). */
-FmuStatus fmu_set(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, const double val[]) {
+/* Any set but the common scalar one: every value valid for a variable settable now takes this path's own
+ * validation loop; anything else takes set_checked, which names the problem (nothing has been written before
+ * all are validated). */
+static NOINLINE FmuStatus set_any(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
+                                  const double val[]) {
     const unsigned now = ST(in->state);
-    if (!(SET_CALL_STATES & now) || vr == NULL ||
-        val == NULL || n == 0)
-        return set_checked(in, fn, type, vr, n, val);
+    if (!(SET_CALL_STATES & now) || vr == NULL || val == NULL || n == 0) return set_checked(in, fn, type, vr, n, val);
     int dirties = in->state != LS_STEP_MODE;
-    if (n == 1) { /* the scalar set of a master's connection: straight-line code */
-        const unsigned ix = vr[0] - 1u;
-        const double x = val[0];
-        if (ix >= (unsigned)N_VARS) return set_checked(in, fn, type, vr, n, val);
-        const VarFast *f = &VAR_FAST[ix];
-        if (f->type != type || !(f->set_states & now) || !(x >= f->lo && x <= f->hi) ||
-            (f->integral && x != floor(x)))
-            return set_checked(in, fn, type, vr, n, val);
-        if (in->state == LS_INITIALIZATION_MODE && init_unchanged(in, vr, 1, val)) return FMU_OK;
-        in->v[ix] = x;
-        in->dirty |= dirties | f->stale_in_step;
-        return FMU_OK;
-    }
     for (size_t i = 0; i < n; ++i) {
         const unsigned ix = vr[i] - 1u;
         if (ix >= (unsigned)N_VARS) return set_checked(in, fn, type, vr, n, val);
@@ -579,6 +571,27 @@ FmuStatus fmu_set(Instance *in, const char *fn, VarType type, const unsigned vr[
     for (size_t i = 0; i < n; ++i) in->v[vr[i] - 1] = val[i];
     if (dirties) in->dirty = 1;
     return FMU_OK;
+}
+
+/* The common path, the scalar set of a master's connection outside Initialization Mode, in straight-line code
+ * without a register to save: a value valid for a variable settable now is stored, and the outputs are
+ * marked stale if the set makes them so. Anything else takes set_any, which decides the same way. */
+FmuStatus fmu_set(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, const double val[]) {
+    const unsigned now = ST(in->state);
+    if (n == 1 && vr != NULL && val != NULL && (now & (SET_CALL_STATES & ~ST(LS_INITIALIZATION_MODE)))) {
+        const unsigned ix = vr[0] - 1u;
+        const double x = val[0];
+        if (ix < (unsigned)N_VARS) {
+            const VarFast *f = &VAR_FAST[ix];
+            if (f->type == type && (f->set_states & now) && x >= f->lo && x <= f->hi &&
+                !(f->integral && x != floor(x))) {
+                in->v[ix] = x;
+                in->dirty |= (in->state != LS_STEP_MODE) | f->stale_in_step;
+                return FMU_OK;
+            }
+        }
+    }
+    return set_any(in, fn, type, vr, n, val);
 }
 
 FmuStatus fmu_set_input_rate(Instance *in, unsigned vr, int order, double value) {

@@ -84,6 +84,12 @@ static inline int fmu_log_on(const Instance *in, LogCategory cat) {
     return in->logging_on && in->category_on[cat];
 #endif
 }
+/* Log the call of `fn` (category logCalls): the adapters call it when fmu_log_on(in, LOG_CALLS), out of line
+ * (cold), so that a call with logCalls off costs two loads and no register saves. */
+#if defined(__GNUC__)
+__attribute__((cold, noinline))
+#endif
+void fmu_log_call(const Instance *in, const char *fn);
 /* Log that `fn` is not allowed in the current state; returns 0. */
 int fmu_refused(Instance *in, const char *fn);
 /* Check that `fn` may be called in the current state; the mask has bit (1 << LifeState) set for allowed states. */

@@ -3,11 +3,20 @@
 
 #include <float.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "fr_events.h"
 #include "fr_modal.h"
 #include "fr_params.h"
+
+#if defined(__GNUC__)
+#define NOINLINE __attribute__((noinline))
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define NOINLINE
+#define ALWAYS_INLINE inline
+#endif
 
 typedef struct {
     const FrictionMassState *s;
@@ -24,10 +33,22 @@ static double friction_sliding(const FrictionMassState *s, const FrictionMassPar
     return frictionless(p) ? 0.0 : fr_coulomb(s->mode, p->fc);
 }
 
+/* Whether two parameter sets are the same, bit for bit (what memcmp decides, in four integer comparisons). */
+static int same_bits(double a, double b) {
+    uint64_t x, y;
+    memcpy(&x, &a, sizeof x);
+    memcpy(&y, &b, sizeof y);
+    return x == y;
+}
+
+static int same_params(const FrictionMassParams *a, const FrictionMassParams *b) {
+    return same_bits(a->m, b->m) & same_bits(a->b, b->b) & same_bits(a->fc, b->fc) & same_bits(a->fs, b->fs);
+}
+
 /* alpha = b/m and 1/m, derived again only when the parameters differ from those they were derived from
  * (then the cached coefficients go too). Returns 1 if they were derived. */
 static int derive_constants(FrictionMassState *s, const FrictionMassParams *p) {
-    if (memcmp(&s->par, p, sizeof *p) == 0) return 0;
+    if (same_params(&s->par, p)) return 0;
     s->par = *p;
     s->alpha = p->b / p->m;
     s->inv_m = 1.0 / p->m;
@@ -157,7 +178,7 @@ static void evaluate(FrictionMassState *s, const FrictionMassParams *p, MassCtx 
  * a0 e^(-alpha t) keeps its sign, so v is monotone between the two ends. The margin, FR_MODAL_PROP_ULPS ulps
  * of |v| at the origin and now and of |a| times the step's end time (the rounding of the time grid), covers
  * what FR_MODAL_REANCHOR propagated steps can differ from the origin's closed form (measured: < 10 ulps). */
-static int propagate(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h) {
+static ALWAYS_INLINE int propagate(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h) {
     const double t_end = t_start + h;
     if (s->n_prop >= FR_MODAL_REANCHOR || !(fabs(t_start - s->t) <= 4.0 * DBL_EPSILON * fabs(t_start))) return 0;
     /* fr_modal_apply(&s->phi_h, v, a, 0, r) written out: the closed form over h from (v, a), input constant */
@@ -218,8 +239,10 @@ void frmass_init(FrictionMassState *s, const FrictionMassParams *p, double t0, d
     evaluate(s, p, &c, t0, 0.0);
 }
 
-/* One communication step of Budai & Kovacs (2017) Eq. 1 under an affine input, through all events. */
-int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h, double u0, double du) {
+/* One communication step of Budai & Kovacs (2017) Eq. 1 under an affine input, through all events: every
+ * case, with the checks of the arguments (frmass_step tries the common one first). */
+static NOINLINE int step_any(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h, double u0,
+                             double du) {
     if (!isfinite(t_start) || !isfinite(h) || !(h > 0.0) || !isfinite(u0) || !isfinite(du)) return FR_ERR_INPUT;
     const int new_params = derive_constants(s, p); /* (not in FMI) they take effect from t_start */
     if (new_params) s->n_prop = 0;                   /* the state as it is: the new segment's origin */
@@ -278,4 +301,21 @@ int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_star
         evaluate(s, p, &c, t, t - s->seg_t);
     if (status == FR_OK && !(isfinite(s->x) && isfinite(s->v))) status = FR_ERR_NONFINITE;
     return status;
+}
+
+/* The common step first, in a few comparisons and the propagation: the segment goes on under the same constant
+ * input with the same parameters, and no event is possible (stuck under a force it holds, or propagate's
+ * test). It decides as step_any does (arguments finite, h > 0; the state untouched when it hands over), so
+ * the result is step_any's, bit for bit; anything else is step_any's from the start. */
+int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h, double u0, double du) {
+    const int finite = fabs(t_start) <= DBL_MAX && h > 0.0 && h <= DBL_MAX && fabs(u0) <= DBL_MAX;
+    if (finite && du == 0.0 && s->seg_du == 0.0 && u0 == s->seg_u && same_params(&s->par, p)) {
+        if (s->mode == FR_STUCK) { /* held by a constant force within fs: no event, nothing moves */
+            rest(s, t_start + h);
+            return FR_OK;
+        }
+        if (s->phi_h.t != h) fr_modal_phi(s->alpha, 0.0, h, &s->phi_h);
+        if (propagate(s, p, t_start, h)) return FR_OK;
+    }
+    return step_any(s, p, t_start, h, u0, du);
 }

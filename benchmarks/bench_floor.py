@@ -110,23 +110,25 @@ def callgrind_counts(exe: Path, args: list[str], out_dir: Path, steps: int) -> d
     return counts
 
 
-def native_ns(fmi: int, steps: int, repeat: int) -> float:
-    """The native loop's cost per macro step [ns] on the floor's terms: the Budai loop recording plant x, plant v
-    and ctrl u, CPU time, best of ``repeat``; the difference of two run lengths cancels initialisation."""
-    h = 1e-4
-    n1, n2 = 1000, 1000 + steps
-    nat = NativeMaster(budai_loop(fmi, step=h, stop=n2 * h), fmi_version=fmi)
-    try:
-        def best(n: int) -> float:
-            t = float("inf")
-            for _ in range(repeat):
-                t0 = time.process_time()
-                nat.run(stop=n * h)
-                t = min(t, time.process_time() - t0)
-            return t
-        return (best(n2) - best(n1)) / steps * 1e9
-    finally:
-        nat.close()
+H, N_SHORT = 1e-4, 1000  # the floor's step and the native loop's short run (steps)
+
+
+def native_master(fmi: int, steps: int) -> NativeMaster:
+    """The native loop on the floor's terms: the Budai loop at h = 1e-4 s recording plant x, plant v, ctrl u."""
+    return NativeMaster(budai_loop(fmi, step=H, stop=(N_SHORT + steps) * H), fmi_version=fmi)
+
+
+def native_ns(nat: NativeMaster, steps: int, repeat: int) -> float:
+    """The native loop's cost per macro step [ns]: CPU time, best of ``repeat``; the difference of two run
+    lengths (N_SHORT and N_SHORT + steps) cancels initialisation."""
+    def best(n: int) -> float:
+        t = float("inf")
+        for _ in range(repeat):
+            t0 = time.process_time()
+            nat.run(stop=n * H)
+            t = min(t, time.process_time() - t0)
+        return t
+    return (best(N_SHORT + steps) - best(N_SHORT)) / steps * 1e9
 
 
 def _best(runs: list[dict[str, Any]]) -> dict[str, float]:
@@ -134,20 +136,27 @@ def _best(runs: list[dict[str, Any]]) -> dict[str, float]:
 
 
 def run(fmi_version: int = 2, quick: bool = False, before: Path | None = None) -> dict[str, Any]:
-    steps, repeat, rounds = (5000, 3, 1) if quick else (20000, 7, 3)
+    steps, repeat, rounds = (5000, 3, 1) if quick else (20000, 7, 5)
     out_dir = ROOT / "build" / "bench" / "floor"
     exe = compile_floor(out_dir)
-    res: dict[str, Any] = {"name": "e. floor: the FMI layer from a plain-C importer", "steps": steps, "repeat": repeat}
+    res: dict[str, Any] = {"name": "e. floor: the FMI layer from a plain-C importer", "steps": steps, "repeat": repeat,
+                           "rounds": rounds}
     for fmi in (2, 3):
         ours = floor_args(ROOT / "build", fmi, out_dir / "now")
         theirs = floor_args(before, fmi, out_dir / "before") if before else None
-        runs_now, runs_before = [], []
-        for _ in range(rounds):  # alternate, so both meet the same machine load
-            runs_now.append(_run(exe, ours, steps, repeat))
-            if theirs:
-                runs_before.append(_run(exe, theirs, steps, repeat))
-        r: dict[str, Any] = {"ns": _best(runs_now), "x_end": runs_now[0]["x_end_bits"],
-                             "native_ns": min(native_ns(fmi, steps, repeat) for _ in range(rounds)),
+        runs_now, runs_before, natives = [], [], []
+        nat = native_master(fmi, steps)
+        try:
+            for _ in range(rounds):  # interleaved: floor, native loop, earlier build, so all meet the same load
+                runs_now.append(_run(exe, ours, steps, repeat))
+                natives.append(native_ns(nat, steps, repeat))
+                if theirs:
+                    runs_before.append(_run(exe, theirs, steps, repeat))
+        finally:
+            nat.close()
+        per_round = sorted(n / r["ns"]["macro_rec"] for n, r in zip(natives, runs_now, strict=True))
+        r: dict[str, Any] = {"ns": _best(runs_now), "x_end": runs_now[0]["x_end_bits"], "native_ns": min(natives),
+                             "native_over_floor_rounds": per_round,
                              "ir": callgrind_counts(exe, ours, out_dir, steps)}
         if theirs:
             r["before"] = {"ns": _best(runs_before), "x_end": runs_before[0]["x_end_bits"],
@@ -158,8 +167,8 @@ def run(fmi_version: int = 2, quick: bool = False, before: Path | None = None) -
         res[f"fmi{fmi}"] = r
     ns = res[f"fmi{fmi_version}"]["ns"]
     res["detail"] = (f"FMI {fmi_version}: macro step {ns['macro']:.0f} ns ({ns['macro_rec']:.0f} ns with the native "
-                     f"loop's 3 recorded values); steps {steps}, best of {repeat} x {rounds}"
-                     + (f"; before: {before}" if before else ""))
+                     f"loop's 3 recorded values); steps {steps}, best of {repeat} x {rounds} rounds, floor and "
+                     "native loop interleaved" + (f"; before: {before}" if before else ""))
     return res
 
 
@@ -171,21 +180,23 @@ def macro_ir(ir: dict[str, float]) -> float:
     return sum(ir[k] for k in MACRO_CALLS)
 
 
-def rows(res: dict[str, Any], fmi_version: int) -> list[tuple[str, str, str, str, str, bool]]:
-    """Table rows: (benchmark, measured, baseline, ratio, target, met) for the FMI version of the run."""
+def rows(res: dict[str, Any], fmi_version: int) -> list[tuple[str, str, str, str, str, bool | None]]:
+    """Table rows: (benchmark, measured, baseline, ratio, target, met) for the FMI version of the run; met is
+    None for a row without a target."""
     r = res[f"fmi{fmi_version}"]
     ns, ir = r["ns"], r["ir"]
     q = r["native_ns"] / ns["macro_rec"]
-    out: list[tuple[str, str, str, str, str, bool]] = [
-        ("e. native loop / floor (3 recorded)", f"{r['native_ns']:.0f} ns", f"{ns['macro_rec']:.0f} ns", f"{q:.2f}x",
-         "<= 1.1x", q <= 1.1)]
+    spread = r.get("native_over_floor_rounds", [q])
+    out: list[tuple[str, str, str, str, str, bool | None]] = [
+        ("e. native loop / floor (3 recorded)", f"{r['native_ns']:.0f} ns", f"{ns['macro_rec']:.0f} ns",
+         f"{q:.2f}x (rounds {spread[0]:.2f}-{spread[-1]:.2f})", "<= 1.1x", q <= 1.1)]
     if "before" in r:
         b = r["before"]["ns"]
         q = ns["macro"] / b["macro"]
         out.append(("   floor macro step, now / before", f"{ns['macro']:.0f} ns", f"{b['macro']:.0f} ns before",
                     f"{q:.2f}x", "<= 0.5x", q <= 0.5))
     else:
-        out.append(("   floor macro step", f"{ns['macro']:.0f} ns", "", "", "", True))
+        out.append(("   floor macro step", f"{ns['macro']:.0f} ns", "", "", "", None))
     for key, label in (("get_plant_x", "scalar get (plant x)"), ("set_ctrl_x", "scalar set (ctrl x)"),
                        ("set_plant_u", "scalar set (plant u)")):
         q = ns[key] / ns["copy"]
@@ -194,17 +205,24 @@ def rows(res: dict[str, Any], fmi_version: int) -> list[tuple[str, str, str, str
     for key, label, target in (("step_slide", "FrictionMass doStep", 2.0), ("step_osc", "FloatingOscillator doStep",
                                                                             3.0)):
         q = ns[key] / ns["step_integ"]
-        out.append((f"   {label} / Integrator", f"{ns[key]:.0f} ns", f"{ns['step_integ']:.0f} ns", f"{q:.2f}x",
-                    f"<= {target:g}x", q <= target))
+        qi = ir[key] / ir["step_integ"]
+        out.append((f"   {label} / Integrator", f"{ns[key]:.0f} ns", f"{ns['step_integ']:.0f} ns",
+                    f"{q:.2f}x (Ir {qi:.2f}x)", f"<= {target:g}x", q <= target))
     bir = r["before"]["ir"] if "before" in r else None
     m_now, m_before = macro_ir(ir), macro_ir(bir) if bir else None
     out.append(("   Ir per macro step (callgrind)", f"{m_now:.0f}", f"{m_before:.0f} before" if m_before else "",
                 f"{m_now / m_before:.2f}x" if m_before else "", "<= 0.5x" if m_before else "",
-                m_now <= 0.5 * m_before if m_before else True))
-    for key, label in (("get_plant_x", "get"), ("set_plant_u", "set"), ("step_plant", "doStep plant (loop)")):
+                m_now <= 0.5 * m_before if m_before else None))
+    for key, label in IR_ROWS:
         out.append((f"   Ir per {label} (callgrind)", f"{ir[key]:.0f}", f"{bir[key]:.0f} before" if bir else "",
-                    f"{ir[key] / bir[key]:.2f}x" if bir else "", "", True))
+                    f"{ir[key] / bir[key]:.2f}x" if bir else "", "", None))
     return out
+
+
+#: the per-call instruction counts the table shows: (floor key, label)
+IR_ROWS = (("get_plant_x", "get"), ("set_plant_u", "set"), ("step_plant", "doStep FrictionMass (loop)"),
+           ("step_slide", "doStep FrictionMass (sliding)"), ("step_osc", "doStep FloatingOscillator"),
+           ("step_ctrl", "doStep SampledPController"), ("step_integ", "doStep Integrator"))
 
 
 def breakdown(res: dict[str, Any]) -> str:

@@ -20,13 +20,20 @@ POINT_A = {"tau": 2e-3, "kp": 0.5}
 
 
 def budai_loop(fmi_version: int = 2, tau: float = POINT_A["tau"], kp: float = POINT_A["kp"],
-               step: float | None = None, stop: float = 2.0, record: list[str] | None = None) -> Scenario:
-    """FrictionMass (Table 1) under the sampled P law u = -kp x(t_j) (SampledPController), Eq. 1."""
+               step: float | None = None, stop: float = 2.0, record: list[str] | None = None,
+               build: Path | None = None) -> Scenario:
+    """FrictionMass (Table 1) under the sampled P law u = -kp x(t_j) (SampledPController), Eq. 1.
+
+    ``build``: the FMUs of that build directory (e.g. an earlier commit's, for a before/after figure) instead
+    of ours."""
+    def fmu(name: str) -> str:
+        return name if build is None else str((build / "fmus" / f"fmi{fmi_version}" / f"{name}.fmu").resolve())
+
     d: dict[str, Any] = {
         "scenario": {"name": "bench", "start": 0.0, "stop": stop, "step": tau if step is None else step,
                      "fmi_version": fmi_version},
-        "fmus": {"plant": {"fmu": "FrictionMass", "parameters": dict(TABLE1)},
-                 "ctrl": {"fmu": "SampledPController", "parameters": {"kp": kp, "tau": tau}}},
+        "fmus": {"plant": {"fmu": fmu("FrictionMass"), "parameters": dict(TABLE1)},
+                 "ctrl": {"fmu": fmu("SampledPController"), "parameters": {"kp": kp, "tau": tau}}},
         "connections": [{"from": "plant.x", "to": "ctrl.x"}, {"from": "ctrl.u", "to": "plant.u"}],
         "record": {"variables": record or ["plant.x", "plant.v", "ctrl.u"]},
     }

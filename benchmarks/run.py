@@ -2,11 +2,14 @@
 
 a. native loop vs the fmpy master, per coupled macro step (target >= 50x);
 b. native loop vs an event-driven scipy solve_ivp simulation at equal or better accuracy (>= 200x);
-c. FrictionMass doStep vs the trivial Integrator FMU (within 5x);
+c. FrictionMass doStep vs the trivial Integrator FMU (within 5x), timed through frictionfmu.native.step_only;
 d. a 100 x 100 stability-map sweep serially and on Dask with 2 workers (< 60 s), memory per instance;
 e. the floor (benchmarks/floor.c, a plain-C importer): native loop / floor (<= 1.1x), scalar get/set against a
    plain pointer copy (<= 4x), FrictionMass / FloatingOscillator doStep against the Integrator (<= 2x, 3x),
-   callgrind instructions per call; with --before BUILD_DIR also against an earlier commit's binaries.
+   callgrind instructions per call; with --before BUILD_DIR also against an earlier commit's binaries;
+f. the event-exact loop (FMI 3 event mode) per recorded step, also with the FMUs of --before-events BUILD_DIR.
+
+Every row with a target says PASS or FAIL.
 
 Prints a table and writes build/bench/results.json and build/bench/results.md.
 """
@@ -54,18 +57,21 @@ def _rows(res: dict[str, dict[str, Any]], fmi_version: int) -> list[tuple[str, s
         ("   memory per FMU instance", f"{d['kib_per_instance']:.0f} KiB",
          f"{d['kib_per_closed_loop']:.0f} KiB/loop", "", "", ""),
     ]
-    rows += [(*r[:5], _ok(r[5]) if r[4] else "")
-             for r in bench_floor.rows(res["e"], fmi_version)]
+    rows += [(*r[:5], "" if r[5] is None else _ok(r[5])) for r in bench_floor.rows(res["e"], fmi_version)]
     f = res["f"]
     rows += [("f. event-exact loop per recorded step", f"{f['event_us_per_recorded_step']:.2f} us FMI 3 events",
               f"{f['fixed_us_per_recorded_step']:.2f} us fixed h", f"{f['ratio']:.1f}x", "", ""),
              ("   vs the exact fixed grid (10 us)", "", f"{f['fixed_exact_us_per_recorded_step']:.2f} us",
               f"{f['ratio_vs_exact_fixed']:.2f}x", "", "")]
+    if "before_event_us_per_recorded_step" in f:
+        rows.append(("   event-exact, now / before", f"{f['event_us_per_recorded_step']:.2f} us",
+                     f"{f['before_event_us_per_recorded_step']:.2f} us before", f"{f['ratio_vs_before']:.2f}x", "",
+                     ""))
     return rows
 
 
 def _ok(flag: bool) -> str:
-    return "ok" if flag else "MISSED"
+    return "PASS" if flag else "FAIL"
 
 
 def _table(rows: list[tuple[str, ...]]) -> str:
@@ -84,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", default="abcdef", help="which benchmarks to run, e.g. 'ab'")
     ap.add_argument("--before", type=Path, default=os.environ.get("FRICTIONFMU_BENCH_BEFORE") or None,
                     help="build directory of an earlier commit: the floor (e) measures its FMUs beside ours")
+    ap.add_argument("--before-events", type=Path, default=os.environ.get("FRICTIONFMU_BENCH_BEFORE_EVENTS") or None,
+                    help="build directory of an earlier commit with FMI 3 event mode, for f (default: --before)")
     ap.add_argument("--out", type=Path, default=ROOT / "build" / "bench")
     args = ap.parse_args(argv)
     native_library()  # compile before anything is timed
@@ -96,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     for key in args.only:
         t = time.perf_counter()
-        kw = {"before": args.before} if key == "e" else {}
+        kw = {"before": args.before} if key == "e" else {"before": args.before_events or args.before} if key == "f" \
+            else {}
         res[key] = mods[key].run(fmi_version=args.fmi_version, quick=args.quick, **kw)
         res[key].pop("ratios", None)
         dt = time.perf_counter() - t

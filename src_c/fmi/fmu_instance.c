@@ -340,8 +340,9 @@ FmuStatus fmu_update_discrete_states(Instance *in, int *next_defined, double *ne
     const double te = model_next_event_time(in, in->time);
     *next_defined = isfinite(te) ? 1 : 0;
     *next_time = isfinite(te) ? te : in->time;
-    fmu_log(in, FMU_OK, LOG_EVENTS, "updateDiscreteStates at t = %.17g s: next time event %s%.17g s", in->time,
-            *next_defined ? "at " : "none, ", *next_time);
+    if (fmu_log_on(in, LOG_EVENTS)) /* tested first: a variadic call costs its register spills even unlogged */
+        fmu_log(in, FMU_OK, LOG_EVENTS, "updateDiscreteStates at t = %.17g s: next time event %s%.17g s", in->time,
+                *next_defined ? "at " : "none, ", *next_time);
     return st;
 }
 

@@ -8,7 +8,16 @@
 #include "fr_events.h"
 #include "fr_expm.h"
 #include "fr_modal.h"
+#include "fr_modal_inline.h"
 #include "fr_params.h"
+
+#if defined(__GNUC__)
+#define NOINLINE __attribute__((noinline))
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define NOINLINE
+#define ALWAYS_INLINE inline
+#endif
 
 typedef struct {
     double x1, v1, x2, v2, a1, a2;
@@ -53,10 +62,13 @@ static void slip_matrix(const FloatingOscillatorParams *p, double *A) {
 /* Constants derived from the parameters, Kim & Singh (2005) Eq. 8: M = m1 + m2, omega^2 = k M/(m1 m2);
  * derived again only when a parameter they depend on changed (then the cached coefficients go too).
  * Returns 1 if they were derived. */
+static int same_params(const FoscConstants *d, const FloatingOscillatorParams *p) {
+    return (d->m1 == p->m1) & (d->m2 == p->m2) & (d->k == p->k) & (d->c == p->c) & (d->fc == p->fc) &
+           (d->fs == p->fs) & (d->b1 == p->b1);
+}
+
 static int derive_constants(FoscConstants *d, const FloatingOscillatorParams *p) {
-    if (d->m1 == p->m1 && d->m2 == p->m2 && d->k == p->k && d->c == p->c && d->fc == p->fc &&
-        d->fs == p->fs && d->b1 == p->b1)
-        return 0;
+    if (same_params(d, p)) return 0;
     d->m1 = p->m1;
     d->m2 = p->m2;
     d->k = p->k;
@@ -92,11 +104,14 @@ static int derive_constants(FoscConstants *d, const FloatingOscillatorParams *p)
         const double rate = (p->b1 + p->c) * d->inv_m1 + p->c * d->inv_m2;
         d->dt_w = fmin(d->dt_q, 0.125 / rate);
     }
+    /* each sample of the viscous slip phase is a matrix exponential (~100x a modal one): a smaller budget */
+    const double max_samples = p->b1 > 0.0 ? FOSC_MAX_SAMPLES_PER_STEP_VISCOUS : FR_MAX_SAMPLES_PER_STEP;
+    d->h_max = max_samples * fmin(d->dt_w, d->dt_s);
     return 1;
 }
 
 /* The closed-form coefficients of the active phase's mode over one step h, computed unless cached. */
-static void cache_step_phi(FloatingOscillatorState *s, double h) {
+static ALWAYS_INLINE void cache_step_phi(FloatingOscillatorState *s, double h) {
     FoscConstants *d = &s->consts;
     if (s->mode == FR_STUCK) {
         if (d->phi_s.t != h) fr_modal_phi(d->alpha_s, d->kappa_s, h, &d->phi_s);
@@ -159,7 +174,7 @@ static double band(const FloatingOscillatorParams *p, double u, double x1, doubl
 /* The active mode from the origin over tau, with the cached coefficients when tau is the step h. */
 static void mode_increment(const FrModalPhi *phi, double v0, double a0, double f1, double tau, FrModalIncrement *r) {
     if (tau == phi->t)
-        fr_modal_apply(phi, v0, a0, f1, r);
+        fr_modal_apply_inline(phi, v0, a0, f1, r);
     else
         fr_modal_increment(phi->alpha, phi->kappa, v0, a0, f1, tau, r);
 }
@@ -168,7 +183,7 @@ static void mode_increment(const FrModalPhi *phi, double v0, double a0, double f
  * the damper: rigid mode theta'' = P/M and flexible mode q'' + (c/mu) q' + (k/mu) q = -P/M,
  * P = u0 + du t - fc sgn(v1), mu = m1 m2/M; x1 = theta - (m2/m1) q, x2 = theta + q, all as increments from
  * the origin. */
-static void slip_point(const Osc *c, double tau, Point *o) {
+static ALWAYS_INLINE void slip_point(const Osc *c, double tau, Point *o) {
     const FloatingOscillatorState *s = c->s;
     const FloatingOscillatorParams *p = c->p;
     const FoscConstants *d = c->d;
@@ -238,7 +253,7 @@ static void slip(const Osc *c, double tau, Point *o) {
 
 /* Stuck phase at segment time tau from the increments o->r of eta, Kim & Singh (2005) Eq. 55 with the
  * damper: x1 held, m2 eta'' + c eta' + k eta = 0, hold = u + k eta + c eta' (Eq. 4). */
-static void stuck_point(const Osc *c, double tau, Point *o) {
+static ALWAYS_INLINE void stuck_point(const Osc *c, double tau, Point *o) {
     const FloatingOscillatorState *s = c->s;
     const FloatingOscillatorParams *p = c->p;
     const FrModalIncrement *r = &o->r;
@@ -267,7 +282,7 @@ static void point(const Osc *c, double tau, Point *o) {
 }
 
 /* Slip -> rest: sgn(v1) v1 falls below zero. Stuck -> slip: fs + tol -/+ hold falls below zero. */
-static void indicators_at(const FloatingOscillatorState *s, const FloatingOscillatorParams *p, const Point *o,
+static ALWAYS_INLINE void indicators_at(const FloatingOscillatorState *s, const FloatingOscillatorParams *p, const Point *o,
                           double *g, double *dg) {
     if (s->mode == FR_STUCK) {
         const double lim = p->fs + s->seg_tol;
@@ -351,7 +366,7 @@ static int next_event(const FloatingOscillatorState *s, Osc *c, double ta, doubl
 }
 
 /* The outputs at time t, segment time tau, from the point o. */
-static void publish(FloatingOscillatorState *s, const Osc *c, const Point *o, double t, double tau) {
+static ALWAYS_INLINE void publish(FloatingOscillatorState *s, const Osc *c, const Point *o, double t, double tau) {
     const FloatingOscillatorParams *p = c->p;
     const FoscConstants *d = c->d;
     s->t = t;
@@ -402,7 +417,7 @@ static void evaluate(FloatingOscillatorState *s, const Osc *c, double t, double 
  * test is made here, each indicator kept FR_MODAL_PROP_ULPS ulps clear of zero (of the terms it sums, the
  * mode's oscillation amplitude included), which covers what the propagation can differ from the origin's
  * closed form. */
-static int propagate(FloatingOscillatorState *s, const Osc *c, double t_start, double h) {
+static ALWAYS_INLINE int propagate(FloatingOscillatorState *s, const Osc *c, double t_start, double h) {
     const FoscConstants *d = c->d;
     const int stuck_phase = s->mode == FR_STUCK;
     if (!stuck_phase && d->b1 > 0.0) return 0; /* the viscous slip phase is evaluated from its origin */
@@ -412,13 +427,13 @@ static int propagate(FloatingOscillatorState *s, const Osc *c, double t_start, d
     const FrModalPhi *phi = stuck_phase ? &d->phi_s : &d->phi_q;
     const double tau = (t_start + h) - s->seg_t;
     FrModalIncrement rh; /* the active mode over h from its state at the step's start, input constant */
-    fr_modal_apply(phi, c->g->y1_0 + s->seg_dv, s->seg_a, 0.0, &rh);
+    fr_modal_apply_inline(phi, c->g->y1_0 + s->seg_dv, s->seg_a, 0.0, &rh);
     Point o;
     o.r.dy = s->seg_dy + rh.dy;
     o.r.dv = s->seg_dv + rh.dv;
     o.r.rv = s->seg_rv + (rh.rv + h * s->seg_da); /* y' - y'0 - tau y''0, summed without cancellation */
     o.r.a = rh.a;
-    o.r.small = fr_modal_small(phi->alpha, phi->kappa, tau);
+    o.r.small = fr_modal_small_inline(phi->alpha, phi->kappa, tau);
     const double da = s->seg_da - phi->alpha * rh.dv - phi->kappa * rh.dy;
     double g[FR_MAX_INDICATORS], dg[FR_MAX_INDICATORS];
     if (stuck_phase)
@@ -431,7 +446,8 @@ static int propagate(FloatingOscillatorState *s, const Osc *c, double t_start, d
          * origin's evaluation (|y'| bounded by its rate and acceleration over T = min(1/omega,
          * FR_MODAL_REANCHOR h)), and their rates times the step's end time (the rounding of the time grid) */
         const FloatingOscillatorParams *p = c->p;
-        const double T = fmin(stuck_phase ? d->inv_omega_s : d->inv_omega_q, FR_MODAL_REANCHOR * h);
+        const double T_mode = stuck_phase ? d->inv_omega_s : d->inv_omega_q, T_steps = FR_MODAL_REANCHOR * h;
+        const double T = T_mode < T_steps ? T_mode : T_steps; /* fmin of two numbers > 0 (no libm call) */
         const double swing = fabs(c->g->y1_0) + fabs(o.r.dv) + fabs(o.r.a) * T;
         const double grid = (fabs(s->ind_dg[0]) + fabs(dg[0])) * fabs(t_start + h);
         const double scale = stuck_phase ? p->fs + fabs(s->seg_hold) + p->k * (fabs(o.r.dy) + swing * T) +
@@ -500,19 +516,17 @@ void fosc_init(FloatingOscillatorState *s, const FloatingOscillatorParams *p, do
     evaluate(s, &c, t0, 0.0);
 }
 
-/* One communication step of Kim & Singh (2005) Eq. 1 under an affine input, through all events. */
-int fosc_step(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t_start, double h, double u0,
-              double du) {
+/* One communication step of Kim & Singh (2005) Eq. 1 under an affine input, through all events: every case,
+ * with the checks of the arguments (fosc_step tries the common one first). */
+static NOINLINE int step_any(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t_start, double h,
+                             double u0, double du) {
     if (!isfinite(t_start) || !isfinite(h) || !(h > 0.0) || !isfinite(u0) || !isfinite(du)) return FR_ERR_INPUT;
     const int new_params = derive_constants(&s->consts, p); /* (not in FMI) they take effect from t_start */
     if (new_params) s->n_prop = 0;                            /* the state as it is: the new segment's origin */
     const double t_end = t_start + h;
     Osc c;
     osc_bind(&c, s, p);
-    /* each sample of the viscous slip phase is a matrix exponential (~100x a modal one): a smaller budget */
-    const double max_samples = s->consts.b1 > 0.0 ? FOSC_MAX_SAMPLES_PER_STEP_VISCOUS : FR_MAX_SAMPLES_PER_STEP;
-    if (!c.frictionless && !(h <= max_samples * fmin(s->consts.dt_w, s->consts.dt_s)))
-        return FR_ERR_STEP_TOO_LONG;
+    if (!c.frictionless && !(h <= s->consts.h_max)) return FR_ERR_STEP_TOO_LONG;
     const int same_input = !new_params && du == 0.0 && s->seg_du == 0.0 && u0 == s->seg_u;
     if (same_input) { /* the segment goes on */
         cache_step_phi(s, h);
@@ -561,4 +575,21 @@ int fosc_step(FloatingOscillatorState *s, const FloatingOscillatorParams *p, dou
     if (status == FR_OK && !(isfinite(s->x1) && isfinite(s->v1) && isfinite(s->x2) && isfinite(s->v2)))
         status = FR_ERR_NONFINITE;
     return status;
+}
+
+/* The common step first: the segment goes on under the same constant input with the same parameters, and no
+ * event is possible (propagate's test). It decides as step_any does (arguments finite, h > 0, the step not too
+ * long; the state untouched when it hands over), so the result is step_any's, bit for bit; anything else is
+ * step_any's from the start. */
+int fosc_step(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t_start, double h, double u0,
+              double du) {
+    const int finite = fabs(t_start) <= DBL_MAX && h > 0.0 && h <= DBL_MAX && fabs(u0) <= DBL_MAX;
+    if (finite && du == 0.0 && s->seg_du == 0.0 && u0 == s->seg_u && same_params(&s->consts, p)) {
+        Osc c;
+        osc_bind(&c, s, p);
+        if (!c.frictionless && !(h <= s->consts.h_max)) return FR_ERR_STEP_TOO_LONG;
+        cache_step_phi(s, h);
+        if (propagate(s, &c, t_start, h)) return FR_OK;
+    }
+    return step_any(s, p, t_start, h, u0, du);
 }

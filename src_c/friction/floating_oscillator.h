@@ -51,6 +51,7 @@ typedef struct {
     double A_w[FOSC_NW * FOSC_NW];     /* b1 > 0: the slip phase's matrix (FOSC_NW) */
     double E_w[FOSC_NW * FOSC_NW];     /* b1 > 0: exp(E_t A_w), the slip phase over one step */
     double E_t;                        /* the time E_w is for (NaN: none) */
+    double h_max;                      /* longest step [s] (FR_ERR_STEP_TOO_LONG beyond; see fosc_step) */
 } FoscConstants;
 
 /* Constants of the current segment (internal), from its origin, mode and input. */

@@ -1,5 +1,6 @@
 /* Closed-form propagation of one mode y'' + alpha y' + kappa y = f0 + f1 t (see fr_modal.h). */
 #include "fr_modal.h"
+#include "fr_modal_inline.h"
 
 #include <math.h>
 
@@ -161,10 +162,8 @@ static void phi_oscillatory(double tau, double a, double k, double disc, FrModal
     f->p2_22 = f->p1_12 / tau;
 }
 
-/* Short times: |alpha t| <= 1 and kappa t^2 <= 1 (then the series applies, and rv is free of cancellation). */
-int fr_modal_small(double alpha, double kappa, double t) {
-    return alpha * t <= 1.0 && kappa * t * t <= 1.0;
-}
+/* Short times (fr_modal_inline.h). */
+int fr_modal_small(double alpha, double kappa, double t) { return fr_modal_small_inline(alpha, kappa, t); }
 
 /* The coefficients of one mode over t: scalar for kappa == 0, else the regime's matrix phi functions. */
 void fr_modal_phi(double alpha, double kappa, double t, FrModalPhi *f) {
@@ -189,23 +188,9 @@ void fr_modal_phi(double alpha, double kappa, double t, FrModalPhi *f) {
     }
 }
 
-/* Exact solution of one mode over f->t (Kim & Singh 2005, Eq. 7; Budai & Kovacs 2017, Eq. 1 for kappa = 0). */
+/* Exact solution of one mode over f->t (fr_modal_inline.h). */
 void fr_modal_apply(const FrModalPhi *f, double v0, double a0, double f1, FrModalIncrement *r) {
-    const double t = f->t, alpha = f->alpha;
-    r->small = f->small;
-    if (f->kappa == 0.0) {
-        const double a = alpha * t;
-        r->dy = t * (v0 + t * (f->s2 * a0 + t * f->s3 * f1));
-        r->dv = t * (f->s1 * a0 + t * f->s2 * f1);
-        r->rv = t * f->s2 * (t * f1 - a * a0); /* phi1 - 1 = z phi2: no cancellation */
-        r->a = a0 + f1 * t - alpha * r->dv;
-        return;
-    }
-    const double t2f1 = t * t * f1;
-    r->dy = t * (f->p1_11 * v0 + f->p1_12 * a0) + t2f1 * f->p2_12;
-    r->dv = t * (f->p1_21 * v0 + f->p1_22 * a0) + t2f1 * f->p2_22;
-    r->rv = f->small ? t * (f->p1_21 * v0 + f->p1_22m1 * a0) + t2f1 * f->p2_22 : r->dv - t * a0;
-    r->a = a0 + f1 * t - alpha * r->dv - f->kappa * r->dy;
+    fr_modal_apply_inline(f, v0, a0, f1, r);
 }
 
 /* Exact solution of one mode (Kim & Singh 2005, Eq. 7; Budai & Kovacs 2017, Eq. 1 for kappa = 0). */

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from frictionfmu.analyses import AnalysisContext
+from frictionfmu.analyses import AnalysisContext, AnalysisResult
 from frictionfmu.analyses import kim_singh as study
 from frictionfmu.analyses.ks_runs import cosim_point, settle
 from frictionfmu.analytic import kim_singh as ks
@@ -34,12 +34,12 @@ PLANT = ks.TABLE1  # Table 1: m1 = 80 kg, m2 = 100 kg, omega = 50 rad/s, fc = 11
 MU = PLANT.m1 * PLANT.m2 / PLANT.total_mass
 
 
-def _all_pass(result: study.AnalysisResult) -> None:
+def _all_pass(result: AnalysisResult) -> None:
     failed = [c.row() for c in result.checks if not c.passed]
     assert not failed, "\n".join(failed)
 
 
-def _got(result: study.AnalysisResult, fragment: str) -> float:
+def _got(result: AnalysisResult, fragment: str) -> float:
     """The measured value of the one check whose name contains ``fragment``."""
     hits = [c for c in result.checks if fragment in c.name]
     assert len(hits) == 1, [c.name for c in result.checks]

@@ -15,7 +15,8 @@ PKG = Path(__file__).resolve().parents[1] / "tools" / "frictionfmu"
 
 # Lowest first; a module may import modules of its own layer or below (never above).
 LAYERS: list[set[str]] = [
-    {"scenario", "tables", "parallel", "inputs", "ssp_format", "analytic", "resources", "streaming", "sinks"},
+    {"scenario", "scenario_reader", "signals", "sweep_spec", "tables", "parallel", "inputs", "ssp_format", "analytic",
+     "resources", "streaming", "sinks"},
     {"fmu", "checks"},
     {"plan", "validation", "fmu_design", "bundle"},
     {"master"},

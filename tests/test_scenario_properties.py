@@ -166,7 +166,10 @@ def _mutate(doc: dict[str, Any], ops: list[tuple[int, str, Any, str]]) -> dict[s
         elif kind == "stringify":
             parent[last] = str(parent[last])
         elif kind == "negate" and isinstance(parent[last], int | float) and not isinstance(parent[last], bool):
-            parent[last] = -parent[last] if value is None else -parent[last] * 10.0**300
+            try:
+                parent[last] = -parent[last] if value is None else -parent[last] * 10.0**300
+            except OverflowError:  # an integer beyond the float range: negated only
+                parent[last] = -parent[last]
     return doc
 
 

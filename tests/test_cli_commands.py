@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from bk_loop import loop_scenario
 from conftest import fmu_file
 from frictionfmu import cli
 from frictionfmu.analyses import AnalysisResult, register
@@ -19,25 +20,7 @@ from ks_exact import three_pulse_end
 from pngcheck import assert_plotted
 
 # Budai & Kovacs point A loop for 0.1 s; sample count and the start value checked exactly
-LOOP = """
-[scenario]
-name = "{name}"
-paper = "cli_test"
-description = "sampled P loop, 0.1 s"
-stop = 0.1
-step = 1e-3
-[fmus.plant]
-fmu = "FrictionMass"
-parameters = {{ m = 7.58e-5, b = 1e-4, fc = 1.05e-2, fs = 1.05e-2, x0 = 0.4, v0 = 0.0 }}
-[fmus.ctrl]
-fmu = "SampledPController"
-parameters = {{ kp = 0.5, tau = 2e-3, x_ref = 0.0 }}
-[[connections]]
-from = "plant.x"
-to = "ctrl.x"
-[[connections]]
-from = "ctrl.u"
-to = "plant.u"
+LOOP_CHECKS = """
 [record]
 variables = ["plant.x", "plant.v", "ctrl.u", "ctrl.samples"]
 [[checks]]
@@ -60,7 +43,8 @@ def _loop(tmp_path: Path, name: str = "cli_loop", samples: int = 51) -> Path:
     fmu_file("FrictionMass", 2)
     fmu_file("SampledPController", 2)
     f = tmp_path / f"{name}.toml"
-    f.write_text(LOOP.format(name=name, samples=samples))
+    f.write_text(loop_scenario(f'name = "{name}"\npaper = "cli_test"\ndescription = "sampled P loop, 0.1 s"\n'
+                               "stop = 0.1\nstep = 1e-3", LOOP_CHECKS.format(samples=samples)))
     return f
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from bk_loop import loop_scenario
 from conftest import fmu_file, missing_tool
 from frictionfmu.report import write_report
 from frictionfmu.runner import run_to_dir
@@ -24,24 +25,7 @@ from frictionfmu.scenario import load
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
-SCENARIO = """
-[scenario]
-name = "{name}"
-paper = "browser_test"
-stop = 0.05
-step = 1e-3
-[fmus.plant]
-fmu = "FrictionMass"
-parameters = {{ m = 7.58e-5, b = 1e-4, fc = 1.05e-2, fs = 1.05e-2, x0 = 0.4, v0 = 0.0 }}
-[fmus.ctrl]
-fmu = "SampledPController"
-parameters = {{ kp = 0.5, tau = 2e-3 }}
-[[connections]]
-from = "plant.x"
-to = "ctrl.x"
-[[connections]]
-from = "ctrl.u"
-to = "plant.u"
+RECORD_CHECKS = """
 [record]
 variables = ["plant.x", "ctrl.u", "ctrl.samples"]
 [[checks]]
@@ -105,7 +89,8 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = root / "results"
     for name, samples in (("browser_pass", 26), ("browser_fail", 3)):
         f = root / f"{name}.toml"
-        f.write_text(SCENARIO.format(name=name, samples=samples))
+        f.write_text(loop_scenario(f'name = "{name}"\npaper = "browser_test"\nstop = 0.05\nstep = 1e-3',
+                                   RECORD_CHECKS.format(samples=samples)))
         run_to_dir(load(f), out, say=lambda m: None)
     write_report(out)
     return out

@@ -8,31 +8,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from bk_loop import loop_scenario
 from frictionfmu import cli
 from frictionfmu.scenario import ScenarioError, load
 
-VALID = """
-[scenario]
-name = "errors"
-stop = 0.1
-step = 1e-3
-
-[fmus.plant]
-fmu = "FrictionMass"
-parameters = { m = 1.0, b = 0.1 }
-
-[fmus.ctrl]
-fmu = "SampledPController"
-parameters = { kp = 0.5, tau = 2e-3 }
-
-[[connections]]
-from = "plant.x"
-to = "ctrl.x"
-
-[[connections]]
-from = "ctrl.u"
-to = "plant.u"
-
+VALID = loop_scenario('name = "errors"\nstop = 0.1\nstep = 1e-3', """
 [[checks]]
 kind = "final"
 variable = "plant.x"
@@ -44,7 +24,7 @@ mode = "grid"
 metrics = ["final(plant.x)"]
 [sweep.parameters."ctrl.kp"]
 values = [0.1, 0.2]
-"""
+""")
 
 # (what is wrong, text replaced, replacement, key named, words of the problem)
 CASES = [
@@ -106,7 +86,7 @@ def test_unknown_variable_found_by_the_master_names_the_key(tmp_path: Path,
     from conftest import fmu_file
 
     fmu_file("FrictionMass", 2)
-    f = _write(tmp_path, "parameters = { m = 1.0, b = 0.1 }", "parameters = { m = 1.0, bb = 0.1 }")
+    f = _write(tmp_path, ", b = ", ", bb = ")  # the plant's damping, misspelt
     rc = cli.main(["run", str(f), "--out", str(tmp_path / "results")])
     err = capsys.readouterr().err
     assert rc == cli.EXIT_INVALID

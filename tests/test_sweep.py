@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from bk_loop import loop_scenario
 from conftest import fmu_file
 from frictionfmu import bundle, cli, parallel, streaming, sweep
 from frictionfmu.scenario import load
@@ -17,23 +18,7 @@ from frictionfmu.tables import read_rows
 
 # the Budai & Kovacs loop (Table 1 disk with Coulomb friction under sampled P control), 0.2 s; kp = -1 is
 # rejected by the controller (kp >= 0), so two grid points fail on purpose
-SCENARIO = """
-[scenario]
-name = "sweep_loop"
-stop = 0.2
-step = 1e-3
-[fmus.plant]
-fmu = "FrictionMass"
-parameters = { m = 7.58e-5, b = 1e-4, fc = 1.05e-2, fs = 1.05e-2, x0 = 0.4, v0 = 0.0 }
-[fmus.ctrl]
-fmu = "SampledPController"
-parameters = { kp = 0.5, tau = 2e-3, x_ref = 0.0 }
-[[connections]]
-from = "plant.x"
-to = "ctrl.x"
-[[connections]]
-from = "ctrl.u"
-to = "plant.u"
+SCENARIO = loop_scenario('name = "sweep_loop"\nstop = 0.2\nstep = 1e-3', """
 [record]
 variables = ["plant.x", "ctrl.u"]
 [[checks]]
@@ -52,7 +37,7 @@ values = [-1.0, 0.1, 0.5, 1.5]
 start = 1e-3
 stop = 2e-3
 num = 2
-"""
+""")
 
 
 @pytest.fixture(scope="module")

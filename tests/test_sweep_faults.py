@@ -13,29 +13,13 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from bk_loop import loop_scenario
 from conftest import fmu_file
 from frictionfmu import cli, parallel, sinks, streaming, sweep
 from frictionfmu.scenario import load
 
 # the Budai & Kovacs loop, 0.1 s; kp = -1 is refused by the controller (a failed point, kept with its error)
-SCENARIO = """
-[scenario]
-name = "faults_loop"
-stop = 0.1
-step = 1e-3
-fmi_version = 2
-[fmus.plant]
-fmu = "FrictionMass"
-parameters = { m = 7.58e-5, b = 1e-4, fc = 1.05e-2, fs = 1.05e-2, x0 = 0.4, v0 = 0.0 }
-[fmus.ctrl]
-fmu = "SampledPController"
-parameters = { kp = 0.5, tau = 2e-3, x_ref = 0.0 }
-[[connections]]
-from = "plant.x"
-to = "ctrl.x"
-[[connections]]
-from = "ctrl.u"
-to = "plant.u"
+SCENARIO = loop_scenario('name = "faults_loop"\nstop = 0.1\nstep = 1e-3\nfmi_version = 2', """
 [sweep]
 mode = "grid"
 metrics = ["final(plant.x)", "max_abs(plant.v)", "rms(plant.x)"]
@@ -43,7 +27,7 @@ metrics = ["final(plant.x)", "max_abs(plant.v)", "rms(plant.x)"]
 values = [-1.0, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5, 2.0, 3.0]
 [sweep.parameters."ctrl.tau"]
 values = [1e-3, 2e-3, 4e-3]
-"""
+""")
 N = 30
 
 

@@ -16,30 +16,15 @@ from typing import Any
 
 import cloudpickle
 import pytest
+from bk_loop import loop_scenario
 from conftest import fmu_file
 from distributed import Client, LocalCluster
 from frictionfmu import sweep
 from frictionfmu.scenario import load
 from installed import HIDDEN, ROOT, Installed, hidden_checkout, installed, need_root
 
-SCENARIO = """
-[scenario]
-name = "isolated_loop"
-stop = 0.2
-step = 1e-3
-fmi_version = 2
-[fmus.plant]
-fmu = "{user_fmu}"                       # a user's own FMU file, by path: it travels as bytes
-parameters = {{ m = 7.58e-5, b = 1e-4, fc = 1.05e-2, fs = 1.05e-2, x0 = 0.4, v0 = 0.0 }}
-[fmus.ctrl]
-fmu = "SampledPController"               # one of ours
-parameters = {{ kp = 0.5, tau = 2e-3, x_ref = 0.0 }}
-[[connections]]
-from = "plant.x"
-to = "ctrl.x"
-[[connections]]
-from = "ctrl.u"
-to = "plant.u"
+# the plant is a user's own FMU file, by path (it travels as bytes); the controller one of ours
+SWEEP = """
 [sweep]
 mode = "grid"
 metrics = ["final(plant.x)", "max_abs(plant.v)", "rms(plant.x)", "final(ctrl.samples)"]
@@ -65,7 +50,8 @@ def hidden_scenario() -> Iterator[Path]:
     shutil.copy(fmu_file("FrictionMass", 2), user_fmu)
     fmu_file("SampledPController", 2)
     p = folder / "isolated.toml"
-    p.write_text(SCENARIO.format(user_fmu=user_fmu))
+    p.write_text(loop_scenario('name = "isolated_loop"\nstop = 0.2\nstep = 1e-3\nfmi_version = 2', SWEEP,
+                               plant_fmu=str(user_fmu)))
     try:
         yield p
     finally:

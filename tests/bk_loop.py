@@ -8,12 +8,20 @@ gives its own ``[scenario]`` keys and whatever else it needs (``[record]``, ``[[
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from pathlib import Path
 from typing import Any
 
+from conftest import fmu_file
+
 POINT_A = Path(__file__).resolve().parents[1] / "scenarios" / "budai_kovacs_2017" / "point_A.toml"
 LOOP = ("plant", "ctrl")
+
+
+@functools.cache
+def _point_a() -> dict[str, Any]:
+    return tomllib.loads(POINT_A.read_text())
 
 
 def _inline(table: dict[str, Any]) -> str:
@@ -25,7 +33,7 @@ def loop_scenario(scenario: str, rest: str = "", plant_fmu: str = "") -> str:
 
     ``plant_fmu``: another FMU for the plant (e.g. a path to a copy of FrictionMass), same parameters.
     """
-    doc = tomllib.loads(POINT_A.read_text())
+    doc = _point_a()
     fmus = {inst: dict(doc["fmus"][inst]) for inst in LOOP}
     if plant_fmu:
         fmus["plant"]["fmu"] = plant_fmu
@@ -36,3 +44,12 @@ def loop_scenario(scenario: str, rest: str = "", plant_fmu: str = "") -> str:
         if {c["from"].split(".")[0], c["to"].split(".")[0]} <= set(LOOP):
             parts += ["[[connections]]", f'from = "{c["from"]}"', f'to = "{c["to"]}"']
     return "\n".join(parts) + "\n" + rest.lstrip("\n")
+
+
+def write_loop(path: Path, text: str) -> Path:
+    """Write the scenario ``text`` to ``path`` once the loop's two FMUs are built (FMI 2; a missing one fails the
+    test with conftest's message)."""
+    for inst in LOOP:
+        fmu_file(_point_a()["fmus"][inst]["fmu"], 2)
+    path.write_text(text)
+    return path

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from bk_loop import loop_scenario
+from bk_loop import loop_scenario, write_loop
 from conftest import fmu_file
 from frictionfmu import cli
 from frictionfmu.analyses import AnalysisResult, register
@@ -40,12 +40,9 @@ tol = 0
 
 
 def _loop(tmp_path: Path, name: str = "cli_loop", samples: int = 51) -> Path:
-    fmu_file("FrictionMass", 2)
-    fmu_file("SampledPController", 2)
-    f = tmp_path / f"{name}.toml"
-    f.write_text(loop_scenario(f'name = "{name}"\npaper = "cli_test"\ndescription = "sampled P loop, 0.1 s"\n'
-                               "stop = 0.1\nstep = 1e-3", LOOP_CHECKS.format(samples=samples)))
-    return f
+    return write_loop(tmp_path / f"{name}.toml",
+                      loop_scenario(f'name = "{name}"\npaper = "cli_test"\ndescription = "sampled P loop, 0.1 s"\n'
+                                    "stop = 0.1\nstep = 1e-3", LOOP_CHECKS.format(samples=samples)))
 
 
 def test_every_command_has_help_with_an_example(capsys: pytest.CaptureFixture[str]) -> None:

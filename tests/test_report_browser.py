@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from bk_loop import loop_scenario
-from conftest import fmu_file, missing_tool
+from bk_loop import loop_scenario, write_loop
+from conftest import missing_tool
 from frictionfmu.report import write_report
 from frictionfmu.runner import run_to_dir
 from frictionfmu.scenario import load
@@ -83,14 +83,11 @@ def _browser(exe: str, page: Path, tmp: Path, *args: str) -> subprocess.Complete
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    fmu_file("FrictionMass", 2)
-    fmu_file("SampledPController", 2)
     root = tmp_path_factory.mktemp("browser")
     out = root / "results"
     for name, samples in (("browser_pass", 26), ("browser_fail", 3)):
-        f = root / f"{name}.toml"
-        f.write_text(loop_scenario(f'name = "{name}"\npaper = "browser_test"\nstop = 0.05\nstep = 1e-3',
-                                   RECORD_CHECKS.format(samples=samples)))
+        f = write_loop(root / f"{name}.toml", loop_scenario(f'name = "{name}"\npaper = "browser_test"\nstop = 0.05\n'
+                                                            "step = 1e-3", RECORD_CHECKS.format(samples=samples)))
         run_to_dir(load(f), out, say=lambda m: None)
     write_report(out)
     return out

@@ -10,8 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from bk_loop import loop_scenario
-from conftest import fmu_file
+from bk_loop import loop_scenario, write_loop
 from frictionfmu import bundle, cli, parallel, streaming, sweep
 from frictionfmu.scenario import load
 from frictionfmu.tables import read_rows
@@ -42,11 +41,7 @@ num = 2
 
 @pytest.fixture(scope="module")
 def scenario_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    fmu_file("FrictionMass", 2)
-    fmu_file("SampledPController", 2)
-    p = tmp_path_factory.mktemp("sweep") / "loop.toml"
-    p.write_text(SCENARIO)
-    return p
+    return write_loop(tmp_path_factory.mktemp("sweep") / "loop.toml", SCENARIO)
 
 
 @pytest.fixture(scope="module")

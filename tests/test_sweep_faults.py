@@ -13,8 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from bk_loop import loop_scenario
-from conftest import fmu_file
+from bk_loop import loop_scenario, write_loop
 from frictionfmu import cli, parallel, sinks, streaming, sweep
 from frictionfmu.scenario import load
 
@@ -33,11 +32,7 @@ N = 30
 
 @pytest.fixture(scope="module")
 def scenario_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    fmu_file("FrictionMass", 2)
-    fmu_file("SampledPController", 2)
-    p = tmp_path_factory.mktemp("faults") / "loop.toml"
-    p.write_text(SCENARIO)
-    return p
+    return write_loop(tmp_path_factory.mktemp("faults") / "loop.toml", SCENARIO)
 
 
 @pytest.fixture(scope="module")

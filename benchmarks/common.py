@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import time
+import tomllib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -13,10 +14,11 @@ from frictionfmu.scenario import Scenario, parse
 ROOT = Path(__file__).resolve().parents[1]
 BENCH_FMUS = ROOT / "build" / "bench-fmus"
 
-#: Budai & Kovacs (2017) Table 1 plant (SI: kg m^2, N m s, N m, rad, rad/s).
-TABLE1 = {"m": 7.58e-5, "b": 1e-4, "fc": 1.05e-2, "x0": 0.4, "v0": 0.0}
-#: Table 2 point A: tau = 2 ms, kp = 0.5 N m/rad.
-POINT_A = {"tau": 2e-3, "kp": 0.5}
+_POINT_A_FMUS = tomllib.loads((ROOT / "scenarios" / "budai_kovacs_2017" / "point_A.toml").read_text())["fmus"]
+#: Budai & Kovacs (2017) Table 1 plant (SI: kg m^2, N m s, N m, rad, rad/s), as the point A scenario gives it.
+TABLE1 = {k: float(_POINT_A_FMUS["plant"]["parameters"][k]) for k in ("m", "b", "fc", "x0", "v0")}
+#: Table 2 point A: tau = 2 ms, kp = 0.5 N m/rad (the scenario's controller).
+POINT_A = {k: float(_POINT_A_FMUS["ctrl"]["parameters"][k]) for k in ("tau", "kp")}
 
 
 def budai_loop(fmi_version: int = 2, tau: float = POINT_A["tau"], kp: float = POINT_A["kp"],

@@ -30,7 +30,10 @@ PLATFORM = {2: "linux64", 3: "x86_64-linux"}
 #: instance role -> (FMU name, folder under the build directory, start values)
 INSTANCES: dict[str, tuple[str, str, dict[str, float]]] = {
     "plant": ("FrictionMass", "fmus", dict(TABLE1)),
-    "ctrl": ("SampledPController", "fmus", dict(POINT_A)),
+    # x = the plant's x0, as a master's initialization passes it on: the sample at t0 is then u(x0) whether or
+    # not the controller retakes it when x is set again at t0 (it does since issue 12), so the loop's result
+    # is comparable bit for bit with earlier builds
+    "ctrl": ("SampledPController", "fmus", {**POINT_A, "x": TABLE1["x0"]}),
     # sliding forward under u > fc from v0 > 0: accelerates towards (u - fc)/b, never reaches v = 0
     "slide": ("FrictionMass", "fmus", {"m": 7.58e-5, "b": 1e-4, "fc": 1.05e-2, "x0": 0.0, "v0": 1.0, "u": 0.02}),
     "integ": ("Integrator", "bench-fmus", {"u": 1.0}),

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from frictionfmu import bundle
 from frictionfmu.analyses import AnalysisContext, AnalysisResult
 from frictionfmu.analyses import kim_singh as study
 from frictionfmu.analyses.ks_runs import cosim_point, settle
@@ -435,7 +436,7 @@ def test_fig8_9_quick_map_is_consistent(tmp_path: Path) -> None:
     assert e_fc > 5.0 * e_k
     # a map point recomputed directly in this process (fmpy master) equals the Dask/native value
     a, b = float(ek[1]), float(ef[3])
-    direct = cosim_point({"scenario": str(sc.file), "fmi_version": 2, "engine": "fmpy",
+    direct = cosim_point({"bundle": bundle.shipped(sc, 2)[0], "fmi_version": 2, "engine": "fmpy",
                           "parameters": {"ctrl.k": PLANT.k * (1 + a), "ctrl.fc": PLANT.fc * (1 + b)}})
     r = by[(round(a, 12), round(b, 12))]
     assert direct["error1"] == r["error1"] and direct["residual_vibration"] == r["residual_vibration"]

@@ -3,14 +3,18 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from bk_loop import loop_scenario
+from conftest import fmu_file
 from frictionfmu import cli
 from frictionfmu.scenario import ScenarioError, load
+from frictionfmu.simulation import simulate_array
 
 VALID = loop_scenario('name = "errors"\nstop = 0.1\nstep = 1e-3', """
 [[checks]]
@@ -103,3 +107,26 @@ def test_console_script_exit_code_and_stderr(tmp_path: Path) -> None:
     assert "Traceback" not in p.stderr
     assert p.stderr.strip() == f"error: {f}: scenario.step: value 0.5 is out of range: must satisfy " \
                                "0 < step <= stop - start = 0.1"
+
+
+def test_a_relative_fmu_path_starts_at_the_scenario_files_folder(tmp_path: Path,
+                                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    case = tmp_path / "study" / "cases"
+    (tmp_path / "study" / "fmus").mkdir(parents=True)
+    case.mkdir()
+    mine = tmp_path / "study" / "fmus" / "MyPlant.fmu"
+    shutil.copyfile(fmu_file("FrictionMass", 2), mine)
+    (case / "ok.toml").write_text(VALID.replace('fmu = "FrictionMass"', 'fmu = "../fmus/MyPlant.fmu"'))
+    (case / "ours.toml").write_text(VALID)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)  # neither the checkout nor the scenario's folder
+    sc = load(Path("..") / "study" / "cases" / "ok.toml")
+    assert sc.fmus["plant"].fmu == str(mine.resolve())
+    got, want = simulate_array(sc, 2), simulate_array(load(case / "ours.toml"), 2)
+    assert got.dtype == want.dtype and all(np.array_equal(got[k], want[k]) for k in want.dtype.names)
+    (case / "missing.toml").write_text(VALID.replace('fmu = "FrictionMass"', 'fmu = "fmus/MyPlant.fmu"'))
+    with pytest.raises(ScenarioError) as e:
+        load(case / "missing.toml")
+    assert e.value.key == "fmus.plant.fmu" and e.value.file == str(case / "missing.toml")
+    assert str(case / "fmus" / "MyPlant.fmu") in e.value.problem and "does not exist" in e.value.problem

@@ -128,16 +128,15 @@ def test_workers_get_content_once_extract_once_and_reuse_instances(scenario_file
     sc = load(scenario_file)
     b = bundle.pack(sc, 2)
     assert b.fmus.keys() == {"plant", "ctrl"} and len(b.blobs) == 2  # the FMU files' bytes travel
-    kps = [0.1, 0.2, -1.0, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
-    one_per_task = [[(i, {"ctrl.kp": kp})] for i, kp in enumerate(kps)]
+    one_per_task = [sweep.PointBatch(i, i + 1) for i in range(8)]  # each point its own task
     rows: list = []
     fn = functools.partial(sweep.scenario_batch, b.digest, "fmpy", with_cache_info=True)
-    streaming.stream_map(one_per_task, fn, rows.extend, scheduler=cluster,
-                         payloads=[(f"bundle-{b.digest}", bundle.install, b)])
-    rows.sort(key=lambda r: r[0])
-    assert [i for i, _ in rows] == list(range(10))  # one row per point, none doubled
-    good = [r for i, r in rows if not r["error"]]
-    assert len(good) == 9 and rows[2][1]["error"]
+    streaming.stream_map(one_per_task, fn, lambda cols: rows.extend(sweep.row_dicts(cols)), scheduler=cluster,
+                         payloads=[bundle.payload(b)])
+    rows.sort(key=lambda r: r["point"])
+    assert [r["point"] for r in rows] == list(range(8))  # one row per point, none doubled
+    good = [r for r in rows if not r["error"]]
+    assert len(good) == 6 and rows[0]["error"] and rows[1]["error"]  # kp = -1 (the slowest axis) refused
     assert len({r["worker_pid"] for r in good}) <= 2
     # two FMU files per worker however many points and bundles it ran (content-addressed: the same
     # bytes are the same file), instances reused via reset

@@ -120,3 +120,24 @@ def test_sweep_on_a_worker_with_only_the_wheel_equals_the_serial_run(inst: Insta
     # the FMU files arrived as bytes into the worker's own store, once, under their content's hash
     assert len(list(store.glob("*.fmu"))) == 2
     print(f"\nisolated worker: {n} points in {seconds:.1f} s")
+
+
+def test_a_study_under_a_scheduler_sends_its_scenario_as_content(isolated_worker: tuple[str, Any],
+                                                                tmp_path: Path) -> None:
+    """The Budai & Kovacs map's points (``frictionfmu run ... --scheduler``) on the worker that cannot see the
+    checkout: the map scenario travels as a bundle, so every point runs there, equal to this process's run."""
+    from frictionfmu.analyses import AnalysisContext
+    from frictionfmu.analyses.bk_runs import MAP_SCENARIO
+    from frictionfmu.analyses.bk_map_study import _run_points
+
+    addr, _ = isolated_worker
+    sc = load(MAP_SCENARIO)  # under the checkout: hidden from the worker
+    points = [{"tau": tau, "kp": kp, "fmi_version": 2, "engine": "fmpy", "horizon": 0.05, "steps_per_sample": 1}
+              for tau in (1e-3, 4e-3) for kp in (0.05, 0.5)]
+    dist, how = _run_points(sc, points, AnalysisContext(tmp_path, scheduler=addr))
+    here, how_here = _run_points(sc, points, AnalysisContext(tmp_path, quick=True))
+    assert "Dask" in how and "this process" in how_here
+    assert [r["error"] for r in dist] == [""] * 4, dist
+    for d, h in zip(dist, here, strict=True):  # bit for bit: the same verdicts and numbers
+        assert d.keys() == h.keys() and all(d[k] == h[k] or (d[k] != d[k] and h[k] != h[k]) for k in h), (d, h)
+    assert dist[1]["sim_growth"] != dist[3]["sim_growth"] and dist[0]["sim_extrema"] == 1  # the points differ

@@ -20,6 +20,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from .fmu import FmuNotBuiltError, fmu_path
+from .parallel import Payload
 from .scenario import Scenario
 
 
@@ -112,6 +113,20 @@ def scenario_of(digest: str) -> Scenario:
         raise RuntimeError(f"bundle {digest[:12]} was never sent to this process (pid {os.getpid()}): "
                            f"send it with stream_map(payloads=...) first")
     return unpack(b)
+
+
+def payload(b: Bundle) -> Payload:
+    """``b`` as a payload of :func:`frictionfmu.parallel.send_payloads` (installed once in every worker process;
+    ``run_sweep`` / ``stream_map`` take it as ``payloads=[payload(b)]``): tasks then name it by its digest."""
+    return (f"frictionfmu-bundle-{b.digest[:16]}", install, b)
+
+
+def shipped(sc: Scenario, fmi_version: int) -> tuple[str, Payload]:
+    """Pack ``sc`` with its FMU files for ``fmi_version``, register it in this process and give its digest (what
+    tasks carry) with its payload (what the cluster gets once): the way a study sends a scenario to workers."""
+    b = pack(sc, fmi_version)
+    register(b)
+    return b.digest, payload(b)
 
 
 def unpacked_count() -> int:

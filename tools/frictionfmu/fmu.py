@@ -46,18 +46,18 @@ class FmuNotBuiltError(ScenarioError):
         super().__init__(file or self.path, key or "fmu", problem)
 
 
-def fmu_path(ref: str, fmi_version: int, root: Path | None = None) -> Path:
+def fmu_path(ref: str, fmi_version: int) -> Path:
     """Resolve an FMU reference: a path to a ``.fmu`` file, or the name of one of ours.
 
     Ours are where :func:`frictionfmu.resources.layout` says: ``fmi2|fmi3/<Name>.fmu`` inside the installed
-    package, or under a checkout's ``build/fmus/``. A relative ``.fmu`` path starts at ``root`` (default:
-    the checkout's root, or the current directory for an installed package).
+    package, or under a checkout's ``build/fmus/``. A scenario's ``.fmu`` paths arrive absolute (the scenario
+    reader resolves them from the scenario file's folder); any other relative one starts at the current
+    directory.
     """
     p = Path(ref)
-    lay = layout()
     if p.suffix == ".fmu":
-        return p if p.is_absolute() else ((root or lay.root or Path.cwd()) / p)
-    return lay.fmu(ref, fmi_version)
+        return p if p.is_absolute() else Path.cwd() / p
+    return layout().fmu(ref, fmi_version)
 
 
 @dataclass(frozen=True)

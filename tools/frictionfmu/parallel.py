@@ -12,8 +12,9 @@ sit above it.
 
 from __future__ import annotations
 
+import functools
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import dask.config
@@ -21,6 +22,7 @@ from tqdm import tqdm
 
 Point = dict[str, Any]
 Result = dict[str, Any]
+Payload = tuple[str, Callable[[Any], None], Any]  # (unique name, setup function, its argument)
 
 
 def _guarded(fn: Callable[[Point], Result], point: Point) -> Result:
@@ -51,11 +53,21 @@ def run_serial(points: list[Point], fn: Callable[[Point], Result], progress: boo
     return results
 
 
+# The cluster machinery's own periodic work, slowed or off: an idle 2-worker LocalCluster costs 0.16 CPU s/s
+# with Dask's defaults (a 20 ms event-loop tick in every process, a 10 ms sampling profiler in every worker,
+# 100 ms memory and 500 ms system monitors, work stealing) and 0.02 with these; measured here, against a
+# sweep's 2 CPU s/s of runs that is about 7 % of overhead saved (benchmarks/sweep_scale.py reports the idle rate).
+QUIET = {"distributed.admin.tick.interval": "1s", "distributed.worker.profile.enabled": False,
+         "distributed.worker.memory.monitor-interval": "1s", "distributed.admin.system-monitor.interval": "2s",
+         "distributed.scheduler.work-stealing": False}
+
+
 def local_cluster(workers: int | None = None, fail_fast: bool = False) -> Any:
     """An in-process ``LocalCluster``: ``workers`` processes (default: the machine's cores), 1 thread each.
 
     One thread per worker because FMU instances in a worker's cache are not thread-safe; the dashboard
-    (if any) listens on a free port, so several clusters on one machine do not collide. ``fail_fast``: for
+    (if any) listens on a free port, so several clusters on one machine do not collide; its periodic
+    bookkeeping is slowed (:data:`QUIET`: it would cost more than a tenth of a short-run sweep). ``fail_fast``: for
     :func:`frictionfmu.streaming.stream_map`, which handles worker deaths itself (see below); otherwise
     Dask's defaults (a task whose worker died is re-run, up to 3 deaths).
     """
@@ -66,13 +78,37 @@ def local_cluster(workers: int | None = None, fail_fast: bool = False) -> Any:
     # client decides (split a batch, retry a point on its own); one task per worker thread at a time, so a
     # dying worker takes down only the task it was running, never a queued neighbour.
     faults = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
-    with dask.config.set(faults if fail_fast else {}):
+    with dask.config.set({**QUIET, **(faults if fail_fast else {})}):
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                             silence_logs=40)
 
 
+@functools.cache
+def _payload_plugin() -> type:
+    """A Dask worker plugin class that calls ``setup(payload)`` in every worker process it reaches."""
+    from distributed.diagnostics.plugin import WorkerPlugin  # lazy: heavy optional (dask.distributed)
+
+    class PayloadPlugin(WorkerPlugin):
+        idempotent = True  # the name is the content's: registering it again changes nothing
+
+        def __init__(self, name: str, setup: Callable[[Any], None], payload: Any) -> None:
+            self.name, self._setup, self._payload = name, setup, payload
+
+        def setup(self, worker: Any) -> None:
+            self._setup(self._payload)
+
+    return PayloadPlugin
+
+
+def send_payloads(client: Any, payloads: Iterable[Payload]) -> None:
+    """``setup(payload)`` once in every worker process of ``client``'s cluster, before its tasks, including
+    workers that join later (a restarted one): each payload travels once per worker, as a worker plugin."""
+    for name, setup, payload in payloads:
+        client.register_plugin(_payload_plugin()(name, setup, payload))
+
+
 def run_sweep(points: list[Point], fn: Callable[[Point], Result], scheduler: str | None = None,
-              workers: int | None = None, progress: bool = True) -> list[Result]:
+              workers: int | None = None, progress: bool = True, payloads: Iterable[Payload] = ()) -> list[Result]:
     """Map ``fn`` over ``points`` on a Dask cluster; one result per point, in the points' order.
 
     Parameters
@@ -83,6 +119,8 @@ def run_sweep(points: list[Point], fn: Callable[[Point], Result], scheduler: str
     scheduler : address of an existing scheduler (``"tcp://host:8786"``), or None for a local cluster
     workers : size of the local cluster (default: the machine's cores); ``0`` runs serially in this process
     progress : show a tqdm progress bar
+    payloads : what ``fn`` needs in every process, sent once per worker (:func:`send_payloads`; set up in
+        this process for a serial run), e.g. a scenario's bundle of content: points then name it, not a file
 
     Returns
     -------
@@ -90,6 +128,8 @@ def run_sweep(points: list[Point], fn: Callable[[Point], Result], scheduler: str
     else the exception's type and message; the point's other result keys are then absent).
     """
     if workers == 0 and scheduler is None:
+        for _, setup, payload in payloads:
+            setup(payload)
         return run_serial(points, fn, progress)
     from distributed import Client, as_completed  # lazy: heavy (see local_cluster)
 
@@ -101,6 +141,7 @@ def run_sweep(points: list[Point], fn: Callable[[Point], Result], scheduler: str
         client = Client(scheduler)
     results: list[Result | None] = [None] * len(points)
     try:
+        send_payloads(client, payloads)
         futures = client.map(_guarded, [fn] * len(points), points, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         with _bar(len(points), progress, "sweep") as bar:

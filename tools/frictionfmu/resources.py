@@ -28,7 +28,7 @@ class Layout:
     kind : ``"installed"`` or ``"checkout"``
     fmus : folder holding ``fmi2/`` and ``fmi3/`` with ``<Name>.fmu``
     scenarios : folder of the scenario files (``<paper>/<case>.toml``)
-    root : the checkout's root (relative FMU paths in scenarios start there), or None when installed
+    root : the checkout's root (e.g. for the native loop's sources), or None when installed
     """
 
     kind: str

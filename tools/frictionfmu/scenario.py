@@ -13,7 +13,8 @@ Schema (every key is checked; unknown keys, wrong types and out-of-range values 
     fmi_version = 2                # 2 or 3 (the CLI can override)
 
     [fmus.<instance>]              # one table per FMU instance (instance: identifier)
-    fmu = "FloatingOscillator"     # one of ours (build/fmus/fmi<v>/<Name>.fmu) or a path to any .fmu
+    fmu = "FloatingOscillator"     # one of ours (build/fmus/fmi<v>/<Name>.fmu) or a path to any .fmu file,
+                                   # relative to this file's folder (it must exist)
     parameters = { m1 = 80.0 }     # start values set before initialization: name = number or bool
 
     [[connections]]                # output -> input, "instance.variable"
@@ -168,6 +169,20 @@ class Scenario:
         return ScenarioError(self.file, key, problem)
 
 
+def _fmu_ref(file: Path, key: str, ref: str) -> str:
+    """An FMU reference as the scenario means it: one of ours by name, or a ``.fmu`` file; a relative path
+    starts at the scenario file's folder (wherever the tools run from) and becomes absolute here."""
+    if Path(ref).suffix != ".fmu":
+        return ref
+    p = Path(ref).expanduser()
+    if not p.is_absolute():
+        p = (Path(file).resolve().parent / p).resolve()
+    if not p.is_file():
+        how = "" if Path(ref).is_absolute() else f" ({ref!r} is relative to the scenario file's folder)"
+        raise ScenarioError(file, key, f"{p} does not exist{how}")
+    return str(p)
+
+
 def parse(data: dict[str, Any], file: Path) -> Scenario:
     """Validate a TOML document into a :class:`Scenario`."""
     top = TableReader(file, data, "")
@@ -191,7 +206,7 @@ def parse(data: dict[str, Any], file: Path) -> Scenario:
             raise ScenarioError(file, f"fmus.{inst}", "instance name must be an identifier")
         r = TableReader(file, t, f"fmus.{inst}")
         r.only("fmu", "parameters")
-        fmu = r.get("fmu", str)
+        fmu = _fmu_ref(file, f"fmus.{inst}.fmu", r.get("fmu", str))
         pr = TableReader(file, r.get("parameters", dict, {}), f"fmus.{inst}.parameters")
         params: dict[str, float] = {}
         for k in pr.table:

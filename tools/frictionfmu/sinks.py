@@ -1,14 +1,16 @@
 """Sweep rows streamed to disk as points finish, in files that are consistent whenever the sweep stops.
 
 Each row carries ``point`` (its index in the sweep) first, so rows may arrive in any order and a later
-``--resume`` knows what is done. Two formats:
+``--resume`` knows what is done (``done``: the indices found, an int64 array). Rows arrive as columns
+(a dict ``name -> array or list``, one entry per row; the shape of :func:`frictionfmu.sweep.scenario_batch`'s
+results). Two formats:
 
 - **CSV** (small sweeps): one line per row, appended and flushed per finished batch; a line cut short by
   a killed client is dropped on resume. Floats are written with ``repr`` (read back bit for bit).
 - **Parquet** (large sweeps, through pyarrow): a folder ``<name>.parquet/`` of part files of at most
   ``rows_per_part`` rows, each written to a temporary name and renamed when complete, so the folder is
   always a valid Parquet dataset (``pyarrow.dataset``, ``pandas.read_parquet`` read it as one table).
-  Memory: one part's rows (20000 by default, a few MB).
+  Memory: one part's rows (20000 by default, a few MB), as Arrow columns.
 """
 
 from __future__ import annotations
@@ -19,7 +21,17 @@ import os
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 POINT = "point"
+Columns = dict[str, Any]  # column name -> array or list, one entry per row
+
+
+def _column(cols: Columns, name: str, n: int) -> list[Any]:
+    c = cols.get(name)
+    if c is None:
+        return [""] * n
+    return c.tolist() if isinstance(c, np.ndarray) else list(c)
 
 
 def _cell(v: Any) -> Any:
@@ -34,14 +46,14 @@ class CsvRows:
     def __init__(self, path: Path, columns: list[str], resume: bool) -> None:
         self.path, self.columns = Path(path), [POINT, *columns]
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.done: set[int] = self._recover() if resume and self.path.exists() else set()
-        if not self.done:
+        self.done = self._recover() if resume and self.path.exists() else np.zeros(0, dtype=np.int64)
+        if not len(self.done):
             with open(self.path, "w", newline="") as f:
                 csv.writer(f).writerow(self.columns)
         self._f = open(self.path, "a", newline="")  # closed by close()
         self._w = csv.writer(self._f)
 
-    def _recover(self) -> set[int]:
+    def _recover(self) -> np.ndarray:
         """The points already in the file; a trailing line without its newline (cut short) is removed."""
         data = self.path.read_bytes()
         header = data.split(b"\n", 1)[0].decode().strip().split(",")
@@ -53,11 +65,12 @@ class CsvRows:
             with open(self.path, "r+b") as f:
                 f.truncate(end)
         with open(self.path, newline="") as f:
-            return {int(r[POINT]) for r in csv.DictReader(f)}
+            return np.unique(np.array([int(r[POINT]) for r in csv.DictReader(f)], dtype=np.int64))
 
-    def write(self, rows: list[dict[str, Any]]) -> None:
-        for r in rows:
-            self._w.writerow([_cell(r.get(c, "")) for c in self.columns])
+    def write(self, cols: Columns) -> None:
+        n = len(cols[POINT])
+        for row in zip(*(_column(cols, c, n) for c in self.columns), strict=True):
+            self._w.writerow([_cell(v) for v in row])
         self._f.flush()
 
     def close(self) -> None:
@@ -85,30 +98,36 @@ class ParquetRows:
             for p in parts:
                 p.unlink()
             parts = []
-        self.done: set[int] = set()
+        done = []
         for p in parts:
-            t = pq.read_table(p)
-            if t.schema.names != self.columns:
-                raise ValueError(f"{p}: columns {t.schema.names} differ from this sweep's {self.columns}: "
+            names = pq.read_schema(p).names
+            if names != self.columns:
+                raise ValueError(f"{p}: columns {names} differ from this sweep's {self.columns}: "
                                  f"it is not a partial result of this sweep (run without --resume)")
-            self.done.update(t.column(POINT).to_pylist())
+            done.append(pq.read_table(p, columns=[POINT]).column(POINT).to_numpy())
+        self.done = np.unique(np.concatenate(done)) if done else np.zeros(0, dtype=np.int64)
         self._next = 1 + max((int(p.stem.split("-")[1]) for p in parts), default=-1)
-        self._buf: list[dict[str, Any]] = []
+        self._buf: list[Any] = []  # pyarrow record batches not yet in a part
+        self._buffered = 0
 
-    def write(self, rows: list[dict[str, Any]]) -> None:
-        self._buf.extend(rows)
-        while len(self._buf) >= self.rows_per_part:
-            self._write_part(self._buf[: self.rows_per_part])
-            self._buf = self._buf[self.rows_per_part:]
+    def write(self, cols: Columns) -> None:
+        n = len(cols[POINT])
+        arrays = [self._pa.array(cols[c] if c in cols else [""] * n, type=f.type)
+                  for c, f in zip(self.columns, self.schema, strict=True)]
+        self._buf.append(self._pa.RecordBatch.from_arrays(arrays, schema=self.schema))
+        self._buffered += n
+        while self._buffered >= self.rows_per_part:
+            table = self._pa.Table.from_batches(self._buf, schema=self.schema)
+            self._write_part(table.slice(0, self.rows_per_part))
+            rest = table.slice(self.rows_per_part)
+            self._buf, self._buffered = rest.to_batches(), rest.num_rows
 
     def flush(self) -> None:
-        if self._buf:
-            self._write_part(self._buf)
-            self._buf = []
+        if self._buffered:
+            self._write_part(self._pa.Table.from_batches(self._buf, schema=self.schema))
+        self._buf, self._buffered = [], 0
 
-    def _write_part(self, rows: list[dict[str, Any]]) -> None:
-        cols = {c: [r.get(c) for r in rows] for c in self.columns}
-        table = self._pa.table(cols, schema=self.schema)
+    def _write_part(self, table: Any) -> None:
         final = self.folder / f"part-{self._next:06d}.parquet"
         tmp = final.with_suffix(".tmp")
         self._pq.write_table(table, tmp)

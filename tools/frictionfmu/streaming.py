@@ -1,9 +1,11 @@
 """A batched, streaming map on Dask that loses no point: for sweeps of any size.
 
-Points are numbered ``(index, point)``; :func:`stream_map` groups them into batches (one task per batch keeps
-Dask's per-task cost small against short runs), keeps only a bounded number of batches in flight (points
-are drawn from an iterator as batches finish, so neither the client nor the scheduler holds the whole
-sweep), and hands each finished batch's ``(index, result)`` pairs to ``on_rows`` as it finishes, once.
+A batch is a group of numbered points (any :class:`Splittable`: a list of ``(index, point)`` pairs,
+:class:`PointList`, or the columns of :class:`frictionfmu.sweep.PointBatch`); one task per batch keeps
+Dask's per-task cost small against short runs. :func:`stream_map` keeps only a bounded number of batches
+in flight (batches are drawn from an iterator as others finish, so neither the client nor the scheduler
+holds the whole sweep), and hands each finished batch's result (what ``fn`` returned for it: e.g. a few
+columns of numbers, cheap to send and to write) to ``on_rows`` as it finishes, once.
 
 Faults:
 
@@ -26,19 +28,46 @@ as a Dask worker plugin, to every worker, including those that join later (a res
 
 from __future__ import annotations
 
-import functools
 import itertools
 import math
 import os
 from collections.abc import Callable, Iterable, Iterator
-from typing import Any
+from typing import Any, Protocol, Self
 
-from .parallel import local_cluster
+from .parallel import Payload, local_cluster, send_payloads
 
 Point = dict[str, Any]
 Result = dict[str, Any]
-Batch = list[tuple[int, Point]]
 Rows = list[tuple[int, Result]]
+
+
+class Splittable(Protocol):
+    """What :func:`stream_map` needs of a batch: its size, its single points, the result of a batch none of
+    whose points could run, and the index of its first point (which names a single point)."""
+
+    def __len__(self) -> int: ...
+
+    def singles(self) -> list[Self]: ...
+
+    def failed(self, error: str) -> Any: ...
+
+    def first(self) -> int: ...
+
+
+class PointList(list[tuple[int, Point]]):
+    """A batch as a list of ``(index, point)``; its result is a list of ``(index, result dict)``."""
+
+    def singles(self) -> list[PointList]:
+        return [PointList([pt]) for pt in self]
+
+    def failed(self, error: str) -> Rows:
+        return [(i, {"error": error}) for i, _ in self]
+
+    def first(self) -> int:
+        return int(self[0][0])
+
+
+Batch = PointList
 
 WATCH_S = 5.0  # how often a client with nothing finished asks the scheduler whether any worker is left
 
@@ -59,49 +88,33 @@ def batch_size(n_points: int, workers: int, target_tasks_per_worker: int = 50, c
     return max(1, min(cap, math.ceil(n_points / max(1, workers * target_tasks_per_worker))))
 
 
-def batches(points: Iterable[tuple[int, Point]], size: int) -> Iterator[Batch]:
+def batches(points: Iterable[tuple[int, Point]], size: int) -> Iterator[PointList]:
     it = iter(points)
-    while chunk := list(itertools.islice(it, size)):
+    while chunk := PointList(itertools.islice(it, size)):
         yield chunk
 
 
-def _died(batch: Batch, exc: BaseException) -> Rows:
-    return [(i, {"error": f"the worker process died each time this point ran ({SINGLE_RUNS} runs on its own "
-                          f"after its batch's): {type(exc).__name__}: {exc}".strip()}) for i, _ in batch]
+def _splittable(b: Any) -> Splittable:
+    return PointList(b) if type(b) is list else b
 
 
-def run_batches_serial(batch_iter: Iterable[Batch], fn: Callable[[Batch], Rows],
-                       on_rows: Callable[[Rows], None]) -> None:
+def _died(batch: Splittable, exc: BaseException) -> Any:
+    return batch.failed(f"the worker process died each time this point ran ({SINGLE_RUNS} runs on its own "
+                        f"after its batch's): {type(exc).__name__}: {exc}".strip())
+
+
+def run_batches_serial(batch_iter: Iterable[Any], fn: Callable[[Any], Any], on_rows: Callable[[Any], None]) -> None:
     """The same map in this process, batch after batch (the reference for tests, and ``workers = 0``)."""
     for b in batch_iter:
-        on_rows(fn(b))
+        on_rows(fn(_splittable(b)))
 
 
-Payload = tuple[str, Callable[[Any], None], Any]  # (unique name, setup function, its argument)
-
-
-@functools.cache
-def _payload_plugin() -> type:
-    """A Dask worker plugin class that calls ``setup(payload)`` in every worker process it reaches."""
-    from distributed.diagnostics.plugin import WorkerPlugin  # lazy: heavy optional (dask.distributed)
-
-    class PayloadPlugin(WorkerPlugin):
-        idempotent = True  # the name is the content's: registering it again changes nothing
-
-        def __init__(self, name: str, setup: Callable[[Any], None], payload: Any) -> None:
-            self.name, self._setup, self._payload = name, setup, payload
-
-        def setup(self, worker: Any) -> None:
-            self._setup(self._payload)
-
-    return PayloadPlugin
-
-
-def stream_map(batch_iter: Iterable[Batch], fn: Callable[[Batch], Rows], on_rows: Callable[[Rows], None],
+def stream_map(batch_iter: Iterable[Any], fn: Callable[[Any], Any], on_rows: Callable[[Any], None],
                scheduler: str | None = None, workers: int | None = None, payloads: Iterable[Payload] = (),
                in_flight_per_thread: int = 4, no_worker_timeout: float = 300.0) -> None:
     """Run ``fn`` over batches on a Dask cluster, ``on_rows`` for each finished batch (see the module doc).
 
+    batch_iter : :class:`Splittable` batches (a plain list of ``(index, point)`` is taken as a :class:`PointList`)
     scheduler : address of an existing scheduler, or None for a local cluster of ``workers`` processes
     workers : local cluster size (default: the machine's cores); ``0`` runs serially in this process
     payloads : ``(name, setup, payload)``: ``setup(payload)`` runs once in every worker process before its
@@ -123,29 +136,29 @@ def stream_map(batch_iter: Iterable[Batch], fn: Callable[[Batch], Rows], on_rows
         client = Client(cluster)
     else:
         client = Client(scheduler)
-    pending: dict[str, tuple[Batch, Any]] = {}
+    pending: dict[str, tuple[Splittable, Any]] = {}
     strikes: dict[int, int] = {}  # point index -> its runs on its own that killed the worker
     try:
-        for name, setup, payload in payloads:
-            client.register_plugin(_payload_plugin()(name, setup, payload))
+        send_payloads(client, payloads)
         threads = max(1, sum(client.nthreads().values()) or (workers or os.cpu_count() or 1))
         window = threads * in_flight_per_thread
-        source: Iterator[Batch] | None = iter(batch_iter)
-        retry: list[Batch] = []  # single points split off a batch that killed its workers
+        source: Iterator[Any] | None = iter(batch_iter)
+        retry: list[Splittable] = []  # single points split off a batch that killed its workers
 
-        def submit(b: Batch) -> Any:
+        def submit(b: Splittable) -> Any:
             f = client.submit(fn, b, pure=False)
             pending[f.key] = (b, f)
             return f
 
-        def next_batch() -> Batch | None:
+        def next_batch() -> Splittable | None:
             nonlocal source
             if retry:
                 return retry.pop()
             b = next(source, None) if source is not None else None
             if b is None:
                 source = None
-            return b
+                return None
+            return _splittable(b)
 
         while len(pending) < window and (b := next_batch()) is not None:
             submit(b)
@@ -161,23 +174,23 @@ def stream_map(batch_iter: Iterable[Batch], fn: Callable[[Batch], Rows], on_rows
                 continue
             for fut in done:
                 b, _ = pending.pop(fut.key)
+                rows: Any = None
                 try:
                     rows = fut.result()
                 except KilledWorker as exc:
-                    rows = []
                     if len(b) > 1:
-                        retry.extend([[pt] for pt in b])
+                        retry.extend(b.singles())
                     else:
-                        i = b[0][0]
+                        i = b.first()
                         strikes[i] = strikes.get(i, 0) + 1
                         if strikes[i] < SINGLE_RUNS:
                             retry.append(b)
                         else:
                             rows = _died(b, exc)
                 except Exception as exc:  # the task could not run at all (fn guards each point itself)
-                    rows = [(i, {"error": f"{type(exc).__name__}: {exc}".strip()}) for i, _ in b]
+                    rows = b.failed(f"{type(exc).__name__}: {exc}".strip())
                 fut.release()
-                if rows:
+                if rows is not None:
                     on_rows(rows)
             while len(pending) < window and (b := next_batch()) is not None:
                 submit(b)

@@ -3,10 +3,11 @@
 :func:`stream_scenario_sweep` runs a scenario's ``[sweep]`` table (schema in :mod:`frictionfmu.scenario`).
 Tasks carry content, not paths: the client packs the parsed scenario and the bytes of its FMU files once
 (:mod:`frictionfmu.bundle`, content-addressed), sends that bundle to every worker as a worker plugin, and
-each task is then a digest, an engine and a batch of numbered parameter points. A worker unpacks a bundle
-once per process, extracts each FMU once, keeps the instances in a per-process cache and reuses them
-through ``reset`` for every further point. Rows come back as batches finish; the same batch function runs
-in this process for ``workers = 0``, so a cluster's rows equal a serial run's bit for bit.
+each task is then a digest, an engine and a batch of numbered parameter points as columns
+(:class:`PointBatch`), its result the batch's metric columns (a dict of arrays: no object per point). A
+worker unpacks a bundle once per process, extracts each FMU once, keeps the instances in a per-process
+cache and reuses them through ``reset`` for every further point. Rows come back as batches finish; the
+same batch function runs in this process for ``workers = 0``, so a cluster's rows equal a serial run's bit for bit.
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ from __future__ import annotations
 import functools
 import math
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from tqdm import tqdm
@@ -26,7 +29,7 @@ from .parallel import Point, Result
 from .plan import scenario_models
 from .scenario import Metric, Scenario, ScenarioError, SweepSpec
 from .simulation import pool_info, simulate
-from .streaming import Batch, Rows, batch_size, batches, stream_map
+from .streaming import batch_size, stream_map
 
 
 # --------------------------------------------------------------------------------------------------
@@ -37,33 +40,111 @@ def point_count(spec: SweepSpec) -> int:
     return math.prod(len(p.values) for p in spec.parameters) if spec.mode == "grid" else int(spec.samples)
 
 
+class PointSource:
+    """The parameter values of any points of a sweep, by index, as columns: the one rule for what point
+    ``i`` is. A grid is the Cartesian product (first parameter slowest); a Monte Carlo sample is ``samples``
+    draws from ``numpy.random.default_rng(seed)``, parameter by parameter (made up front: 8 bytes per run and
+    parameter)."""
+
+    def __init__(self, spec: SweepSpec) -> None:
+        self.spec, self.n = spec, point_count(spec)
+        self.refs = [p.ref for p in spec.parameters]
+        self._axes: list[np.ndarray] = []
+        self._draws: dict[str, np.ndarray] = {}
+        if spec.mode == "grid":
+            self._axes = [np.asarray(p.values, dtype=float) for p in spec.parameters]
+            return
+        rng = np.random.default_rng(spec.seed)
+        for p in spec.parameters:
+            o = p.options
+            if p.distribution == "uniform":
+                self._draws[p.ref] = rng.uniform(o["low"], o["high"], spec.samples)
+            elif p.distribution == "loguniform":
+                self._draws[p.ref] = np.exp(rng.uniform(math.log(o["low"]), math.log(o["high"]), spec.samples))
+            else:
+                self._draws[p.ref] = rng.normal(o["mean"], o["std"], spec.samples)
+
+    def columns(self, index: np.ndarray) -> dict[str, np.ndarray]:
+        """Each parameter's values (float64) at the points ``index``."""
+        if self._axes:
+            idx = np.unravel_index(index, tuple(len(a) for a in self._axes))
+            return {r: a[j] for r, a, j in zip(self.refs, self._axes, idx, strict=True)}
+        return {r: d[index] for r, d in self._draws.items()}
+
+    def batches(self, size: int, done: np.ndarray | None = None) -> Iterator[PointBatch]:
+        """The points not marked in ``done`` (a boolean mask over the sweep), ``size`` consecutive indices at a
+        time (fewer where some are done; none empty)."""
+        for start in range(0, self.n, size):
+            stop = min(start + size, self.n)
+            skip = done[start:stop] if done is not None else None
+            if skip is None or not skip.any():
+                yield PointBatch(start, stop)
+            elif not skip.all():
+                yield PointBatch(start, stop, np.packbits(skip).tobytes())
+
+
+@functools.cache
+def _source(digest: str) -> PointSource:
+    """The point rule of a bundle's sweep, once per process (a Monte Carlo sample is drawn once)."""
+    spec = bundle.scenario_of(digest).sweep_spec
+    assert spec is not None
+    return PointSource(spec)
+
+
+def done_mask(n: int, done: Iterable[int] | np.ndarray) -> np.ndarray:
+    """A boolean mask over ``n`` points, True at the indices in ``done`` (points a resumed sweep skips)."""
+    mask = np.zeros(n, dtype=bool)
+    idx = np.fromiter(done, dtype=np.int64) if not isinstance(done, np.ndarray) else done.astype(np.int64)
+    mask[idx[(idx >= 0) & (idx < n)]] = True
+    return mask
+
+
 def iter_points(spec: SweepSpec, skip: set[int] | frozenset[int] = frozenset()) -> Iterator[tuple[int, Point]]:
-    """``(index, parameter values)`` of every run not in ``skip``, drawn lazily: the grid's Cartesian product
-    (first parameter slowest) or ``samples`` draws from ``numpy.random.default_rng(seed)``, parameter by
-    parameter (the draws are made up front: 8 bytes per run and parameter)."""
-    n = point_count(spec)
-    if spec.mode == "grid":
-        axes = [np.asarray(p.values, dtype=float) for p in spec.parameters]
-        shape = tuple(len(a) for a in axes)
-        for i in range(n):
-            if i in skip:
-                continue
-            idx = np.unravel_index(i, shape)
-            yield i, {p.ref: float(a[j]) for p, a, j in zip(spec.parameters, axes, idx, strict=True)}
-        return
-    rng = np.random.default_rng(spec.seed)
-    cols: dict[str, np.ndarray] = {}
-    for p in spec.parameters:
-        o = p.options
-        if p.distribution == "uniform":
-            cols[p.ref] = rng.uniform(o["low"], o["high"], spec.samples)
-        elif p.distribution == "loguniform":
-            cols[p.ref] = np.exp(rng.uniform(math.log(o["low"]), math.log(o["high"]), spec.samples))
-        else:
-            cols[p.ref] = rng.normal(o["mean"], o["std"], spec.samples)
-    for i in range(n):
-        if i not in skip:
-            yield i, {k: float(v[i]) for k, v in cols.items()}
+    """``(index, parameter values)`` of every run not in ``skip``, in order (see :class:`PointSource`)."""
+    src = PointSource(spec)
+    for b in src.batches(1024, done_mask(src.n, skip) if skip else None):
+        index = b.index()
+        cols = src.columns(index)
+        yield from ((int(i), {r: float(c[k]) for r, c in cols.items()}) for k, i in enumerate(index))
+
+
+@dataclass(frozen=True)
+class PointBatch:
+    """What one task carries: a range of point indices ``[start, stop)`` less the points marked in ``skip``
+    (``numpy.packbits`` of a mask over the range: those a resumed sweep has already), a few dozen bytes
+    whatever the batch's size. The worker computes the parameter values from the sweep's rule
+    (:class:`PointSource`, from the bundle), exactly as the client does.
+
+    (Tasks must stay small: a Dask client holding a scheduler kept about one task argument per finished
+    task alive, ~50 kB each with the parameter columns inside, 75 MiB of client memory over 10^6 points.)
+    """
+
+    start: int
+    stop: int
+    skip: bytes = b""
+
+    def index(self) -> np.ndarray:
+        """The indices of the batch's points (int64, ascending)."""
+        idx = np.arange(self.start, self.stop, dtype=np.int64)
+        if self.skip:
+            idx = idx[~np.unpackbits(np.frombuffer(self.skip, dtype=np.uint8), count=len(idx)).astype(bool)]
+        return idx
+
+    def __len__(self) -> int:
+        return len(self.index()) if self.skip else self.stop - self.start
+
+    def singles(self) -> list[PointBatch]:
+        return [PointBatch(int(i), int(i) + 1) for i in self.index()]
+
+    def first(self) -> int:
+        return int(self.index()[0])
+
+    def failed(self, error: str) -> Columns:
+        """The result of this batch when none of its points could run: ``error`` for each (no metrics)."""
+        return {"point": self.index(), "error": [error] * len(self)}
+
+
+Columns = dict[str, Any]  # "point" (int64 array), metric -> float64 array, "error" (list of str; "" = ok)
 
 
 def sweep_points(spec: SweepSpec) -> list[Point]:
@@ -123,29 +204,36 @@ def _run_point(sc: Scenario, v: int, parameters: Point, engine: str) -> Result:
     return {m.name: metric_value(m, run.res, sc) for m in spec.metrics}
 
 
-def scenario_batch(digest: str, engine: str, batch: Batch, with_cache_info: bool = False) -> Rows:
-    """Run a batch of numbered points of the bundle ``digest`` in this process: ``(index, metrics)`` each,
-    a point whose run raises keeping ``error`` (``"<type>: <message>"``; ``""`` when it succeeded).
+def scenario_batch(digest: str, engine: str, batch: PointBatch, with_cache_info: bool = False) -> Columns:
+    """Run a batch of points of the bundle ``digest`` in this process; the result is columns: ``point`` (the
+    indices), each metric (float64, NaN where a run failed) and ``error`` (``"<type>: <message>"`` of a point
+    whose run raised, ``""`` when it succeeded).
 
-    ``engine``: ``"fmpy"``, ``"native"`` (the C stepping loop) or ``"auto"``. With ``with_cache_info`` each
-    result also reports this process's caches (``worker_pid``, ``worker_bundles``, ``worker_extracted``,
-    ``worker_instances``, ``worker_masters``).
+    ``engine``: ``"fmpy"``, ``"native"`` (the C stepping loop) or ``"auto"``. With ``with_cache_info`` the
+    result also has this process's caches after each point (``worker_pid``, ``worker_bundles``,
+    ``worker_extracted``, ``worker_instances``, ``worker_masters``).
     """
     sc = bundle.scenario_of(digest)
-    if sc.sweep_spec is None:
+    spec = sc.sweep_spec
+    if spec is None:
         raise ScenarioError(sc.file, "sweep", "the scenario has no [sweep] table")
     v = int(sc.fmi_version)
-    out: Rows = []
-    for i, params in batch:
+    index = batch.index()
+    n = len(index)
+    params = _source(digest).columns(index)
+    values = {m.name: np.full(n, math.nan) for m in spec.metrics}
+    errors = [""] * n
+    info: dict[str, list[int]] = {}
+    for k in range(n):
         try:
-            r = _run_point(sc, v, params, engine)
-            r["error"] = ""
+            for name, x in _run_point(sc, v, {r: float(c[k]) for r, c in params.items()}, engine).items():
+                values[name][k] = x
         except Exception as exc:  # a failed point is a result, not a lost task
-            r = {"error": f"{type(exc).__name__}: {exc}".strip()}
+            errors[k] = f"{type(exc).__name__}: {exc}".strip()
         if with_cache_info:
-            r.update({f"worker_{k}": val for k, val in cache_info().items()})
-        out.append((i, r))
-    return out
+            for key, val in cache_info().items():
+                info.setdefault(f"worker_{key}", []).append(val)
+    return {"point": index, **values, "error": errors, **{k: np.asarray(x) for k, x in info.items()}}
 
 
 def check_parameter_names(sc: Scenario, fmi_version: int) -> None:
@@ -164,14 +252,18 @@ def check_parameter_names(sc: Scenario, fmi_version: int) -> None:
 # --------------------------------------------------------------------------------------------------
 # Client side
 # --------------------------------------------------------------------------------------------------
-def stream_scenario_sweep(sc: Scenario, on_rows: Callable[[list[Result]], None], fmi_version: int | None = None,
-                          scheduler: str | None = None, workers: int | None = None, engine: str = "fmpy",
-                          done: set[int] | frozenset[int] = frozenset(), points_per_task: int | None = None,
-                          progress: bool = False) -> int:
-    """Run the points of ``sc``'s ``[sweep]`` not in ``done``; ``on_rows`` gets each finished batch's rows
-    (``point``, the parameters, the metrics, ``error``) as it finishes. Returns the number of points run.
+def stream_scenario_columns(sc: Scenario, on_columns: Callable[[Columns], None], fmi_version: int | None = None,
+                            scheduler: str | None = None, workers: int | None = None, engine: str = "fmpy",
+                            done: Iterable[int] | np.ndarray = (), points_per_task: int | None = None,
+                            progress: bool = False) -> int:
+    """Run the points of ``sc``'s ``[sweep]`` not in ``done``; ``on_columns`` gets each finished batch as
+    columns (``point`` int64, each parameter and metric float64, ``error`` a list of str) as it finishes.
+    Returns the number of points run.
 
-    ``workers = 0`` runs in this process (same batch function: the reference for a cluster's rows).
+    A task carries its points as columns and returns columns: the client's work per point is a few array
+    element copies, so it stays small against the runs (and its memory bounded: nothing per point is kept
+    beyond its batch). ``workers = 0`` runs in this process (same batch function: the reference for a
+    cluster's rows).
     """
     spec = sc.sweep_spec
     if spec is None:
@@ -180,35 +272,47 @@ def stream_scenario_sweep(sc: Scenario, on_rows: Callable[[list[Result]], None],
     check_parameter_names(sc, v)
     b = bundle.pack(sc, v)
     bundle.register(b)
-    n = point_count(spec) - len(done)
+    src = PointSource(spec)
+    mask = done_mask(src.n, done)
+    n = src.n - int(mask.sum())
     size = points_per_task or batch_size(n, workers or os.cpu_count() or 1)
-    params: dict[int, Point] = {}  # the parameters of the points in flight, by index
     metrics = [m.name for m in spec.metrics]
     bar = tqdm(total=n, disable=not progress, desc="sweep", unit="run", leave=True)
 
-    def rows_of(batch_rows: Rows) -> None:
-        out = []
-        for i, r in batch_rows:
-            row: Result = {"point": i, **params.pop(i)}
-            for m in metrics:
-                row[m] = r.get(m, math.nan)
-            row["error"] = r.get("error", "")
-            out.append(row)
-        on_rows(out)
-        bar.update(len(out))
-
-    def keep(points: Iterator[tuple[int, Point]]) -> Iterator[tuple[int, Point]]:
-        for i, p in points:
-            params[i] = p  # held only while its batch is queued or running (bounded by the window)
-            yield i, p
+    def columns_of(res: Columns) -> None:
+        index = np.asarray(res["point"], dtype=np.int64)
+        cols: Columns = {"point": index, **src.columns(index)}
+        for m in metrics:
+            cols[m] = np.asarray(res[m], dtype=float) if m in res else np.full(len(index), math.nan)
+        cols["error"] = list(res["error"])
+        on_columns(cols)
+        bar.update(len(index))
 
     fn = functools.partial(scenario_batch, b.digest, engine)
     try:
-        stream_map(batches(keep(iter_points(spec, done)), size), fn, rows_of, scheduler=scheduler,
-                   workers=workers, payloads=[(f"frictionfmu-bundle-{b.digest[:16]}", bundle.install, b)])
+        stream_map(src.batches(size, mask), fn, columns_of, scheduler=scheduler, workers=workers,
+                   payloads=[bundle.payload(b)])
     finally:
         bar.close()
     return n
+
+
+def row_dicts(cols: Columns) -> list[Result]:
+    """Columns as one dict per point (Python ``int`` / ``float`` / ``str`` values): for small sweeps."""
+    names = list(cols)
+    lists = [c.tolist() if isinstance(c, np.ndarray) else list(c) for c in cols.values()]
+    return [dict(zip(names, vals, strict=True)) for vals in zip(*lists, strict=True)]
+
+
+def stream_scenario_sweep(sc: Scenario, on_rows: Callable[[list[Result]], None], fmi_version: int | None = None,
+                          scheduler: str | None = None, workers: int | None = None, engine: str = "fmpy",
+                          done: Iterable[int] | np.ndarray = (), points_per_task: int | None = None,
+                          progress: bool = False) -> int:
+    """:func:`stream_scenario_columns` with each batch as rows (``point``, the parameters, the metrics,
+    ``error``: one dict per point): for small sweeps and tests."""
+    return stream_scenario_columns(sc, lambda c: on_rows(row_dicts(c)), fmi_version=fmi_version,
+                                   scheduler=scheduler, workers=workers, engine=engine, done=done,
+                                   points_per_task=points_per_task, progress=progress)
 
 
 def scenario_sweep(sc: Scenario, fmi_version: int | None = None, scheduler: str | None = None,

@@ -11,16 +11,17 @@ parameters, NaN metrics and its error text. Interrupted (Ctrl-C), the files hold
 from __future__ import annotations
 
 import json
-import math
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .plots import sweep_map
 from .scenario import Scenario, ScenarioError
 from .sinks import CsvRows, ParquetRows, parquet_row_count, read_parquet_rows
-from .sweep import point_count, stream_scenario_sweep
+from .sweep import point_count, stream_scenario_columns
 from .tables import read_rows, write_rows
 
 
@@ -53,19 +54,22 @@ class _Totals:
         self.errors: dict[str, None] = {}
         self.ranges: dict[str, list[float]] = {}
 
-    def add(self, rows: list[dict[str, Any]]) -> None:
-        self.rows += len(rows)
-        for r in rows:
-            if r["error"]:
-                self.failed += 1
-                if len(self.errors) < 5:
-                    self.errors[r["error"]] = None
-                continue
-            for m in self.metrics:
-                v = r[m]
-                if isinstance(v, float) and math.isfinite(v):
-                    lo_hi = self.ranges.setdefault(m, [v, v])
-                    lo_hi[0], lo_hi[1] = min(lo_hi[0], v), max(lo_hi[1], v)
+    def add(self, cols: dict[str, Any]) -> None:
+        """Count a batch of rows given as columns (``error`` and each metric)."""
+        errors = list(cols["error"])
+        self.rows += len(errors)
+        ok = np.array([not e for e in errors], dtype=bool)
+        self.failed += int(len(errors) - ok.sum())
+        for e in errors:
+            if e and len(self.errors) < 5:
+                self.errors[e] = None
+        for m in self.metrics:
+            v = np.asarray(cols[m], dtype=float)[ok]
+            v = v[np.isfinite(v)]
+            if len(v):
+                lo, hi = float(v.min()), float(v.max())
+                lo_hi = self.ranges.setdefault(m, [lo, hi])
+                lo_hi[0], lo_hi[1] = min(lo_hi[0], lo), max(lo_hi[1], hi)
 
 
 def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
@@ -91,12 +95,12 @@ def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
     if resume and resumed:
         totals.add(_done_rows(sink, small, metrics))
 
-    def write(rows: list[dict[str, Any]]) -> None:
-        sink.write(rows)
-        totals.add(rows)
+    def write(cols: dict[str, Any]) -> None:
+        sink.write(cols)
+        totals.add(cols)
 
     try:
-        stream_scenario_sweep(sc, write, fmi_version=fmi_version, scheduler=scheduler, workers=workers,
+        stream_scenario_columns(sc, write, fmi_version=fmi_version, scheduler=scheduler, workers=workers,
                               engine=engine, done=sink.done, points_per_task=points_per_task, progress=progress)
     finally:
         sink.close()  # an interrupted sweep leaves every finished row on disk
@@ -122,11 +126,13 @@ def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
     return so, rows
 
 
-def _done_rows(sink: Any, small: bool, metrics: list[str]) -> list[dict[str, Any]]:
-    """The rows an interrupted run left (for the totals of a resumed one)."""
+def _done_rows(sink: Any, small: bool, metrics: list[str]) -> dict[str, Any]:
+    """The rows an interrupted run left, as columns (for the totals of a resumed one)."""
     if small:
-        return read_rows(sink.path)
-    return read_parquet_rows(sink.folder).select([*metrics, "error"]).to_pylist()
+        rows = read_rows(sink.path)
+        return {k: [r[k] for r in rows] for k in [*metrics, "error"]}
+    t = read_parquet_rows(sink.folder)
+    return {**{m: t.column(m).to_numpy() for m in metrics}, "error": t.column("error").to_pylist()}
 
 
 def summary_lines(so: SweepOutcome, rows: list[dict[str, Any]]) -> list[str]:

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import bundle
 from ..analytic import budai_kovacs as bk
 from ..checks import CheckResult
 from ..parallel import run_serial, run_sweep
@@ -113,13 +114,16 @@ def refine_limit(tau: float, lp: LoopParameters, verdict_at: Any, rel: float = 1
     return kp_cr, lo, hi, "ok"
 
 
-def _run_points(points: list[dict[str, Any]], ctx: AnalysisContext) -> tuple[list[dict[str, Any]], str]:
+def _run_points(sc: Scenario, points: list[dict[str, Any]], ctx: AnalysisContext) -> tuple[list[dict[str, Any]], str]:
     """Run :func:`map_task` over the points, in order: :func:`frictionfmu.parallel.run_sweep` on Dask (the
     scheduler ``ctx.scheduler`` or a local cluster), or in this process for the quick grid without a
-    scheduler (a local cluster's start-up would cost more than the runs)."""
+    scheduler (a local cluster's start-up would cost more than the runs). The points carry ``sc`` as content
+    (its bundle's digest; the bundle goes to each worker once), not a path."""
+    digest, payload = bundle.shipped(sc, int(ctx.fmi_version or sc.fmi_version))
+    points = [{**p, "bundle": digest} for p in points]
     if ctx.quick and not ctx.scheduler:
         return run_serial(points, map_task, progress=False), "this process (quick grid)"
-    rows = run_sweep(points, map_task, scheduler=ctx.scheduler, workers=None, progress=False)
+    rows = run_sweep(points, map_task, scheduler=ctx.scheduler, workers=None, progress=False, payloads=[payload])
     return rows, "frictionfmu.parallel.run_sweep (Dask)"
 
 
@@ -137,11 +141,9 @@ def bk_stability_map(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     lp = loop_parameters(sc)
     out = AnalysisResult()
     eng = resolve_engine("native" if ctx.engine == "native" else opts["engine"])[0]
-    scenario_file = str(Path(sc.file).resolve())
     points = [{"tau": float(t), "kp": float(k), "fmi_version": ctx.fmi_version, "engine": eng,
-               "scenario": scenario_file, "horizon": opts["horizon"], "steps_per_sample": opts["steps_per_sample"]}
-              for t in taus for k in kps]
-    rows, how = _run_points(points, ctx)
+               "horizon": opts["horizon"], "steps_per_sample": opts["steps_per_sample"]} for t in taus for k in kps]
+    rows, how = _run_points(sc, points, ctx)
     failed = [r for r in rows if r.get("error")]
     for r in rows:
         r.update(analytic_predictions(r["tau"], r["kp"], lp))
@@ -201,7 +203,7 @@ def bk_stability_map(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         out.notes.append(f"describing-function disagreements: {len(dis_df)}: {n_opt} predicted stable but unstable "
                          f"(non-conservative, like point B), {len(dis_df) - n_opt} predicted unstable but stable "
                          "(like point C); the co-simulation is confirmed by the reference at every one")
-    out.checks += _refinements(opts, lp, ctx, eng, scenario_file, out.notes)
+    out.checks += _refinements(opts, lp, ctx, eng, sc, out.notes)
     cols = ["tau", "kp", "sim_verdict", "sim_reason", "sim_extrema", "sim_growth", "sim_t_stuck", "sim_residual",
             "ref_verdict", "ref_extrema", "ref_growth", "frictionless", "eq24", "describing_function",
             "ref_long_verdict", "error"]
@@ -211,7 +213,7 @@ def bk_stability_map(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     return out
 
 
-def _refinements(opts: dict[str, Any], lp: LoopParameters, ctx: AnalysisContext, eng: str, scenario_file: str,
+def _refinements(opts: dict[str, Any], lp: LoopParameters, ctx: AnalysisContext, eng: str, sc: Scenario,
                  notes: list[str]) -> list[CheckResult]:
     """The co-simulated stability limit bisected at ``refine_taus``, against Eq. 24 and the reference."""
 
@@ -219,7 +221,7 @@ def _refinements(opts: dict[str, Any], lp: LoopParameters, ctx: AnalysisContext,
     h, steps = opts["refine_horizon"], opts["refine_steps"]
     for tau in opts["refine_taus"]:
         def cosim(kp: float, tau: float = tau) -> str:
-            return classify_point(tau, kp, ctx.fmi_version, eng, scenario=scenario_file, horizon=h).verdict
+            return classify_point(tau, kp, ctx.fmi_version, eng, scenario=sc, horizon=h).verdict
 
         def ref(kp: float, tau: float = tau) -> str:
             return reference_point(tau, kp, lp, h).verdict

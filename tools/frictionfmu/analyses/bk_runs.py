@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .. import bundle
 from ..analytic import budai_kovacs as bk
 from ..resources import layout
 from ..scenario import Scenario
@@ -157,7 +158,7 @@ def _samples(tau: float, horizon: float) -> int:
 
 
 def classify_point(tau: float, kp: float, fmi_version: int = 2, engine: str = "fmpy", *,
-                   scenario: str | Path = MAP_SCENARIO, horizon: float = 2.0, steps_per_sample: int = 1,
+                   scenario: str | Path | Scenario = MAP_SCENARIO, horizon: float = 2.0, steps_per_sample: int = 1,
                    plant: str = "plant", ctrl: str = "ctrl") -> PointVerdict:
     """Co-simulate the map scenario at one ``(tau, kp)`` and classify the trajectory.
 
@@ -171,7 +172,7 @@ def classify_point(tau: float, kp: float, fmi_version: int = 2, engine: str = "f
         2 or 3.
     engine : str
         ``"fmpy"`` or ``"native"``.
-    scenario : path
+    scenario : path or Scenario
         Template scenario with the loop ``ctrl -> plant`` (default: ``stability_map.toml``).
     horizon : float
         Simulated time, s; the run has ``round(horizon / tau)`` samples.
@@ -187,7 +188,7 @@ def classify_point(tau: float, kp: float, fmi_version: int = 2, engine: str = "f
     if int(steps_per_sample) != steps_per_sample or steps_per_sample < 1:
         raise ValueError(f"steps_per_sample = {steps_per_sample!r}: must be an integer >= 1")
     n = _samples(tau, horizon)
-    sc = load_scenario(scenario)
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     params = {f"{ctrl}.tau": float(tau), f"{ctrl}.kp": float(kp)}
     lp = loop_parameters(sc, plant, ctrl, params)
     res = simulate_array(sc, int(fmi_version), engine, params, step=tau / steps_per_sample, stop=n * tau)
@@ -215,16 +216,15 @@ def reference_point(tau: float, kp: float, lp: LoopParameters, horizon: float = 
 def map_task(point: dict[str, Any]) -> dict[str, Any]:
     """One map point for :func:`frictionfmu.parallel.run_sweep`: co-simulation and reference verdicts.
 
-    ``point`` holds ``tau`` (s), ``kp`` (N m/rad), ``fmi_version``, ``engine``, ``scenario`` (file),
-    ``horizon`` (s) and ``steps_per_sample``. The result has the :class:`PointVerdict` fields twice,
+    ``point`` holds ``tau`` (s), ``kp`` (N m/rad), ``fmi_version``, ``engine``, ``bundle`` (the digest of the
+    map scenario's :class:`frictionfmu.bundle.Bundle`, sent to the workers as a payload: content, not a
+    path), ``horizon`` (s) and ``steps_per_sample``. The result has the :class:`PointVerdict` fields twice,
     prefixed ``sim_`` (co-simulation) and ``ref_`` (exact reference simulator).
     """
     tau, kp = float(point["tau"]), float(point["kp"])
-    scenario = str(point.get("scenario", MAP_SCENARIO))
+    sc = bundle.scenario_of(str(point["bundle"]))
     horizon = float(point.get("horizon", 2.0))
     got = classify_point(tau, kp, int(point.get("fmi_version", 2)), str(point.get("engine", "fmpy")),
-                         scenario=scenario, horizon=horizon,
-                         steps_per_sample=int(point.get("steps_per_sample", 1)))
-    sc = load_scenario(scenario)
+                         scenario=sc, horizon=horizon, steps_per_sample=int(point.get("steps_per_sample", 1)))
     ref = reference_point(tau, kp, loop_parameters(sc), horizon)
     return {**got.as_dict("sim_"), **ref.as_dict("ref_")}

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import bundle
 from ..analytic import kim_singh as ks
 from ..checks import CheckResult
 from ..parallel import run_sweep
@@ -58,9 +59,12 @@ def need(run: Run, what: str) -> np.ndarray:
     return run.res
 
 
-def sweep(tasks: list[dict[str, Any]], ctx: AnalysisContext, workers: int) -> list[dict[str, Any]]:
-    """Run :func:`cosim_point` over ``tasks`` on Dask (``workers`` local processes, or ``ctx.scheduler``)."""
-    return run_sweep(tasks, cosim_point, scheduler=ctx.scheduler, workers=workers, progress=False)
+def sweep(sc: Scenario, tasks: list[dict[str, Any]], ctx: AnalysisContext, workers: int) -> list[dict[str, Any]]:
+    """Run :func:`cosim_point` over ``tasks`` on Dask (``workers`` local processes, or ``ctx.scheduler``); the
+    tasks carry ``sc`` as content (its bundle's digest; the bundle goes to each worker once), not a path."""
+    digest, payload = bundle.shipped(sc, int(ctx.fmi_version or sc.fmi_version))
+    return run_sweep([{**t, "bundle": digest} for t in tasks], cosim_point, scheduler=ctx.scheduler,
+                     workers=workers, progress=False, payloads=[payload])
 
 
 def refusal_reason(text: str) -> str:

@@ -56,9 +56,9 @@ def fig6(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     d_lo, d_hi = float(option(sc, "d_min", 0.002)), float(option(sc, "d_max", 0.32))
     n_log = max(2, n // 5)  # a fifth of the points log-spaced over the first decade, where the lower bound is
     d = np.unique(np.r_[np.geomspace(d_lo, 10 * d_lo, n_log, endpoint=False), np.linspace(10 * d_lo, d_hi, n - n_log)])
-    tasks = [{"scenario": str(sc.file), "fmi_version": ctx.fmi_version, "engine": ctx.engine,
+    tasks = [{"fmi_version": ctx.fmi_version, "engine": ctx.engine,
               "parameters": {"ctrl.d": float(x)}} for x in d]
-    rows = sweep(tasks, ctx, int(option(sc, "workers", 2)))
+    rows = sweep(sc, tasks, ctx, int(option(sc, "workers", 2)))
     for r, x in zip(rows, d, strict=True):
         r["d"] = float(x)
     A, refused = _amplitudes(rows)
@@ -121,9 +121,9 @@ def fig7(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         omega = np.linspace(float(option(sc, "omega_min", 20.0)), float(option(sc, "omega_max", 100.0)),
                             int(option(sc, "n", 81)))
     mu = model.m1 * model.m2 / model.total_mass
-    tasks = [{"scenario": str(sc.file), "fmi_version": ctx.fmi_version, "engine": ctx.engine,
+    tasks = [{"fmi_version": ctx.fmi_version, "engine": ctx.engine,
               "parameters": {"ctrl.k": float(w * w * mu), "plant.k": float(w * w * mu)}} for w in omega]
-    rows = sweep(tasks, ctx, int(option(sc, "workers", 2)))
+    rows = sweep(sc, tasks, ctx, int(option(sc, "workers", 2)))
     A, refused = _amplitudes(rows)
     w_sing = 2.0 * math.pi / (T[2] - T[0])
     band = ks.iteration_failure_band(model, T, d, w_sing)

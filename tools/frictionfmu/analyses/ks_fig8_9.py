@@ -55,10 +55,10 @@ def fig8_9(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     T, d = switching_times(sc), parameter(sc, "ctrl.d")
     ek, ef = map_grid(sc, ctx.quick)
     k0, fc0 = parameter(sc, "ctrl.k"), parameter(sc, "ctrl.fc")
-    tasks = [{"scenario": str(sc.file), "fmi_version": ctx.fmi_version, "engine": ctx.engine,
+    tasks = [{"fmi_version": ctx.fmi_version, "engine": ctx.engine,
               "parameters": {"ctrl.k": k0 * (1.0 + a), "ctrl.fc": fc0 * (1.0 + b)}, "e_k": float(a), "e_fc": float(b)}
              for a in ek for b in ef]
-    rows = sweep(tasks, ctx, int(option(sc, "workers", 2)))
+    rows = sweep(sc, tasks, ctx, int(option(sc, "workers", 2)))
     shape = (len(ek), len(ef))
 
     def grid(key: str) -> np.ndarray:

@@ -15,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from .. import bundle
 from ..scenario import Scenario
-from ..simulation import load_scenario, simulate
+from ..simulation import simulate
 
 __all__ = ["Settled", "cosim_point", "parameter", "settle"]
 
@@ -110,7 +111,8 @@ def cosim_point(task: dict[str, Any]) -> dict[str, Any]:
     Parameters
     ----------
     task : dict
-        ``scenario`` (file path), ``fmi_version``, ``engine``, ``parameters`` (``{"inst.var": value}``),
+        ``bundle`` (the digest of the scenario's :class:`frictionfmu.bundle.Bundle`, sent to the workers as a
+        payload: content, not a path), ``fmi_version``, ``engine``, ``parameters`` (``{"inst.var": value}``),
         optionally ``stop`` [s].
 
     Returns
@@ -120,7 +122,7 @@ def cosim_point(task: dict[str, Any]) -> dict[str, Any]:
         ``A0..A3`` [N], ``Tf`` [s], ``cond``, the :class:`Settled` fields of the plant's final state, and
         ``x2_dev_max``, the largest ``|x2 - target|`` sampled from ``t_final`` on [m].
     """
-    sc = load_scenario(str(task["scenario"]))
+    sc = bundle.scenario_of(str(task["bundle"]))
     params = {str(k): float(v) for k, v in dict(task.get("parameters", {})).items()}
     run = simulate(sc, int(task.get("fmi_version") or sc.fmi_version), str(task.get("engine", "fmpy")),
                    params, stop=task.get("stop"), record=POINT_RECORD)

@@ -127,8 +127,8 @@ def test_a_study_under_a_scheduler_sends_its_scenario_as_content(isolated_worker
     """The Budai & Kovacs map's points (``frictionfmu run ... --scheduler``) on the worker that cannot see the
     checkout: the map scenario travels as a bundle, so every point runs there, equal to this process's run."""
     from frictionfmu.analyses import AnalysisContext
-    from frictionfmu.analyses.bk_runs import MAP_SCENARIO
     from frictionfmu.analyses.bk_map_study import _run_points
+    from frictionfmu.analyses.bk_runs import MAP_SCENARIO
 
     addr, _ = isolated_worker
     sc = load(MAP_SCENARIO)  # under the checkout: hidden from the worker

@@ -4,7 +4,6 @@ point (Dask), each classified and compared with Eq. 24, the frictionless and the
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np

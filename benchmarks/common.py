@@ -23,22 +23,24 @@ POINT_A = {k: float(_POINT_A_FMUS["ctrl"]["parameters"][k]) for k in ("tau", "kp
 
 def budai_loop(fmi_version: int = 2, tau: float = POINT_A["tau"], kp: float = POINT_A["kp"],
                step: float | None = None, stop: float = 2.0, record: list[str] | None = None,
-               build: Path | None = None) -> Scenario:
+               build: Path | None = None, name: str = "bench", sweep: dict[str, Any] | None = None) -> Scenario:
     """FrictionMass (Table 1) under the sampled P law u = -kp x(t_j) (SampledPController), Eq. 1.
 
     ``build``: the FMUs of that build directory (e.g. an earlier commit's, for a before/after figure) instead
-    of ours."""
+    of ours. ``sweep``: a ``[sweep]`` table (as a dict) for the scenario named ``name``."""
     def fmu(name: str) -> str:
         return name if build is None else str((build / "fmus" / f"fmi{fmi_version}" / f"{name}.fmu").resolve())
 
     d: dict[str, Any] = {
-        "scenario": {"name": "bench", "start": 0.0, "stop": stop, "step": tau if step is None else step,
+        "scenario": {"name": name, "start": 0.0, "stop": stop, "step": tau if step is None else step,
                      "fmi_version": fmi_version},
         "fmus": {"plant": {"fmu": fmu("FrictionMass"), "parameters": dict(TABLE1)},
                  "ctrl": {"fmu": fmu("SampledPController"), "parameters": {"kp": kp, "tau": tau}}},
         "connections": [{"from": "plant.x", "to": "ctrl.x"}, {"from": "ctrl.u", "to": "plant.u"}],
         "record": {"variables": record or ["plant.x", "plant.v", "ctrl.u"]},
     }
+    if sweep is not None:
+        d["sweep"] = sweep
     return parse(copy.deepcopy(d), ROOT / "benchmarks" / "budai_loop.toml")
 
 

@@ -44,45 +44,21 @@ from typing import Any
 
 import numpy as np
 import pyarrow.compute as pc
+from common import budai_loop
 from frictionfmu import bundle, parallel, sweep
-from frictionfmu.scenario import load
+from frictionfmu.scenario import Scenario
 from frictionfmu.sinks import read_parquet_rows
 from frictionfmu.sweep_study import sweep_to_dir
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIO = """
-[scenario]
-name = "bk_scale"
-start = 0.0
-stop = 0.02
-step = 5e-4
-fmi_version = 2
-[fmus.plant]
-fmu = "FrictionMass"
-parameters = {{ m = 7.58e-5, b = 1e-4, fc = 1.05e-2, fs = 1.05e-2, x0 = 0.4, v0 = 0.0 }}
-[fmus.ctrl]
-fmu = "SampledPController"
-parameters = {{ kp = 0.5, tau = 2e-3, x_ref = 0.0 }}
-[[connections]]
-from = "plant.x"
-to = "ctrl.x"
-[[connections]]
-from = "ctrl.u"
-to = "plant.u"
-[record]
-variables = ["plant.x"]
-[sweep]
-mode = "grid"
-metrics = ["final(plant.x)", "max_abs(plant.x)"]
-[sweep.parameters."ctrl.kp"]
-start = 0.05
-stop = 1.0
-num = {side}
-[sweep.parameters."ctrl.tau"]
-start = 5e-4
-stop = 5e-3
-num = {side}
-"""
+
+
+def _scenario(side: int) -> Scenario:
+    """The Budai & Kovacs point A loop (benchmarks/common), 20 ms a run, on a ``side`` x ``side`` grid of kp x tau."""
+    grid = {"mode": "grid", "metrics": ["final(plant.x)", "max_abs(plant.x)"],
+            "parameters": {"ctrl.kp": {"start": 0.05, "stop": 1.0, "num": side},
+                           "ctrl.tau": {"start": 5e-4, "stop": 5e-3, "num": side}}}
+    return budai_loop(2, step=5e-4, stop=0.02, record=["plant.x"], name="bk_scale", sweep=grid)
 
 
 def _cpu(times: os.times_result) -> float:
@@ -131,9 +107,8 @@ def _loop_init(barrier: Any) -> None:
     _BARRIER = barrier
 
 
-def _loop_process(scen: str, engine: str, blocks: list[tuple[int, int]]) -> tuple[float, float]:
+def _loop_process(sc: Scenario, engine: str, blocks: list[tuple[int, int]]) -> tuple[float, float]:
     """In a plain process: the serial loop over ``blocks`` (after a warm-up; started with the other loops)."""
-    sc = load(scen)
     b = bundle.pack(sc, 2)
     bundle.install(b)
     sweep.scenario_batch(b.digest, engine, sweep.PointBatch(blocks[0][0], blocks[0][0] + 20))
@@ -141,12 +116,12 @@ def _loop_process(scen: str, engine: str, blocks: list[tuple[int, int]]) -> tupl
     return _serial(b.digest, engine, blocks)
 
 
-def _serial_loops(scen: Path, engine: str, blocks: list[tuple[int, int]], workers: int) -> tuple[float, float]:
+def _serial_loops(sc: Scenario, engine: str, blocks: list[tuple[int, int]], workers: int) -> tuple[float, float]:
     """Wall and CPU seconds per point of ``workers`` serial loops side by side over shares of ``blocks``."""
     ctx = multiprocessing.get_context("spawn")
     shares = [blocks[k::workers] for k in range(workers)]
     with ctx.Pool(workers, initializer=_loop_init, initargs=(ctx.Barrier(workers),)) as pool:
-        got = pool.starmap(_loop_process, [(str(scen), engine, sh) for sh in shares], chunksize=1)
+        got = pool.starmap(_loop_process, [(sc, engine, sh) for sh in shares], chunksize=1)
     return sum(w for w, _ in got) / _points(blocks), sum(c for _, c in got) / _points(blocks)
 
 
@@ -163,9 +138,7 @@ def main() -> None:
     n = side * side
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    scen = out / "bk_scale.toml"
-    scen.write_text(SCENARIO.format(side=side))
-    sc = load(scen)
+    sc = _scenario(side)
 
     # serial: the same batch function in this process, over points spread across the grid
     b = bundle.pack(sc, 2)
@@ -175,7 +148,7 @@ def main() -> None:
     blocks = [(int(s0), int(s0) + blk) for s0 in np.linspace(0, n - blk, 40).astype(np.int64)]
     sweep.scenario_batch(b.digest, a.engine, sweep.PointBatch(0, 20))  # warm: extract, instantiate, compile
     alone = _serial(b.digest, a.engine, blocks[::4])
-    serial_before = _serial_loops(scen, a.engine, blocks[0::2], a.workers)
+    serial_before = _serial_loops(sc, a.engine, blocks[0::2], a.workers)
 
     # dask: a local cluster, rows streamed to Parquet parts
     from distributed import Client  # lazy: heavy (dask.distributed)
@@ -206,7 +179,7 @@ def main() -> None:
     finally:
         cluster.close()
     client_peak_before_check = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    serial_after = _serial_loops(scen, a.engine, blocks[1::2], a.workers)
+    serial_after = _serial_loops(sc, a.engine, blocks[1::2], a.workers)
     serial_wall = (serial_before[0] + serial_after[0]) / 2  # per point, one loop's
     serial_cpu = (serial_before[1] + serial_after[1]) / 2
     table = read_parquet_rows(out / "results" / "bk_scale" / "sweep.parquet").select(["point"])

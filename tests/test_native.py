@@ -15,7 +15,7 @@ from frictionfmu import native
 from frictionfmu.fmu import FmuError, Slave
 from frictionfmu.master import Master
 from frictionfmu.native import NativeMaster, step_only
-from frictionfmu.scenario import Scenario, parse
+from frictionfmu.scenario import Scenario, load, parse
 
 VERSIONS = (2, 3)
 TABLE1 = {"m": 7.58e-5, "b": 1e-4, "fc": 1.05e-2, "x0": 0.4, "v0": 0.0}  # Budai & Kovacs (2017) Table 1
@@ -281,20 +281,14 @@ def test_run_scenario_is_the_engine_of_the_cli() -> None:
 SCENARIOS = sorted((Path(__file__).resolve().parents[1] / "scenarios").rglob("*.toml"))
 
 
-@pytest.mark.parametrize("version", VERSIONS)
-@pytest.mark.parametrize("path", SCENARIOS, ids=[f"{p.parent.name}/{p.stem}" for p in SCENARIOS])
-def test_every_scenario_file_agrees(path: Path, version: int) -> None:
-    """The project's own scenarios in both FMI versions (first 2000 points; whole length: set
-    FRICTIONFMU_FULL_SCENARIOS=1, about 2.5 min): same rows, or the same error."""
-    from frictionfmu.scenario import load
-
-    sc = load(path)
-    out: list[Any] = []
-    points = math.inf if os.environ.get("FRICTIONFMU_FULL_SCENARIOS") else 2000
+def _assert_engines_agree(sc: Scenario, version: int, points: float, **master: Any) -> None:
+    """Master and NativeMaster over the first ``points`` communication points of ``sc``: the same rows, or the
+    same error (its type and message)."""
     stop = min(sc.stop, sc.start + points * sc.step)
     stop = sc.start + round((stop - sc.start) / sc.step) * sc.step
+    out: list[Any] = []
     for cls in (Master, NativeMaster):
-        m = cls(sc, fmi_version=version)
+        m = cls(sc, fmi_version=version, **master)
         try:
             out.append(m.run(stop=stop))
         except (FmuError, ValueError) as exc:
@@ -305,30 +299,22 @@ def test_every_scenario_file_agrees(path: Path, version: int) -> None:
         assert out[0] == out[1]
     else:
         assert_same(out[0], out[1])
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("path", SCENARIOS, ids=[f"{p.parent.name}/{p.stem}" for p in SCENARIOS])
+def test_every_scenario_file_agrees(path: Path, version: int) -> None:
+    """The project's own scenarios in both FMI versions (first 2000 points; whole length: set
+    FRICTIONFMU_FULL_SCENARIOS=1, about 2.5 min): same rows, or the same error."""
+    points = math.inf if os.environ.get("FRICTIONFMU_FULL_SCENARIOS") else 2000
+    _assert_engines_agree(load(path), version, points)
 
 
 @pytest.mark.parametrize("version", VERSIONS)
 @pytest.mark.parametrize("path", SCENARIOS, ids=[f"{p.parent.name}/{p.stem}" for p in SCENARIOS])
 def test_every_scenario_file_agrees_in_jacobi_coupling(path: Path, version: int) -> None:
     """The Jacobi reference (for libcosim): both engines agree on every scenario (first 300 points)."""
-    from frictionfmu.scenario import load
-
-    sc = load(path)
-    stop = min(sc.stop, sc.start + 300 * sc.step)
-    stop = sc.start + round((stop - sc.start) / sc.step) * sc.step
-    out: list[Any] = []
-    for cls in (Master, NativeMaster):
-        m = cls(sc, fmi_version=version, coupling="jacobi")
-        try:
-            out.append(m.run(stop=stop))
-        except (FmuError, ValueError) as exc:
-            out.append(f"{type(exc).__name__}: {exc}")
-        finally:
-            m.close()
-    if isinstance(out[0], str):
-        assert out[0] == out[1]
-    else:
-        assert_same(out[0], out[1])
+    _assert_engines_agree(load(path), version, 300, coupling="jacobi")
 
 
 @pytest.mark.parametrize("version", VERSIONS)

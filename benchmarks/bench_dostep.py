@@ -15,25 +15,36 @@ from frictionfmu.native import step_only
 H = 1e-5
 
 
-def _per_step(slave: Slave, window_s: float = 1e-3, repeat: int = 200) -> tuple[float, int]:
-    """Best time per doStep [s] over ``repeat`` windows of about ``window_s`` each, and the steps per window.
+def _calibrate(slave: Slave, state: dict[str, float], window_s: float) -> int:
+    """Steps per window of about ``window_s``."""
+    n = 1000
+    while True:
+        per = best_time(lambda n=n: _go(slave, state, n), repeat=3)
+        if per >= window_s or n >= 10_000_000:
+            return n
+        n = int(n * min(10.0, 1.2 * window_s / max(per, 1e-9)))
+
+
+def _go(slave: Slave, state: dict[str, float], n: int) -> None:
+    step_only(slave, state["t"], H, n)
+    state["t"] = slave.time
+
+
+def _per_step_pair(a: Slave, b: Slave, window_s: float = 1e-3, repeat: int = 200) -> tuple[float, int, float, int]:
+    """Best time per doStep [s] of each of two FMUs over ``repeat`` windows of about ``window_s`` each, the
+    windows of the two alternating (so a change of the machine's load or clock meets both), and the steps per
+    window of each.
 
     Equal short windows for both FMUs: on a busy machine a long window is more likely to be preempted
     than a short one, which would bias the ratio.
     """
-    state = {"t": slave.time}
-
-    def go(n: int) -> None:
-        step_only(slave, state["t"], H, n)
-        state["t"] = slave.time
-
-    n = 1000
-    while True:  # calibrate the window
-        per = best_time(lambda n=n: go(n), repeat=3)
-        if per >= window_s or n >= 10_000_000:
-            break
-        n = int(n * min(10.0, 1.2 * window_s / max(per, 1e-9)))
-    return best_time(lambda: go(n), repeat=repeat) / n, n
+    sa, sb = {"t": a.time}, {"t": b.time}
+    na, nb = _calibrate(a, sa, window_s), _calibrate(b, sb, window_s)
+    ta, tb = float("inf"), float("inf")
+    for _ in range(repeat):
+        ta = min(ta, best_time(lambda: _go(a, sa, na), repeat=1))
+        tb = min(tb, best_time(lambda: _go(b, sb, nb), repeat=1))
+    return ta / na, na, tb / nb, nb
 
 
 def run(fmi_version: int = 2, quick: bool = False) -> dict[str, Any]:
@@ -46,8 +57,7 @@ def run(fmi_version: int = 2, quick: bool = False) -> dict[str, Any]:
     floor.setup(0.0, None, {"u": 1.0})
     floor.exit_init()
     try:
-        t_plant, n_plant = _per_step(plant, repeat=repeat)
-        t_floor, n_floor = _per_step(floor, repeat=repeat)
+        t_plant, n_plant, t_floor, n_floor = _per_step_pair(plant, floor, repeat=repeat)
         events = plant.get("events")
         py_step = best_time(lambda: floor.do_step(floor.time, H), repeat=5, number=2000)
     finally:
@@ -59,5 +69,5 @@ def run(fmi_version: int = 2, quick: bool = False) -> dict[str, Any]:
     return {"name": "c. plant doStep: FrictionMass vs Integrator floor",
             "plant_ns": t_plant * 1e9, "integrator_ns": t_floor * 1e9, "fmpy_dostep_ns": py_step * 1e9,
             "ratio": t_plant / t_floor, "target": 5.0, "lower_is_better": True,
-            "detail": f"best of {repeat} windows of ~1 ms ({n_plant} resp. {n_floor} doSteps of h = {H:g} s) "
-                      f"from C, FMI {fmi_version}; one doStep through fmpy costs {py_step * 1e9:.0f} ns"}
+            "detail": f"best of {repeat} alternating windows of ~1 ms ({n_plant} resp. {n_floor} doSteps of "
+                      f"h = {H:g} s) from C, FMI {fmi_version}; one doStep through fmpy costs {py_step * 1e9:.0f} ns"}

@@ -17,6 +17,7 @@ import shutil
 import subprocess
 import time
 import zipfile
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -116,22 +117,52 @@ def callgrind_counts(exe: Path, args: list[str], out_dir: Path, steps: int) -> d
 H, N_SHORT = 1e-4, 1000  # the floor's step and the native loop's short run (steps)
 
 
-def native_master(fmi: int, steps: int) -> NativeMaster:
-    """The native loop on the floor's terms: the Budai loop at h = 1e-4 s recording plant x, plant v, ctrl u."""
-    return NativeMaster(budai_loop(fmi, step=H, stop=(N_SHORT + steps) * H), fmi_version=fmi)
+class _TimedLoop:
+    """The native library with its loop call (fmx_run) timed in CPU time: what the C loop costs apart from the
+    run's Python side (the plan's arrays for the run, the output buffer, the rows returned). Wraps the master's
+    private library handle (a benchmark's view inside; the master itself is unchanged)."""
+
+    def __init__(self, lib: Any) -> None:
+        self._lib = lib
+        self.seconds = 0.0
+
+    def __getattr__(self, name: str) -> Any:
+        fn = getattr(self._lib, name)
+        if name != "fmx_run":
+            return fn
+
+        def timed(*args: Any) -> Any:
+            t0 = time.process_time()
+            try:
+                return fn(*args)
+            finally:
+                self.seconds += time.process_time() - t0
+        return timed
 
 
-def native_ns(nat: NativeMaster, steps: int, repeat: int) -> float:
-    """The native loop's cost per macro step [ns]: CPU time, best of ``repeat``; the difference of two run
-    lengths (N_SHORT and N_SHORT + steps) cancels initialisation."""
-    def best(n: int) -> float:
-        t = float("inf")
+def native_master(fmi: int, steps: int) -> tuple[NativeMaster, _TimedLoop]:
+    """The native loop on the floor's terms: the Budai loop at h = 1e-4 s recording plant x, plant v, ctrl u;
+    and the timer of its C loop alone."""
+    nat = NativeMaster(budai_loop(fmi, step=H, stop=(N_SHORT + steps) * H), fmi_version=fmi)
+    timed = _TimedLoop(nat._nat.lib)
+    nat._nat = replace(nat._nat, lib=timed)
+    return nat, timed
+
+
+def native_ns(nat: NativeMaster, timed: _TimedLoop, steps: int, repeat: int) -> tuple[float, float]:
+    """The native loop's cost per macro step [ns], of the whole run and of its C loop alone: CPU time, best of
+    ``repeat``; the difference of two run lengths (N_SHORT and N_SHORT + steps) cancels initialisation."""
+    def best(n: int) -> tuple[float, float]:
+        t, c = float("inf"), float("inf")
         for _ in range(repeat):
+            timed.seconds = 0.0
             t0 = time.process_time()
             nat.run(stop=n * H)
             t = min(t, time.process_time() - t0)
-        return t
-    return (best(N_SHORT + steps) - best(N_SHORT)) / steps * 1e9
+            c = min(c, timed.seconds)
+        return t, c
+    (t1, c1), (t2, c2) = best(N_SHORT), best(N_SHORT + steps)
+    return (t2 - t1) / steps * 1e9, (c2 - c1) / steps * 1e9
 
 
 def _best(runs: list[dict[str, Any]]) -> dict[str, float]:
@@ -147,19 +178,21 @@ def run(fmi_version: int = 2, quick: bool = False, before: Path | None = None) -
     for fmi in (2, 3):
         ours = floor_args(ROOT / "build", fmi, out_dir / "now")
         theirs = floor_args(before, fmi, out_dir / "before") if before else None
-        runs_now, runs_before, natives = [], [], []
-        nat = native_master(fmi, steps)
+        runs_now, runs_before, natives, loops = [], [], [], []
+        nat, timed = native_master(fmi, steps)
         try:
             for _ in range(rounds):  # interleaved: floor, native loop, earlier build, so all meet the same load
                 runs_now.append(_run(exe, ours, steps, repeat))
-                natives.append(native_ns(nat, steps, repeat))
+                whole, loop = native_ns(nat, timed, steps, repeat)
+                natives.append(whole)
+                loops.append(loop)
                 if theirs:
                     runs_before.append(_run(exe, theirs, steps, repeat))
         finally:
             nat.close()
         per_round = sorted(n / r["ns"]["macro_rec"] for n, r in zip(natives, runs_now, strict=True))
         r: dict[str, Any] = {"ns": _best(runs_now), "x_end": runs_now[0]["x_end_bits"], "native_ns": min(natives),
-                             "native_over_floor_rounds": per_round,
+                             "native_loop_ns": min(loops), "native_over_floor_rounds": per_round,
                              "ir": callgrind_counts(exe, ours, out_dir, steps)}
         if theirs:
             r["before"] = {"ns": _best(runs_before), "x_end": runs_before[0]["x_end_bits"],
@@ -193,6 +226,9 @@ def rows(res: dict[str, Any], fmi_version: int) -> list[tuple[str, str, str, str
     out: list[tuple[str, str, str, str, str, bool | None]] = [
         ("e. native loop / floor (3 recorded)", f"{r['native_ns']:.0f} ns", f"{ns['macro_rec']:.0f} ns",
          f"{q:.2f}x (rounds {spread[0]:.2f}-{spread[-1]:.2f})", "<= 1.1x", q <= 1.1)]
+    if "native_loop_ns" in r:
+        out.append(("   of it the C loop alone (fmx_run)", f"{r['native_loop_ns']:.0f} ns", f"{ns['macro_rec']:.0f} ns",
+                    f"{r['native_loop_ns'] / ns['macro_rec']:.2f}x", "", None))
     if "before" in r:
         b = r["before"]["ns"]
         q = ns["macro"] / b["macro"]

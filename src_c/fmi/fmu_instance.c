@@ -221,11 +221,12 @@ static void outputs_save(const Instance *in, SavedOutputs *saved) {
 }
 
 /* Whether every output is finite, in one pass without a branch per output: x * 0 is (+-)0 for a finite x and
- * NaN for an infinite or NaN one, and a NaN makes the sum NaN. */
+ * NaN for an infinite or NaN one, and a NaN makes a sum NaN. Four sums (outputs k mod 4), added at the end, so
+ * that the additions are not one chain of N_OUTPUTS dependent ones (the same instructions, less latency). */
 static int outputs_finite(const Instance *in) {
-    double z = 0.0;
-    for (int k = 0; k < N_OUTPUTS; ++k) z += in->v[OUTPUT_IX[k]] * 0.0;
-    return z == 0.0;
+    double z[4] = {0.0, 0.0, 0.0, 0.0};
+    for (int k = 0; k < N_OUTPUTS; ++k) z[k & 3] += in->v[OUTPUT_IX[k]] * 0.0;
+    return (z[0] + z[1]) + (z[2] + z[3]) == 0.0;
 }
 
 /* outputs_checked's failure path: name every non-finite output, restore, enter Error. */

@@ -3,11 +3,12 @@
 :func:`stream_scenario_sweep` runs a scenario's ``[sweep]`` table (schema in :mod:`frictionfmu.scenario`).
 Tasks carry content, not paths: the client packs the parsed scenario and the bytes of its FMU files once
 (:mod:`frictionfmu.bundle`, content-addressed), sends that bundle to every worker as a worker plugin, and
-each task is then a digest, an engine and a batch of numbered parameter points as columns
-(:class:`PointBatch`), its result the batch's metric columns (a dict of arrays: no object per point). A
-worker unpacks a bundle once per process, extracts each FMU once, keeps the instances in a per-process
-cache and reuses them through ``reset`` for every further point. Rows come back as batches finish; the
-same batch function runs in this process for ``workers = 0``, so a cluster's rows equal a serial run's bit for bit.
+each task is then a digest, an engine and a range of point indices (:class:`PointBatch`; the worker computes
+the parameter values by :class:`PointSource`, as the client does), its result the batch's metric columns
+(a dict of arrays: no object per point). A worker unpacks a bundle once per process, extracts each FMU
+once, keeps the instances in a per-process cache and reuses them through ``reset`` for every further
+point. Rows come back as batches finish; the same batch function runs in this process for ``workers = 0``,
+so a cluster's rows equal a serial run's bit for bit.
 """
 
 from __future__ import annotations
@@ -115,8 +116,9 @@ class PointBatch:
     whatever the batch's size. The worker computes the parameter values from the sweep's rule
     (:class:`PointSource`, from the bundle), exactly as the client does.
 
-    (Tasks must stay small: a Dask client holding a scheduler kept about one task argument per finished
-    task alive, ~50 kB each with the parameter columns inside, 75 MiB of client memory over 10^6 points.)
+    (Tasks must stay small: measured here, the client process of a local cluster (it hosts the scheduler)
+    kept every finished task's argument alive, all 800 of an 800-task map, inside ``distributed``, holder
+    not found: with the parameter columns inside, ~50 kB per task, +75 MiB over 10^6 points.)
     """
 
     start: int

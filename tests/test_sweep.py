@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import functools
 import math
+import pickle
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -66,6 +67,20 @@ def test_grid_points_are_the_cartesian_product_first_parameter_slowest(scenario_
     pts = sweep.sweep_points(spec)
     assert [(p["ctrl.kp"], p["ctrl.tau"]) for p in pts] == [
         (kp, tau) for kp in (-1.0, 0.1, 0.5, 1.5) for tau in (1e-3, 2e-3)]
+
+
+def test_a_resumed_sweeps_batches_skip_the_done_points_and_stay_a_few_bytes(scenario_file: Path) -> None:
+    spec = load(scenario_file).sweep_spec
+    assert spec is not None
+    src = sweep.PointSource(spec)
+    got = list(src.batches(3, sweep.done_mask(src.n, [1, 2, 5])))  # ranges [0, 3) [3, 6) [6, 8)
+    assert [b.index().tolist() for b in got] == [[0], [3, 4], [6, 7]] and [len(b) for b in got] == [1, 2, 2]
+    assert next(src.batches(3, sweep.done_mask(src.n, [0, 1, 2]))).index().tolist() == [3, 4, 5]  # none empty
+    assert all(len(pickle.dumps(b)) < 200 for b in got)  # what a task carries, whatever the batch's size
+    assert [s.index().tolist() for s in got[1].singles()] == [[3], [4]]
+    want = [(kp, tau) for kp in (-1.0, 0.1, 0.5, 1.5) for tau in (1e-3, 2e-3)]
+    cols = src.columns(np.array([3, 4, 7]))
+    assert list(zip(cols["ctrl.kp"].tolist(), cols["ctrl.tau"].tolist(), strict=True)) == [want[3], want[4], want[7]]
 
 
 def test_monte_carlo_points_follow_the_seed(tmp_path: Path) -> None:

@@ -181,20 +181,24 @@ def run(fmi_version: int = 2, quick: bool = False, before: Path | None = None) -
         runs_now, runs_before, natives, loops = [], [], [], []
         nat, timed = native_master(fmi, steps)
         try:
-            for _ in range(rounds):  # interleaved: floor, native loop, earlier build, so all meet the same load
+            for k in range(rounds):  # interleaved, so all meet the same load; the order turns every round
+                if theirs and k % 2 == 1:
+                    runs_before.append(_run(exe, theirs, steps, repeat))
                 runs_now.append(_run(exe, ours, steps, repeat))
                 whole, loop = native_ns(nat, timed, steps, repeat)
                 natives.append(whole)
                 loops.append(loop)
-                if theirs:
+                if theirs and k % 2 == 0:
                     runs_before.append(_run(exe, theirs, steps, repeat))
         finally:
             nat.close()
         per_round = sorted(n / r["ns"]["macro_rec"] for n, r in zip(natives, runs_now, strict=True))
+        macro_rounds = sorted(a["ns"]["macro"] / b["ns"]["macro"] for a, b in zip(runs_now, runs_before, strict=True))
         r: dict[str, Any] = {"ns": _best(runs_now), "x_end": runs_now[0]["x_end_bits"], "native_ns": min(natives),
                              "native_loop_ns": min(loops), "native_over_floor_rounds": per_round,
                              "ir": callgrind_counts(exe, ours, out_dir, steps)}
         if theirs:
+            r["macro_over_before_rounds"] = macro_rounds
             r["before"] = {"ns": _best(runs_before), "x_end": runs_before[0]["x_end_bits"],
                            "ir": callgrind_counts(exe, theirs, out_dir / "before", steps)}
             if r["before"]["x_end"] != r["x_end"]:
@@ -232,8 +236,9 @@ def rows(res: dict[str, Any], fmi_version: int) -> list[tuple[str, str, str, str
     if "before" in r:
         b = r["before"]["ns"]
         q = ns["macro"] / b["macro"]
+        mr = r.get("macro_over_before_rounds", [q])
         out.append(("   floor macro step, now / before", f"{ns['macro']:.0f} ns", f"{b['macro']:.0f} ns before",
-                    f"{q:.2f}x", "<= 0.5x", q <= 0.5))
+                    f"{q:.2f}x (rounds {mr[0]:.2f}-{mr[-1]:.2f})", "<= 0.5x", q <= 0.5))
     else:
         out.append(("   floor macro step", f"{ns['macro']:.0f} ns", "", "", "", None))
     for key, label in (("get_plant_x", "scalar get (plant x)"), ("set_ctrl_x", "scalar set (ctrl x)"),

@@ -5,19 +5,12 @@
 #include <float.h>
 #include <math.h>
 
+#include "fr_compiler.h"
 #include "fr_events.h"
 #include "fr_expm.h"
 #include "fr_modal.h"
 #include "fr_modal_inline.h"
 #include "fr_params.h"
-
-#if defined(__GNUC__)
-#define NOINLINE __attribute__((noinline))
-#define ALWAYS_INLINE inline __attribute__((always_inline))
-#else
-#define NOINLINE
-#define ALWAYS_INLINE inline
-#endif
 
 typedef struct {
     double x1, v1, x2, v2, a1, a2;

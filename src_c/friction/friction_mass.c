@@ -6,17 +6,10 @@
 #include <stdint.h>
 #include <string.h>
 
+#include "fr_compiler.h"
 #include "fr_events.h"
 #include "fr_modal.h"
 #include "fr_params.h"
-
-#if defined(__GNUC__)
-#define NOINLINE __attribute__((noinline))
-#define ALWAYS_INLINE inline __attribute__((always_inline))
-#else
-#define NOINLINE
-#define ALWAYS_INLINE inline
-#endif
 
 typedef struct {
     const FrictionMassState *s;

@@ -39,6 +39,7 @@ from .fmu import fmu_path, model_info
 from .plan import build_plan
 from .scenario import Scenario, ScenarioError
 from .simulation import simulate
+from .ssp_format import format_value
 
 __all__ = ["ContainerExport", "export_fmu", "stepping_order"]
 
@@ -98,7 +99,7 @@ def _build(sc: Scenario, order: list[str], outputs: list[str], starts: dict[str,
         node.add_fmu(emb(inst))
         types = {n: v.type for n, v in model_info(path).vars.items()}
         for var, value in starts[inst].items():
-            node.add_start_value(emb(inst), var, _start_text(types.get(var, "Real"), value))
+            node.add_start_value(emb(inst), var, format_value(value, types.get(var, "Real")))
     for c in sc.connections:
         (a, x), (b, y) = c.src.split("."), c.dst.split(".")
         node.add_link(emb(a), x, emb(b), y)
@@ -114,15 +115,6 @@ def _build(sc: Scenario, order: list[str], outputs: list[str], starts: dict[str,
         quiet.setLevel(level)
     out.parent.mkdir(parents=True, exist_ok=True)
     shutil.move(str(work / out.name), out)
-
-
-def _start_text(type_: str, value: float) -> str:
-    """A start value as the container's description takes it: an Integer as an integer, a Boolean as 0/1."""
-    if type_ == "Integer":
-        return str(int(value))
-    if type_ == "Boolean":
-        return "true" if value else "false"
-    return repr(float(value))
 
 
 def _compare(path: Path, sc: Scenario, outputs: list[str], ref: np.ndarray, fmi_version: int) -> float:

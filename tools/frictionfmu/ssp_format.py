@@ -48,7 +48,8 @@ def q(prefix: str, local: str) -> str:
 
 
 def format_value(v: float, ssp_type: str) -> str:
-    """A scenario number as the text of an SSP ``value`` attribute of type ``ssp_type``."""
+    """A scenario number as XML text of type ``ssp_type`` (an SSP ``value`` attribute, a container's start value):
+    an Integer as an integer, a Boolean as true/false, a Real by repr."""
     if ssp_type == "Integer":
         return str(int(v))
     if ssp_type == "Boolean":

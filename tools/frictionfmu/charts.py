@@ -23,6 +23,8 @@ import numpy as np
 from .analytic import budai_kovacs as bk
 from .plots import save_figure
 
+THETA_P = ("theta = b tau / m", "p = m kp / b^2")  # the axes of Figs. 1 and 3
+
 
 def fig1(path: Path, n: int = 400) -> Path:
     """Frictionless chart (Fig. 1)."""
@@ -34,7 +36,7 @@ def fig1(path: Path, n: int = 400) -> Path:
     ax.plot(theta, b.flip, "k--", lw=1.0, label="flip, z = -1")
     ax.plot(theta, b.real_low, "b:", lw=1.0, label="delta = 0 (real multipliers)")
     ax.plot(theta, b.real_high, "b:", lw=1.0)
-    return _dimensionless_axes(fig, ax, theta, "Fig. 1: frictionless stability chart", path)
+    return _finish(fig, ax, (theta[-1], 10.0), THETA_P, "Fig. 1: frictionless stability chart", path)
 
 
 def fig3(path: Path, sigma_over_x0: float = 1.0, n: int = 300) -> Path:
@@ -51,7 +53,7 @@ def fig3(path: Path, sigma_over_x0: float = 1.0, n: int = 300) -> Path:
     ax.plot(theta, b.frictionless, "k-", lw=1.0)
     ax.plot(theta, b.real_low, "b:", lw=1.0, label="delta = 0")
     ax.plot(theta, b.real_high, "b:", lw=1.0)
-    return _dimensionless_axes(fig, ax, theta, "Fig. 3: Coulomb friction extends the stable region", path)
+    return _finish(fig, ax, (theta[-1], 10.0), THETA_P, "Fig. 3: Coulomb friction extends the stable region", path)
 
 
 def fig4(path: Path, n: int = 120) -> Path:
@@ -67,14 +69,8 @@ def fig4(path: Path, n: int = 120) -> Path:
     for name, pt in bk.TABLE2_POINTS.items():
         ax.plot(pt.tau * 1e3, pt.kp, "ko", ms=4)
         ax.annotate(name, (pt.tau * 1e3, pt.kp), textcoords="offset points", xytext=(4, 4), fontsize=8)
-    ax.set_xlim(0, tau_ms[-1])
-    ax.set_ylim(0, 1.2)
-    ax.set_xlabel("tau [ms]")
-    ax.set_ylabel("kp [N m/rad]")
-    ax.set_title("Budai & Kovacs (2017) Fig. 4: stability limits of the disk (Table 1)", fontsize=10)
-    ax.legend(fontsize=8)
-    ax.grid(True, alpha=0.3)
-    return _save(fig, path)
+    return _finish(fig, ax, (tau_ms[-1], 1.2), ("tau [ms]", "kp [N m/rad]"),
+                   "Fig. 4: stability limits of the disk (Table 1)", path)
 
 
 def _fig4_pointwise(tau_ms: np.ndarray) -> bk.Fig4Boundaries:
@@ -102,20 +98,16 @@ def _fig4_pointwise(tau_ms: np.ndarray) -> bk.Fig4Boundaries:
                              **{k: np.asarray(v) for k, v in cols.items()})
 
 
-
-def _dimensionless_axes(fig: plt.Figure, ax: Any, theta: np.ndarray, title: str, path: Path) -> Path:
-    """The (theta, p) axes of Figs. 1 and 3: limits, labels, title, legend, grid; then save."""
-    ax.set_xlim(0, theta[-1])
-    ax.set_ylim(0, 10.0)
-    ax.set_xlabel("theta = b tau / m")
-    ax.set_ylabel("p = m kp / b^2")
+def _finish(fig: plt.Figure, ax: Any, limits: tuple[float, float], labels: tuple[str, str], title: str,
+            path: Path) -> Path:
+    """The frame of every chart (both axes from 0 to ``limits``, labels, title, legend, grid), then save."""
+    ax.set_xlim(0, limits[0])
+    ax.set_ylim(0, limits[1])
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
     ax.set_title(f"Budai & Kovacs (2017) {title}", fontsize=10)
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
-    return _save(fig, path)
-
-
-def _save(fig: plt.Figure, path: Path) -> Path:
     return save_figure(fig, path, dpi=100)
 
 

@@ -67,6 +67,11 @@ def sweep(sc: Scenario, tasks: list[dict[str, Any]], ctx: AnalysisContext, worke
                      workers=workers, progress=False, payloads=[payload])
 
 
+def failure(row: dict[str, Any]) -> str:
+    """Why a point of :func:`sweep` has no result: the FMU's refusal, else the task's error (``""``: it has one)."""
+    return row.get("refused") or row.get("error", "")
+
+
 def refusal_reason(text: str) -> str:
     """The design status named in an FMU refusal (``PD_...`` / ``stiction design status``)."""
     for tok in ("PD_ILL_CONDITIONED", "PD_NO_COAST_SOLUTION", "PD_NO_CONVERGENCE", "PD_A0_BELOW_STATIC",

@@ -14,16 +14,15 @@ from ..scenario import Scenario
 from ..tables import write_rows
 from . import AnalysisContext, AnalysisResult, register
 from . import ks_plots as plots
-from .ks_common import at_most, holds, option, oscillator, refusal_reason, sweep, switching_times
+from .ks_common import at_most, failure, holds, option, oscillator, refusal_reason, sweep, switching_times
 from .ks_runs import parameter
 
 
 def _amplitudes(rows: list[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
-    A = np.array([[r.get(f"A{j}", math.nan) if not r.get("refused") and not r.get("error") else math.nan
+    A = np.array([[r.get(f"A{j}", math.nan) if not failure(r) else math.nan
                    for j in range(4)] for r in rows], dtype=float)
-    refused = np.array([bool(r.get("refused") or r.get("error")) for r in rows])
+    refused = np.array([bool(failure(r)) for r in rows])
     return A, refused
-
 
 
 def _binding(text: str) -> str:
@@ -34,7 +33,7 @@ def _binding(text: str) -> str:
 
 def _accepted_exact(rows: list[dict[str, Any]]) -> tuple[float, float, float]:
     """Worst |x1 - d|, max |x2 - d| after Tf and least v1 over the accepted designs."""
-    ok = [r for r in rows if not r.get("refused") and not r.get("error")]
+    ok = [r for r in rows if not failure(r)]
     if not ok:
         return math.nan, math.nan, math.nan
     return (max(abs(r["error1"]) for r in ok), max(r["x2_dev_max"] for r in ok), min(r["v1_min"] for r in ok))
@@ -85,7 +84,7 @@ def fig6(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     rows_out = [{"d": r["d"], **{f"A{j}": A[i, j] for j in range(4)}, "Tf": r.get("Tf", math.nan),
                  "error1": r.get("error1", math.nan), "x2_dev_max": r.get("x2_dev_max", math.nan),
                  "v1_min": r.get("v1_min", math.nan), "inside_bounds": bool(inside[i]),
-                 "refused": refusal_reason(r.get("refused") or r.get("error", ""))} for i, r in enumerate(rows)]
+                 "refused": refusal_reason(failure(r))} for i, r in enumerate(rows)]
     out.tables += write_rows(rows_out, list(rows_out[0]), ctx.out_dir / "fig6_amplitudes.csv")
     spans = [(d[0], bounds.d_min, "v1 reaches 0"), (bounds.d_max, d[-1], "|u| > u_max")]
     out.plots.append(plots.amplitude_sweep(ctx.out_dir / "fig6_amplitudes.png",
@@ -141,7 +140,7 @@ def fig7(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     out.checks.append(at_most("accepted designs: |x1 - d| at rest", e1, 1e-9, "max |x1 - d| [m]"))
     out.checks.append(at_most("accepted designs: |x2 - d| from Tf on", x2dev, 1e-9, "max |x2 - d| [m]"))
     out.checks.append(holds("accepted designs: mass 1 never slides backward", bool(v1min >= 0.0), "v1 >= 0", v1min))
-    binding = [_binding(r.get("refused") or r.get("error", "")) for r in rows]
+    binding = [_binding(failure(r)) for r in rows]
     out.checks.append(at_most("the FMU accepts exactly where the independent Python design has a feasible design "
                               "(refusals only where nothing is feasible)",
                               float(np.sum(~refused != py_any_feasible)), 0.0, "mismatches"))
@@ -152,7 +151,7 @@ def fig7(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
                               "max relative difference"))
     rows_out = [{"omega": float(omega[i]), "k": float(omega[i] ** 2 * mu), **{f"A{j}": A[i, j] for j in range(4)},
                  "Tf": r.get("Tf", math.nan), "cond": r.get("cond", math.nan), "error1": r.get("error1", math.nan),
-                 "in_failure_band": bool(in_band[i]), "refused": refusal_reason(r.get("refused") or r.get("error", "")),
+                 "in_failure_band": bool(in_band[i]), "refused": refusal_reason(failure(r)),
                  "binding": binding[i]}
                 for i, r in enumerate(rows)]
     out.tables += write_rows(rows_out, list(rows_out[0]), ctx.out_dir / "fig7_amplitudes.csv")

@@ -13,7 +13,7 @@ from ..scenario import Scenario
 from ..tables import write_rows
 from . import AnalysisContext, AnalysisResult, register
 from . import ks_plots as plots
-from .ks_common import at_most, holds, option, oscillator, refusal_reason, sweep, switching_times
+from .ks_common import at_most, failure, holds, option, oscillator, refusal_reason, sweep, switching_times
 from .ks_runs import parameter
 
 
@@ -62,13 +62,13 @@ def fig8_9(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     shape = (len(ek), len(ef))
 
     def grid(key: str) -> np.ndarray:
-        return np.array([r.get(key, math.nan) if not r.get("refused") else math.nan for r in rows],
+        return np.array([r.get(key, math.nan) if not failure(r) else math.nan for r in rows],
                         dtype=float).reshape(shape)
 
     e1, R, Ev, Er, stuck = grid("error1"), grid("residual_vibration"), grid("vibration_energy"), \
         grid("residual_energy"), grid("stuck_for_good")
     i0, j0 = len(ek) // 2, len(ef) // 2
-    refused = [r for r in rows if r.get("refused") or r.get("error")]
+    refused = [r for r in rows if failure(r)]
     out.checks.append(at_most("no refused or failed point", float(len(refused)), 0.0, "count"))
     out.checks.append(at_most("zero estimate error: |x1 - d|", abs(e1[i0, j0]), 1e-9, "|x1 - d| [m]"))
     out.checks.append(at_most("zero estimate error: residual vibration", R[i0, j0], 1e-9, "R [m]"))
@@ -78,7 +78,7 @@ def fig8_9(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     out.checks.append(holds("sign(x1 - d) = sign(fc estimate error) at e_k = 0", sign_ok,
                             "overestimated fc overshoots, underestimated stops short"))
     corner = rows[0]
-    if not corner.get("refused"):
+    if not failure(corner):
         e_ref, R_ref = _exact_reference(plant, corner, T, d, sc.stop)
         out.checks.append(at_most(f"point e_k = {ek[0]:+g}, e_fc = {ef[0]:+g}: co-simulation vs exact Python "
                                   "simulation of the FMU's amplitudes",
@@ -90,7 +90,7 @@ def fig8_9(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
                  "residual_energy": r.get("residual_energy", math.nan), "t_rest": r.get("t_rest", math.nan),
                  "A0": r.get("A0", math.nan), "A1": r.get("A1", math.nan), "A2": r.get("A2", math.nan),
                  "A3": r.get("A3", math.nan), "Tf": r.get("Tf", math.nan),
-                 "refused": refusal_reason(r.get("refused") or r.get("error", ""))} for r in rows]
+                 "refused": refusal_reason(failure(r))} for r in rows]
     out.tables += write_rows(rows_out, list(rows_out[0]), ctx.out_dir / "fig8_9_map.csv")
     out.plots.append(plots.error_map(ctx.out_dir / "fig8_error.png", "Final error of mass 1, x1 - d "
                                      "(Kim & Singh 2005, Fig. 8)", ek, ef, 1e3 * e1, "x1 - d [mm]"))

@@ -107,7 +107,7 @@ def bk_point(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
             verdict.verdict.value == expect[model]))
         out.checks.append(CheckResult(
             f"{tag}, {name}: co-simulated peaks = exact reference simulator's", "bk_point",
-            f"{bk.envelope(ref).peaks.size} extrema, verdict {ref_v.verdict.value}", peak_err,
+            f"{ref_v.envelope.peaks.size} extrema, verdict {ref_v.verdict.value}", peak_err,
             f"max |peak error| / max amplitude <= {PEAK_RTOL:g}, extrema count difference {dcount}",
             peak_err <= PEAK_RTOL and dcount == 0 and ref_v.verdict == verdict.verdict))
         out.checks.append(CheckResult(
@@ -140,7 +140,7 @@ def bk_point(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
             float(bk.spectral_radius(p, theta)), f"co-simulation: {verdict.verdict.value}; got = max |z| of A",
             predicted == verdict.verdict.value))
         out.notes.append(f"{tag}, {name}: {verdict.verdict.value} ({verdict.reason}); envelope {env.shape()}; "
-                         f"peaks co-simulation vs reference: {env.peaks.size} vs {bk.envelope(ref).peaks.size}, "
+                         f"peaks co-simulation vs reference: {env.peaks.size} vs {ref_v.envelope.peaks.size}, "
                          f"max relative error {peak_err:.2e}; residual {loop.residual:.2e}")
         out.notes.append(f"  amplitudes [rad]: {fmt(env.amplitudes)}")
         out.notes.append(f"  differences a_i - a_i+1 [rad]: {fmt(env.differences)}")

@@ -36,11 +36,6 @@ from .streaming import batch_size, stream_map
 # --------------------------------------------------------------------------------------------------
 # Points of a [sweep] table
 # --------------------------------------------------------------------------------------------------
-def point_count(spec: SweepSpec) -> int:
-    """How many runs the sweep has."""
-    return math.prod(len(p.values) for p in spec.parameters) if spec.mode == "grid" else int(spec.samples)
-
-
 class PointSource:
     """The parameter values of any points of a sweep, by index, as columns: the one rule for what point
     ``i`` is. A grid is the Cartesian product (first parameter slowest); a Monte Carlo sample is ``samples``
@@ -48,7 +43,7 @@ class PointSource:
     parameter)."""
 
     def __init__(self, spec: SweepSpec) -> None:
-        self.spec, self.n = spec, point_count(spec)
+        self.spec, self.n = spec, spec.size()
         self.refs = [p.ref for p in spec.parameters]
         self._axes: list[np.ndarray] = []
         self._draws: dict[str, np.ndarray] = {}

@@ -21,7 +21,7 @@ import numpy as np
 from .plots import sweep_map
 from .scenario import Scenario, ScenarioError
 from .sinks import CsvRows, ParquetRows, parquet_row_count, read_parquet_rows
-from .sweep import point_count, stream_scenario_columns
+from .sweep import stream_scenario_columns
 from .tables import read_rows, write_rows
 
 
@@ -86,7 +86,7 @@ def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
     out.mkdir(parents=True, exist_ok=True)
     params = [p.ref for p in spec.parameters]
     metrics = [m.name for m in spec.metrics]
-    n = point_count(spec)
+    n = spec.size()
     small = n <= CSV_MAX_POINTS
     sink: Any = (CsvRows(out / "sweep.csv", [*params, *metrics, "error"], resume) if small else
                  ParquetRows(out / "sweep.parquet", [*params, *metrics, "error"], {"error"}, resume))

@@ -267,8 +267,7 @@ def stream_scenario_columns(sc: Scenario, on_columns: Callable[[Columns], None],
         raise ScenarioError(sc.file, "sweep", "the scenario has no [sweep] table")
     v = int(fmi_version or sc.fmi_version)
     check_parameter_names(sc, v)
-    b = bundle.pack(sc, v)
-    bundle.register(b)
+    digest, payload = bundle.shipped(sc, v)
     src = PointSource(spec)
     mask = done_mask(src.n, done)
     n = src.n - int(mask.sum())
@@ -285,10 +284,10 @@ def stream_scenario_columns(sc: Scenario, on_columns: Callable[[Columns], None],
         on_columns(cols)
         bar.update(len(index))
 
-    fn = functools.partial(scenario_batch, b.digest, engine)
+    fn = functools.partial(scenario_batch, digest, engine)
     try:
         stream_map(src.batches(size, mask), fn, columns_of, scheduler=scheduler, workers=workers,
-                   payloads=[bundle.payload(b)])
+                   payloads=[payload])
     finally:
         bar.close()
     return n

@@ -107,6 +107,12 @@ def send_payloads(client: Any, payloads: Iterable[Payload]) -> None:
         client.register_plugin(_payload_plugin()(name, setup, payload))
 
 
+def set_up_here(payloads: Iterable[Payload]) -> None:
+    """``setup(payload)`` in this process: what a serial run does instead of :func:`send_payloads`."""
+    for _, setup, payload in payloads:
+        setup(payload)
+
+
 def run_sweep(points: list[Point], fn: Callable[[Point], Result], scheduler: str | None = None,
               workers: int | None = None, progress: bool = True, payloads: Iterable[Payload] = ()) -> list[Result]:
     """Map ``fn`` over ``points`` on a Dask cluster; one result per point, in the points' order.
@@ -128,8 +134,7 @@ def run_sweep(points: list[Point], fn: Callable[[Point], Result], scheduler: str
     else the exception's type and message; the point's other result keys are then absent).
     """
     if workers == 0 and scheduler is None:
-        for _, setup, payload in payloads:
-            setup(payload)
+        set_up_here(payloads)
         return run_serial(points, fn, progress)
     from distributed import Client, as_completed  # lazy: heavy (see local_cluster)
 

@@ -34,7 +34,7 @@ import os
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, Protocol, Self
 
-from .parallel import Payload, local_cluster, send_payloads
+from .parallel import Payload, local_cluster, send_payloads, set_up_here
 
 Point = dict[str, Any]
 Result = dict[str, Any]
@@ -123,8 +123,7 @@ def stream_map(batch_iter: Iterable[Any], fn: Callable[[Any], Any], on_rows: Cal
         rows handed over so far stay valid)
     """
     if workers == 0 and scheduler is None:
-        for _, setup, payload in payloads:
-            setup(payload)
+        set_up_here(payloads)
         run_batches_serial(batch_iter, fn, on_rows)
         return
     from distributed import Client, wait  # lazy: heavy optional (dask.distributed)

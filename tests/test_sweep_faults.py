@@ -92,7 +92,7 @@ def test_sigkilled_worker_mid_sweep_loses_no_row_and_doubles_none(scenario_file:
     assert [r["ctrl.kp"] for r in failed] == [-1.0] * 3 and all("kp" in r["error"] for r in failed)
 
 
-def _dies_at_13(batch: streaming.Batch) -> streaming.Rows:
+def _dies_at_13(batch: streaming.PointList) -> streaming.Rows:
     """Like an FMU that crashes its process: SIGKILL to itself at point 13."""
     out = []
     for i, p in batch:

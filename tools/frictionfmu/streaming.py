@@ -67,8 +67,6 @@ class PointList(list[tuple[int, Point]]):
         return int(self[0][0])
 
 
-Batch = PointList
-
 WATCH_S = 5.0  # how often a client with nothing finished asks the scheduler whether any worker is left
 
 

@@ -115,9 +115,9 @@ def sweep_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None,
         files.append(sweep_map(rows, params, metrics, title, out / "sweep_map.png", grid_shape=shape))
     else:
         files = [out / "sweep.parquet"]
-        if parquet_row_count(out / "sweep.parquet") != n:
-            raise RuntimeError(f"{out / 'sweep.parquet'}: {parquet_row_count(out / 'sweep.parquet')} rows for "
-                               f"{n} points")
+        got = parquet_row_count(out / "sweep.parquet")
+        if got != n:
+            raise RuntimeError(f"{out / 'sweep.parquet'}: {got} rows for {n} points")
     so = SweepOutcome(scenario=sc.name, mode=spec.mode, points=totals.rows, failed=totals.failed,
                       parameters=params, metrics=metrics, files=[f.name for f in files],
                       errors=list(totals.errors), elapsed_s=round(time.perf_counter() - t0, 3), engine=engine,

@@ -95,15 +95,6 @@ def done_mask(n: int, done: Iterable[int] | np.ndarray) -> np.ndarray:
     return mask
 
 
-def iter_points(spec: SweepSpec, skip: set[int] | frozenset[int] = frozenset()) -> Iterator[tuple[int, Point]]:
-    """``(index, parameter values)`` of every run not in ``skip``, in order (see :class:`PointSource`)."""
-    src = PointSource(spec)
-    for b in src.batches(1024, done_mask(src.n, skip) if skip else None):
-        index = b.index()
-        cols = src.columns(index)
-        yield from ((int(i), {r: float(c[k]) for r, c in cols.items()}) for k, i in enumerate(index))
-
-
 @dataclass(frozen=True)
 class PointBatch:
     """What one task carries: a range of point indices ``[start, stop)`` less the points marked in ``skip``
@@ -145,8 +136,10 @@ Columns = dict[str, Any]  # "point" (int64 array), metric -> float64 array, "err
 
 
 def sweep_points(spec: SweepSpec) -> list[Point]:
-    """Every run's parameter values, in order (see :func:`iter_points`)."""
-    return [p for _, p in iter_points(spec)]
+    """Every run's parameter values, in order (the rule: :class:`PointSource`)."""
+    src = PointSource(spec)
+    cols = src.columns(np.arange(src.n, dtype=np.int64))
+    return [{r: float(c[k]) for r, c in cols.items()} for k in range(src.n)]
 
 
 # --------------------------------------------------------------------------------------------------

@@ -43,7 +43,7 @@ class PointSource:
     parameter)."""
 
     def __init__(self, spec: SweepSpec) -> None:
-        self.spec, self.n = spec, spec.size()
+        self.n = spec.size()
         self.refs = [p.ref for p in spec.parameters]
         self._axes: list[np.ndarray] = []
         self._draws: dict[str, np.ndarray] = {}

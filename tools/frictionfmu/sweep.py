@@ -250,9 +250,9 @@ def stream_scenario_columns(sc: Scenario, on_columns: Callable[[Columns], None],
     columns (``point`` int64, each parameter and metric float64, ``error`` a list of str) as it finishes.
     Returns the number of points run.
 
-    A task carries its points as columns and returns columns: the client's work per point is a few array
-    element copies, so it stays small against the runs (and its memory bounded: nothing per point is kept
-    beyond its batch). ``workers = 0`` runs in this process (same batch function: the reference for a
+    A task carries a range of point indices (:class:`PointBatch`) and returns columns: the client's work per
+    point is a few array element copies, so it stays small against the runs (and its memory bounded: nothing
+    per point is kept beyond its batch). ``workers = 0`` runs in this process (same batch function: the reference for a
     cluster's rows).
     """
     spec = sc.sweep_spec

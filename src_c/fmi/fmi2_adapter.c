@@ -34,25 +34,19 @@ static void log_trampoline(void *env, const char *name, FmuStatus st, const char
 /* The calls of a master's inner loop (GetReal, SetReal, DoStep): the NULL check, then a tail call. Logging the
  * call (logCalls on) goes through a cold function that logs and makes the same call, so the common path saves
  * no register (GUARD's call of fmu_log_call would keep the arguments across it). */
-#if defined(__GNUC__)
-#define COLD_PATH __attribute__((cold, noinline))
-#else
-#define COLD_PATH
-#endif
-
-static COLD_PATH fmi2Status get_real_logged(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                            fmi2Real value[]) {
+static FMU_COLD fmi2Status get_real_logged(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                           fmi2Real value[]) {
     fmu_log_call(INST(c), "fmi2GetReal");
     return (fmi2Status)fmu_get(INST(c), "fmi2GetReal", VT_REAL, vr, nvr, value);
 }
 
-static COLD_PATH fmi2Status set_real_logged(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                            const fmi2Real value[]) {
+static FMU_COLD fmi2Status set_real_logged(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                           const fmi2Real value[]) {
     fmu_log_call(INST(c), "fmi2SetReal");
     return (fmi2Status)fmu_set(INST(c), "fmi2SetReal", VT_REAL, vr, nvr, value);
 }
 
-static COLD_PATH fmi2Status do_step_logged(fmi2Component c, fmi2Real t, fmi2Real h) {
+static FMU_COLD fmi2Status do_step_logged(fmi2Component c, fmi2Real t, fmi2Real h) {
     fmu_log_call(INST(c), "fmi2DoStep");
     return (fmi2Status)fmu_do_step(INST(c), t, h);
 }

@@ -38,23 +38,17 @@ static void log_trampoline(void *e, const char *name, FmuStatus st, const char *
 /* GetFloat64 and SetFloat64, the calls of a master's inner loop: the NULL check and the counts, then a tail
  * call. Logging the call (logCalls on) goes through a cold function that logs and makes the same call, so the
  * common path saves no register (GUARD's call of fmu_log_call would keep the arguments across it). */
-#if defined(__GNUC__)
-#define COLD_PATH __attribute__((cold, noinline))
-#else
-#define COLD_PATH
-#endif
-
 static int check_counts(Instance *in, const char *fn, size_t nvr, size_t nvalues);
 
-static COLD_PATH fmi3Status get_float64_logged(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
-                                               fmi3Float64 values[], size_t nValues) {
+static FMU_COLD fmi3Status get_float64_logged(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                              fmi3Float64 values[], size_t nValues) {
     fmu_log_call(INST(instance), "fmi3GetFloat64");
     if (!check_counts(INST(instance), "fmi3GetFloat64", nvr, nValues)) return fmi3Error;
     return (fmi3Status)fmu_get(INST(instance), "fmi3GetFloat64", VT_REAL, vr, nvr, values);
 }
 
-static COLD_PATH fmi3Status set_float64_logged(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
-                                               const fmi3Float64 values[], size_t nValues) {
+static FMU_COLD fmi3Status set_float64_logged(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                              const fmi3Float64 values[], size_t nValues) {
     fmu_log_call(INST(instance), "fmi3SetFloat64");
     if (!check_counts(INST(instance), "fmi3SetFloat64", nvr, nValues)) return fmi3Error;
     return (fmi3Status)fmu_set(INST(instance), "fmi3SetFloat64", VT_REAL, vr, nvr, values);

@@ -8,12 +8,6 @@
 
 #include "fmu_model.h"
 
-#if defined(__GNUC__)
-#define NOINLINE __attribute__((noinline))
-#else
-#define NOINLINE
-#endif
-
 /* The states in which get and set may be called at all (which variable may be set is VarFast.set_states). */
 #define GET_STATES \
     (ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE) | ST(LS_TERMINATED) | ST(LS_ERROR))
@@ -230,7 +224,7 @@ static int outputs_finite(const Instance *in) {
 }
 
 /* outputs_checked's failure path: name every non-finite output, restore, enter Error. */
-static NOINLINE FmuStatus outputs_failed(Instance *in, FmuStatus st, const SavedOutputs *saved, const char *fn) {
+static FMU_NOINLINE FmuStatus outputs_failed(Instance *in, FmuStatus st, const SavedOutputs *saved, const char *fn) {
     for (int k = 0; st < FMU_ERROR && k < N_OUTPUTS; ++k) {
         const int i = OUTPUT_IX[k];
         if (!isfinite(in->v[i])) {
@@ -404,8 +398,8 @@ static int lookup(Instance *in, const char *fn, unsigned vr, VarType type) {
 }
 
 /* The get with every check and message (any state, evaluation of stale outputs, time, bad references). */
-static NOINLINE FmuStatus get_checked(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
-                                      double out[]) {
+static FMU_NOINLINE FmuStatus get_checked(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
+                                          double out[]) {
     if (!fmu_allowed(in, fn, GET_STATES)) return FMU_ERROR;
     if (n > 0 && (vr == NULL || out == NULL)) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: valueReferences or values is NULL with n = %zu", fn, n);
@@ -438,8 +432,8 @@ static NOINLINE FmuStatus get_checked(Instance *in, const char *fn, VarType type
 }
 
 /* A get in Step or Event Mode after a set that made the outputs stale: evaluate them, then get. */
-static NOINLINE FmuStatus get_refreshed(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
-                                        double out[]) {
+static FMU_NOINLINE FmuStatus get_refreshed(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
+                                            double out[]) {
     SavedOutputs saved;
     outputs_save(in, &saved);
     FmuStatus st = outputs_checked(in, model_eval_outputs(in), &saved, fn);
@@ -512,8 +506,8 @@ static int set_dirties(const Instance *in, unsigned ix) {
 }
 
 /* The set with every check and message. */
-static NOINLINE FmuStatus set_checked(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
-                                      const double val[]) {
+static FMU_NOINLINE FmuStatus set_checked(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
+                                          const double val[]) {
     if (!fmu_allowed(in, fn, SET_CALL_STATES)) return FMU_ERROR;
     if (n > 0 && (vr == NULL || val == NULL)) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "%s: valueReferences or values is NULL with n = %zu", fn, n);
@@ -554,8 +548,8 @@ static int init_unchanged(const Instance *in, const unsigned vr[], size_t n, con
 /* Any set but the common scalar one: every value valid for a variable settable now takes this path's own
  * validation loop; anything else takes set_checked, which names the problem (nothing has been written before
  * all are validated). */
-static NOINLINE FmuStatus set_any(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
-                                  const double val[]) {
+static FMU_NOINLINE FmuStatus set_any(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
+                                      const double val[]) {
     const unsigned now = ST(in->state);
     if (!(SET_CALL_STATES & now) || vr == NULL || val == NULL || n == 0) return set_checked(in, fn, type, vr, n, val);
     int dirties = in->state != LS_STEP_MODE;

@@ -73,6 +73,15 @@ void fmu_free(Instance *in);
 #else
 #define FMU_PRINTF_FORMAT(f, a)
 #endif
+/* The FMI layer's inlining hints (GCC and Clang; plain C elsewhere): FMU_NOINLINE keeps a slow path out of its
+ * caller, FMU_COLD also marks it unlikely (a path taken only with logging on). */
+#if defined(__GNUC__)
+#define FMU_NOINLINE __attribute__((noinline))
+#define FMU_COLD __attribute__((cold, noinline))
+#else
+#define FMU_NOINLINE
+#define FMU_COLD
+#endif
 void fmu_log(const Instance *in, FmuStatus status, LogCategory cat, const char *fmt, ...) FMU_PRINTF_FORMAT(4, 5);
 FmuStatus fmu_set_debug_logging(Instance *in, int on, size_t n, const char *const categories[]);
 /* Whether a message of category `cat` at status OK reaches the logger (errors and warnings always do): the
@@ -86,10 +95,7 @@ static inline int fmu_log_on(const Instance *in, LogCategory cat) {
 }
 /* Log the call of `fn` (category logCalls): the adapters call it when fmu_log_on(in, LOG_CALLS), out of line
  * (cold), so that a call with logCalls off costs two loads and no register saves. */
-#if defined(__GNUC__)
-__attribute__((cold, noinline))
-#endif
-void fmu_log_call(const Instance *in, const char *fn);
+FMU_COLD void fmu_log_call(const Instance *in, const char *fn);
 /* Log that `fn` is not allowed in the current state; returns 0. */
 int fmu_refused(Instance *in, const char *fn);
 /* Check that `fn` may be called in the current state; the mask has bit (1 << LifeState) set for allowed states. */

@@ -505,6 +505,15 @@ static int set_dirties(const Instance *in, unsigned ix) {
     return VAR_FAST[ix].stale_in_step || in->state != LS_STEP_MODE;
 }
 
+/* Whether a set may store x in the variable of reference vr = ix + 1 now without further checks (the generated
+ * VarFast facts): it exists, has the type, is settable in state `now` (an ST bit) and x is an allowed value. A
+ * refusal takes set_checked, which names the reason. */
+static inline int set_fast_ok(unsigned ix, VarType type, unsigned now, double x) {
+    if (ix >= (unsigned)N_VARS) return 0;
+    const VarFast *f = &VAR_FAST[ix];
+    return f->type == type && (f->set_states & now) && x >= f->lo && x <= f->hi && !(f->integral && x != floor(x));
+}
+
 /* The set with every check and message. */
 static FMU_NOINLINE FmuStatus set_checked(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n,
                                           const double val[]) {
@@ -555,13 +564,8 @@ static FMU_NOINLINE FmuStatus set_any(Instance *in, const char *fn, VarType type
     int dirties = in->state != LS_STEP_MODE;
     for (size_t i = 0; i < n; ++i) {
         const unsigned ix = vr[i] - 1u;
-        if (ix >= (unsigned)N_VARS) return set_checked(in, fn, type, vr, n, val);
-        const VarFast *f = &VAR_FAST[ix];
-        const double x = val[i];
-        if (f->type != type || !(f->set_states & now) || !(x >= f->lo && x <= f->hi) ||
-            (f->integral && x != floor(x)))
-            return set_checked(in, fn, type, vr, n, val);
-        dirties |= f->stale_in_step;
+        if (!set_fast_ok(ix, type, now, val[i])) return set_checked(in, fn, type, vr, n, val);
+        dirties |= VAR_FAST[ix].stale_in_step;
     }
     if (in->state == LS_INITIALIZATION_MODE && init_unchanged(in, vr, n, val)) return FMU_OK;
     for (size_t i = 0; i < n; ++i) in->v[vr[i] - 1] = val[i];
@@ -576,15 +580,10 @@ FmuStatus fmu_set(Instance *in, const char *fn, VarType type, const unsigned vr[
     const unsigned now = ST(in->state);
     if (n == 1 && vr != NULL && val != NULL && (now & (SET_CALL_STATES & ~ST(LS_INITIALIZATION_MODE)))) {
         const unsigned ix = vr[0] - 1u;
-        const double x = val[0];
-        if (ix < (unsigned)N_VARS) {
-            const VarFast *f = &VAR_FAST[ix];
-            if (f->type == type && (f->set_states & now) && x >= f->lo && x <= f->hi &&
-                !(f->integral && x != floor(x))) {
-                in->v[ix] = x;
-                in->dirty |= (in->state != LS_STEP_MODE) | f->stale_in_step;
-                return FMU_OK;
-            }
+        if (set_fast_ok(ix, type, now, val[0])) {
+            in->v[ix] = val[0];
+            in->dirty |= (in->state != LS_STEP_MODE) | VAR_FAST[ix].stale_in_step;
+            return FMU_OK;
         }
     }
     return set_any(in, fn, type, vr, n, val);

@@ -168,29 +168,24 @@ static int get_int(int fmi, const Fmu *f, unsigned vr) {
 
 /* Instantiate (or reset) and initialise at t = 0 with the instance's start values. */
 static void start(Bench *b, Fmu *f) {
-    if (b->fmi == 2) {
+    const int fmi = b->fmi;
+    if (f->c == NULL && fmi == 2) {
         static const fmi2CallbackFunctions cb = {log2cb, calloc, free, NULL, NULL};
-        if (f->c == NULL) {
-            f->c = f->instantiate2(f->role, fmi2CoSimulation, f->token, "file:///tmp", &cb, fmi2False, fmi2False);
-            if (f->c == NULL) die("fmi2Instantiate failed", f->role);
-        } else {
-            check(f->reset2(f->c), f, "fmi2Reset");
-        }
-        for (int i = 0; i < f->n_start; ++i) check(set1(2, f, f->start_vr[i], f->start_val[i]), f, "start value");
+        f->c = f->instantiate2(f->role, fmi2CoSimulation, f->token, "file:///tmp", &cb, fmi2False, fmi2False);
+    } else if (f->c == NULL) {
+        f->c = f->instantiate3(f->role, f->token, "/tmp/", false, false, false, false, NULL, 0, NULL, log3cb, NULL);
+    } else {
+        check(fmi == 2 ? f->reset2(f->c) : f->reset3(f->c), f, "reset");
+    }
+    if (f->c == NULL) die("instantiate failed", f->role);
+    for (int i = 0; i < f->n_start; ++i) check(set1(fmi, f, f->start_vr[i], f->start_val[i]), f, "start value");
+    if (fmi == 2) {
         check(f->setup2(f->c, fmi2False, 0.0, 0.0, fmi2False, 0.0), f, "fmi2SetupExperiment");
         check(f->enter2(f->c), f, "fmi2EnterInitializationMode");
-        check(f->exit2(f->c), f, "fmi2ExitInitializationMode");
-        return;
-    }
-    if (f->c == NULL) {
-        f->c = f->instantiate3(f->role, f->token, "/tmp/", false, false, false, false, NULL, 0, NULL, log3cb, NULL);
-        if (f->c == NULL) die("fmi3InstantiateCoSimulation failed", f->role);
     } else {
-        check(f->reset3(f->c), f, "fmi3Reset");
+        check(f->enter3(f->c, false, 0.0, 0.0, false, 0.0), f, "fmi3EnterInitializationMode");
     }
-    for (int i = 0; i < f->n_start; ++i) check(set1(3, f, f->start_vr[i], f->start_val[i]), f, "start value");
-    check(f->enter3(f->c, false, 0.0, 0.0, false, 0.0), f, "fmi3EnterInitializationMode");
-    check(f->exit3(f->c), f, "fmi3ExitInitializationMode");
+    check(fmi == 2 ? f->exit2(f->c) : f->exit3(f->c), f, "exitInitializationMode");
 }
 
 /* --- the wrappers callgrind attributes instructions to (mode=cg); one per call kind --- */

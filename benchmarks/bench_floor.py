@@ -27,6 +27,7 @@ from fmpy import read_model_description
 from frictionfmu.native import NativeMaster
 
 SOURCE = Path(__file__).with_name("floor.c")
+LOADER_DIR = Path(__file__).resolve().parents[1] / "tests" / "c"  # fmi_load.h, the C drivers' FMI loading
 PLATFORM = {2: "linux64", 3: "x86_64-linux"}
 #: instance role -> (FMU name, folder under the build directory, start values)
 INSTANCES: dict[str, tuple[str, str, dict[str, float]]] = {
@@ -47,13 +48,13 @@ CG_FUNCS = ("w_get_plant_x", "w_set_ctrl_x", "w_get_ctrl_u", "w_set_plant_u", "w
 
 
 def compile_floor(out_dir: Path) -> Path:
-    """Compile floor.c against fmpy's FMI headers into ``out_dir/floor``."""
+    """Compile floor.c against fmpy's FMI headers and tests/c/fmi_load.h into ``out_dir/floor``."""
     exe = out_dir / "floor"
     out_dir.mkdir(parents=True, exist_ok=True)
     headers = Path(fmpy.__file__).parent / "c-code"
     cc = os.environ.get("CC", "cc")
-    cmd = [cc, "-O2", "-std=c11", "-Wall", "-Wextra", "-Wpedantic", "-Werror", f"-I{headers}", str(SOURCE),
-           "-o", str(exe), "-ldl"]
+    cmd = [cc, "-O2", "-std=c11", "-Wall", "-Wextra", "-Wpedantic", "-Werror", f"-I{headers}", f"-I{LOADER_DIR}",
+           str(SOURCE), "-o", str(exe), "-ldl"]
     subprocess.run(cmd, check=True)
     return exe
 

@@ -18,7 +18,6 @@
  * C.start=<vr>:<value>,... ; vr.plant.x= vr.plant.v= vr.plant.u= vr.plant.events= vr.ctrl.x= vr.ctrl.u=
  * vr.slide.events= vr.osc.events=. Prints one JSON object. */
 #define _POSIX_C_SOURCE 200809L
-#include <dlfcn.h>
 #include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -26,8 +25,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "fmi2FunctionTypes.h"
-#include "fmi3FunctionTypes.h"
+#include "fmi_load.h"
 
 #define H 1e-4
 #define MAX_ARGS 64
@@ -42,27 +40,7 @@ typedef struct {
     unsigned start_vr[MAX_STARTS];
     double start_val[MAX_STARTS];
     int n_start;
-    /* FMI 2 */
-    fmi2InstantiateTYPE *instantiate2;
-    fmi2SetupExperimentTYPE *setup2;
-    fmi2EnterInitializationModeTYPE *enter2;
-    fmi2ExitInitializationModeTYPE *exit2;
-    fmi2ResetTYPE *reset2;
-    fmi2FreeInstanceTYPE *free2;
-    fmi2GetRealTYPE *get2;
-    fmi2SetRealTYPE *set2;
-    fmi2GetIntegerTYPE *geti2;
-    fmi2DoStepTYPE *step2;
-    /* FMI 3 */
-    fmi3InstantiateCoSimulationTYPE *instantiate3;
-    fmi3EnterInitializationModeTYPE *enter3;
-    fmi3ExitInitializationModeTYPE *exit3;
-    fmi3ResetTYPE *reset3;
-    fmi3FreeInstanceTYPE *free3;
-    fmi3GetFloat64TYPE *get3;
-    fmi3SetFloat64TYPE *set3;
-    fmi3GetInt32TYPE *geti3;
-    fmi3DoStepTYPE *step3;
+    FmiApi api; /* the FMI functions of the library (tests/c/fmi_load.h) */
 } Fmu;
 
 typedef struct {
@@ -88,12 +66,6 @@ static void log3cb(fmi3InstanceEnvironment env, fmi3Status st, fmi3String cat, f
     if (st >= fmi3Warning) fprintf(stderr, "floor: %s: %s\n", cat, msg);
 }
 
-static void *sym(Fmu *f, const char *name) {
-    void *p = dlsym(f->lib, name);
-    if (p == NULL) die("missing symbol", name);
-    return p;
-}
-
 static void check(int st, const Fmu *f, const char *what) {
     if (st > 1) {
         fprintf(stderr, "floor: %s failed on %s with status %d\n", what, f->role, st);
@@ -101,68 +73,40 @@ static void check(int st, const Fmu *f, const char *what) {
     }
 }
 
-/* dlsym's object pointer into a function pointer field (POSIX guarantees the representation). */
-#define LOAD(field, name)                              \
-    do {                                               \
-        void *p_ = sym(f, name);                       \
-        memcpy(&f->field, &p_, sizeof f->field);       \
-    } while (0)
-
 static void load(Bench *b, Fmu *f, const char *path) {
-    f->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (f->lib == NULL) die("dlopen", dlerror());
-    if (b->fmi == 2) {
-        LOAD(instantiate2, "fmi2Instantiate");
-        LOAD(setup2, "fmi2SetupExperiment");
-        LOAD(enter2, "fmi2EnterInitializationMode");
-        LOAD(exit2, "fmi2ExitInitializationMode");
-        LOAD(reset2, "fmi2Reset");
-        LOAD(free2, "fmi2FreeInstance");
-        LOAD(get2, "fmi2GetReal");
-        LOAD(set2, "fmi2SetReal");
-        LOAD(geti2, "fmi2GetInteger");
-        LOAD(step2, "fmi2DoStep");
-    } else {
-        LOAD(instantiate3, "fmi3InstantiateCoSimulation");
-        LOAD(enter3, "fmi3EnterInitializationMode");
-        LOAD(exit3, "fmi3ExitInitializationMode");
-        LOAD(reset3, "fmi3Reset");
-        LOAD(free3, "fmi3FreeInstance");
-        LOAD(get3, "fmi3GetFloat64");
-        LOAD(set3, "fmi3SetFloat64");
-        LOAD(geti3, "fmi3GetInt32");
-        LOAD(step3, "fmi3DoStep");
-    }
+    f->lib = fmi_lib_open(path);
+    if (f->lib == NULL) die("dlopen", fmi_lib_error());
+    if (fmi_api_load(&f->api, f->lib, b->fmi, "floor", path) != 0) exit(2);
 }
 
 static inline int get1(int fmi, const Fmu *f, unsigned vr, double *out) {
-    if (fmi == 2) return f->get2(f->c, &vr, 1, out);
+    if (fmi == 2) return f->api.get_real2(f->c, &vr, 1, out);
     const fmi3ValueReference r = vr;
-    return f->get3(f->c, &r, 1, out, 1);
+    return f->api.get_real3(f->c, &r, 1, out, 1);
 }
 
 static inline int set1(int fmi, const Fmu *f, unsigned vr, double value) {
-    if (fmi == 2) return f->set2(f->c, &vr, 1, &value);
+    if (fmi == 2) return f->api.set_real2(f->c, &vr, 1, &value);
     const fmi3ValueReference r = vr;
-    return f->set3(f->c, &r, 1, &value, 1);
+    return f->api.set_real3(f->c, &r, 1, &value, 1);
 }
 
 static inline int step1(int fmi, const Fmu *f, double t) {
-    if (fmi == 2) return f->step2(f->c, t, H, fmi2True);
+    if (fmi == 2) return f->api.do_step2(f->c, t, H, fmi2True);
     bool event = false, term = false, early = false;
     double last = t;
-    return f->step3(f->c, t, H, true, &event, &term, &early, &last);
+    return f->api.do_step3(f->c, t, H, true, &event, &term, &early, &last);
 }
 
 static int get_int(int fmi, const Fmu *f, unsigned vr) {
     if (fmi == 2) {
         fmi2Integer v = 0;
-        check(f->geti2(f->c, &vr, 1, &v), f, "fmi2GetInteger");
+        check(f->api.get_int2(f->c, &vr, 1, &v), f, "fmi2GetInteger");
         return v;
     }
     const fmi3ValueReference r = vr;
     fmi3Int32 v = 0;
-    check(f->geti3(f->c, &r, 1, &v, 1), f, "fmi3GetInt32");
+    check(f->api.get_int3(f->c, &r, 1, &v, 1), f, "fmi3GetInt32");
     return v;
 }
 
@@ -171,21 +115,22 @@ static void start(Bench *b, Fmu *f) {
     const int fmi = b->fmi;
     if (f->c == NULL && fmi == 2) {
         static const fmi2CallbackFunctions cb = {log2cb, calloc, free, NULL, NULL};
-        f->c = f->instantiate2(f->role, fmi2CoSimulation, f->token, "file:///tmp", &cb, fmi2False, fmi2False);
+        f->c = f->api.instantiate2(f->role, fmi2CoSimulation, f->token, "file:///tmp", &cb, fmi2False, fmi2False);
     } else if (f->c == NULL) {
-        f->c = f->instantiate3(f->role, f->token, "/tmp/", false, false, false, false, NULL, 0, NULL, log3cb, NULL);
+        f->c = f->api.instantiate3(f->role, f->token, "/tmp/", false, false, false, false, NULL, 0, NULL, log3cb,
+                                   NULL);
     } else {
-        check(fmi == 2 ? f->reset2(f->c) : f->reset3(f->c), f, "reset");
+        check(fmi == 2 ? f->api.reset2(f->c) : f->api.reset3(f->c), f, "reset");
     }
     if (f->c == NULL) die("instantiate failed", f->role);
     for (int i = 0; i < f->n_start; ++i) check(set1(fmi, f, f->start_vr[i], f->start_val[i]), f, "start value");
     if (fmi == 2) {
-        check(f->setup2(f->c, fmi2False, 0.0, 0.0, fmi2False, 0.0), f, "fmi2SetupExperiment");
-        check(f->enter2(f->c), f, "fmi2EnterInitializationMode");
+        check(f->api.setup2(f->c, fmi2False, 0.0, 0.0, fmi2False, 0.0), f, "fmi2SetupExperiment");
+        check(f->api.enter2(f->c), f, "fmi2EnterInitializationMode");
     } else {
-        check(f->enter3(f->c, false, 0.0, 0.0, false, 0.0), f, "fmi3EnterInitializationMode");
+        check(f->api.enter3(f->c, false, 0.0, 0.0, false, 0.0), f, "fmi3EnterInitializationMode");
     }
-    check(fmi == 2 ? f->exit2(f->c) : f->exit3(f->c), f, "exitInitializationMode");
+    check(fmi == 2 ? f->api.exit2(f->c) : f->api.exit3(f->c), f, "exitInitializationMode");
 }
 
 /* --- the wrappers callgrind attributes instructions to (mode=cg); one per call kind --- */
@@ -416,10 +361,10 @@ int main(int argc, char **argv) {
            tm.step_slide, tm.step_integ, tm.step_osc, tm.copy);
     for (int k = 0; k < 5; ++k) {
         if (b.fmi == 2)
-            fmus[k]->free2(fmus[k]->c);
+            fmus[k]->api.free2(fmus[k]->c);
         else
-            fmus[k]->free3(fmus[k]->c);
-        dlclose(fmus[k]->lib);
+            fmus[k]->api.free3(fmus[k]->c);
+        fmi_lib_close(fmus[k]->lib);
     }
     return 0;
 }

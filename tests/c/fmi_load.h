@@ -1,7 +1,8 @@
 /* Loading an FMU's shared library and resolving the FMI 2.0 / 3.0 co-simulation functions that the C test
- * drivers call (tests/c/fmi_importer.c, tests/c/fmu_stress.c): one table of function pointers over both
- * versions, filled by fmi_api_load. Portable C11: LoadLibrary on Windows, dlopen elsewhere. Header only
- * (each driver is one source file compiled on its own, for every platform of tests/cross_importer.py).
+ * drivers and the benchmark floor call (tests/c/fmi_importer.c, tests/c/fmu_stress.c, benchmarks/floor.c): one
+ * table of function pointers over both versions, filled by fmi_api_load. Portable C11: LoadLibrary on Windows,
+ * dlopen elsewhere. Header only (each driver is one source file compiled on its own, for every platform of
+ * tests/cross_importer.py).
  */
 #ifndef FRICTIONFMU_TESTS_FMI_LOAD_H
 #define FRICTIONFMU_TESTS_FMI_LOAD_H

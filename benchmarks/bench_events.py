@@ -1,4 +1,4 @@
-"""(e) The event-exact loop (FMI 3 event mode: steps cut at every sampling instant) against today's fixed-step
+"""(f) The event-exact loop (FMI 3 event mode: steps cut at every sampling instant) against today's fixed-step
 loop, per recorded step of the Budai & Kovacs closed loop.
 
 FrictionMass + SampledPController at point D (tau = 0.33 ms, kp = 0.6 N m/rad, Table 1 plant), recorded

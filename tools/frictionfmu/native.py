@@ -245,10 +245,6 @@ class NativeMaster(Master):
         self._c_next_event = ffi.new("double[]", len(self._list))
         c.cut, c.n_event, c.event_slaves = int(p.cut), len(p.event_slaves), self._c_events
         c.next_event, c.event_tol = self._c_next_event, EVENT_TOL
-        for k in p.event_slaves:
-            if not self._list[k].event_mode:
-                raise FmuError(f"{self._list[k].name}: the plan drives it in event mode, but it was instantiated "
-                               "without eventModeUsed")
         self._c_plan = c
         ip = ffi.new("fmx_init_plan *")
         ip.n_order, ip.order = len(p.order), self._c_order

@@ -80,11 +80,7 @@ def time_series(sc: Scenario, res: np.ndarray, out_dir: Path) -> list[Path]:
             axes[-1, 0].set_xlabel("time [s]")
             suffix = "" if part == 0 else f"-{part + 1}"
             fig.suptitle(f"{sc.name}: {inst} ({sc.fmus[inst].fmu if inst in sc.fmus else ''})", fontsize=10)
-            fig.tight_layout()
-            path = out_dir / f"{inst}{suffix}.png"
-            fig.savefig(path, dpi=90)
-            plt.close(fig)
-            files.append(path)
+            files.append(save_figure(fig, out_dir / f"{inst}{suffix}.png", dpi=90))
     return files
 
 
@@ -106,7 +102,6 @@ def _norm(values: np.ndarray) -> Any:
 def sweep_map(rows: list[dict[str, Any]], params: list[str], metrics: list[str], title: str,
               path: Path, grid_shape: tuple[int, ...] | None = None) -> Path:
     """One axis per metric (at most 4) over the swept parameters; failed runs marked with a cross."""
-    path.parent.mkdir(parents=True, exist_ok=True)
     shown = metrics[:4]
     fig, axes = plt.subplots(1, len(shown), figsize=(4.6 * len(shown), 3.8), squeeze=False)
     failed = [r for r in rows if r.get("error")]
@@ -157,7 +152,4 @@ def sweep_map(rows: list[dict[str, Any]], params: list[str], metrics: list[str],
         ax.set_title(m, fontsize=9)
         ax.grid(True, alpha=0.3)
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=90)

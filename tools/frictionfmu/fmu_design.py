@@ -45,7 +45,7 @@ class SequencerDesign:
 def sequencer_design(parameters: dict[str, float], fmi_version: int = 2) -> SequencerDesign:
     """Instantiate the PulseSequencer with ``parameters`` (its variable names) and read its first-move design.
 
-    Raises FileNotFoundError if the FMU is not built (``make fmus``).
+    Raises :class:`~frictionfmu.fmu.FmuNotBuiltError` (a ScenarioError) if the FMU is not built (``make fmus``).
     """
     slave = Slave(fmu_path("PulseSequencer", fmi_version), "design", logging_on=True)
     nan = float("nan")
@@ -55,10 +55,14 @@ def sequencer_design(parameters: dict[str, float], fmi_version: int = 2) -> Sequ
             slave.exit_init()
         except FmuError as exc:
             reason = str(exc).split("exitInitializationMode failed: ")[-1]
-            return SequencerDesign(False, (nan, nan, nan, nan), nan, nan, -1, reason,
-                                   tuple(m for _, c, m in slave.log if c == "logEvents"))
+            return SequencerDesign(False, (nan, nan, nan, nan), nan, nan, -1, reason, _events(slave))
         A = (slave.get("A0"), slave.get("A1"), slave.get("A2"), slave.get("A3"))
         return SequencerDesign(True, A, slave.get("Tc"), slave.get("Tf"), int(slave.get("status")), "",
-                               tuple(m for _, c, m in slave.log if c == "logEvents"))
+                               _events(slave))
     finally:
         slave.free()
+
+
+def _events(slave: Slave) -> tuple[str, ...]:
+    """The logEvents messages the slave has logged so far."""
+    return tuple(m for _, c, m in slave.log if c == "logEvents")

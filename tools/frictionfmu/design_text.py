@@ -127,6 +127,7 @@ def stiction(m1: float, m2: float, k: float | None, omega: float | None, fc: flo
           and math.isfinite(des.Tf))
     fmu = sequencer_design({**_fmu_plant(plant), "d": d, "T1": T1, "T2": T2, "T3": T3, "T4": T4, "profile": 1})
     lines += _fmu_lines(fmu)
+    same_tf = abs(fmu.Tf - des.Tf) <= 1e-9 * des.Tf  # False when refused (Tf NaN)
     if fmu.accepted:
-        lines.append(f"    [{_mark(abs(fmu.Tf - des.Tf) <= 1e-9 * des.Tf)}] the Python design above has the same Tf")
-    return lines, ok and fmu.accepted and abs(fmu.Tf - des.Tf) <= 1e-9 * des.Tf
+        lines.append(f"    [{_mark(same_tf)}] the Python design above has the same Tf")
+    return lines, ok and fmu.accepted and same_tf

@@ -418,10 +418,9 @@ def build_plan(sc: Scenario, fmi_version: int | None = None, parameters: dict[st
     t_stop = sc.stop if stop is None else float(stop)
     h = sc.step if step is None else float(step)
     signals = tuple(sc.signals)
-    variable_step = all(bool(getattr(m.md.coSimulation, "canHandleVariableCommunicationStepSize", False))
-                        for m in models.values())
+    cut = all(bool(getattr(m.md.coSimulation, "canHandleVariableCommunicationStepSize", False))
+              for m in models.values())
     event_slaves = tuple(index[i] for i in order_names if uses_event_mode(models[i].md))
-    cut = variable_step
     times, steps, record_at = time_grid(sc.file, sc.start, t_stop, h, every,
                                         _breakpoints(signals) if cut else ())
     rows = tuple(signal_rows)

@@ -156,7 +156,7 @@ def export_fmu(sc: Scenario, out: Path, fmi_version: int = 2, outputs: list[str]
     starts = _starts(sc, fmi_version)
     ref = simulate(sc, fmi_version, "fmpy", record=outs).res
     first = stepping_order(sc, fmi_version)
-    candidates = [first] + [o for o in (list(reversed(first)),) if o != first]
+    candidates = [first] if first == first[::-1] else [first, first[::-1]]
     tried: list[tuple[list[str], float]] = []
     with tempfile.TemporaryDirectory(prefix="frictionfmu-container-") as tmp:
         for order in candidates:

@@ -174,6 +174,7 @@ class Slave:
                                       modelIdentifier=self.md.coSimulation.modelIdentifier,
                                       instanceName=instance_name)
         if self.fmi_version == 2:
+            self.event_mode = False
             self._fmu: Any = FMU2Slave(**kwargs)
             self._callbacks = fmi2CallbackFunctions()
             self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log2)
@@ -193,8 +194,6 @@ class Slave:
             self.event_mode = uses_event_mode(self.md) if event_mode is None else bool(event_mode)
             self._call(lambda: self._fmu.instantiate(loggingOn=logging_on, eventModeUsed=self.event_mode,
                                                      logMessage=self._log3), "instantiate")
-        if self.fmi_version == 2:
-            self.event_mode = False
         self.next_event = math.inf
         self._h_ok = True
         self.time = 0.0

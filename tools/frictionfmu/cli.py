@@ -100,7 +100,7 @@ def cmd_sweep(a: argparse.Namespace) -> int:
     if msg:
         print(msg)
     try:
-        so, rows = sweep_to_dir(sc, Path(a.out), fmi_version=a.fmi, scheduler=a.scheduler, workers=a.workers,
+        so, _ = sweep_to_dir(sc, Path(a.out), fmi_version=a.fmi, scheduler=a.scheduler, workers=a.workers,
                                 progress=not a.no_progress, engine=engine, resume=a.resume,
                                 points_per_task=a.points_per_task)
     except KeyboardInterrupt:
@@ -111,7 +111,7 @@ def cmd_sweep(a: argparse.Namespace) -> int:
         _err(f"{exc} in {Path(a.out) / sc.name}/; 'frictionfmu sweep {a.scenario} --resume' runs only the "
              f"missing ones")
         return EXIT_ERROR
-    for line in summary_lines(so, rows):
+    for line in summary_lines(so):
         print(line)
     print(f"  -> {Path(a.out) / sc.name}/")
     return EXIT_FAIL if so.failed else EXIT_OK
@@ -366,8 +366,8 @@ def build_parser() -> argparse.ArgumentParser:
     _out_option(p)
 
     p = _sub(subs, "validate", "run fmpy's validation on every built FMU",
-             "Run fmpy.validation.validate_fmu on every FMU under build/fmus/fmi2 and fmi3 (or the FMU\n"
-             "files given), print each problem, exit code 1 if any FMU has one.",
+             "Run fmpy.validation.validate_fmu on every built FMU, FMI 2 and 3 (a checkout's build/fmus or\n"
+             "the installed package's; or the FMU files given), print each problem, exit code 1 if any FMU has one.",
              "frictionfmu validate", fn=cmd_validate)
     p.add_argument("fmus", nargs="*", metavar="FMU", help="FMU files (default: every built one)")
 

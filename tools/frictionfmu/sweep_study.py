@@ -135,7 +135,7 @@ def _done_rows(sink: Any, small: bool, metrics: list[str]) -> dict[str, Any]:
     return {**{m: t.column(m).to_numpy() for m in metrics}, "error": t.column("error").to_pylist()}
 
 
-def summary_lines(so: SweepOutcome, rows: list[dict[str, Any]]) -> list[str]:
+def summary_lines(so: SweepOutcome) -> list[str]:
     """Terminal summary: counts, files and the range of each metric over the successful runs."""
     resumed = f" ({so.resumed} done before, resumed)" if so.resumed else ""
     lines = [f"{so.scenario}: {so.points} runs ({so.mode}){resumed}, {so.failed} failed, {so.elapsed_s:.1f} s"]

@@ -1,7 +1,8 @@
 """Paper-specific studies that a scenario's ``[analysis]`` table asks for (sweeps, maps, figures).
 
 A study is a function ``(scenario, context) -> AnalysisResult`` registered under a name with
-:func:`register`; ``[analysis] kind = "<name>"`` selects it and its other keys are its options. Each
+:func:`register`; ``[analysis] kind = "<name>"`` selects it and its other keys are its options, which the
+study declares (:mod:`frictionfmu.analyses.options`: types, ranges, defaults) and registers with it. Each
 study module lives in this package (one per paper or figure) and is imported by :func:`load_all`.
 The co-simulation itself goes through :mod:`frictionfmu.simulation`; the expected values come from
 :mod:`frictionfmu.analytic`.
@@ -19,6 +20,7 @@ from typing import Any
 from ..checks import CheckResult
 from ..scenario import Scenario
 from ..simulation import Run, simulate
+from .options import Spec
 
 
 @dataclass
@@ -54,13 +56,17 @@ class AnalysisResult:
 
 Study = Callable[[Scenario, AnalysisContext], AnalysisResult]
 ANALYSES: dict[str, Study] = {}
+OPTIONS: dict[str, Spec] = {}  # the options each study declares (a study registered without them: none known)
 
 
-def register(name: str) -> Callable[[Study], Study]:
-    """Decorator: make a study available as ``[analysis] kind = name``."""
+def register(name: str, options: Spec | None = None) -> Callable[[Study], Study]:
+    """Decorator: make a study available as ``[analysis] kind = name``; ``options``: the ``[analysis]`` keys it
+    reads (it checks them itself, through :class:`~frictionfmu.analyses.options.Options`)."""
 
     def deco(fn: Study) -> Study:
         ANALYSES[name] = fn
+        if options is not None:
+            OPTIONS[name] = options
         return fn
 
     return deco

@@ -12,8 +12,8 @@ from ..checks import CheckResult
 from ..scenario import Scenario
 from ..tables import write_rows
 from . import AnalysisContext, AnalysisResult, register
-from .bk_common import Options
 from .bk_plots import fig1, fig3, fig4
+from .options import Options, Spec, at_least, positive
 
 
 def boundary_crossing(tau_lo: float, tau_hi: float) -> tuple[float, float]:
@@ -27,7 +27,12 @@ def boundary_crossing(tau_lo: float, tau_hi: float) -> tuple[float, float]:
     return tau, float(bk.fig4_boundaries(np.array([tau * 1e3])).friction[0])
 
 
-@register("bk_charts")
+OPTIONS: Spec = {"theta_max": positive(float, 5.0), "p_max": positive(float, 5.0),
+                 "sigma_over_x0": positive(float, 1.0), "tau_max_ms": positive(float, 5.0),
+                 "kp_max": positive(float, 1.0), "n": at_least(10, 400)}
+
+
+@register("bk_charts", OPTIONS)
 def bk_charts(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     """Figs. 1, 3 and 4 (analytic), with the Table 2 points placed on Fig. 4.
 
@@ -35,15 +40,9 @@ def bk_charts(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     ``tau_max_ms``, ``kp_max`` (axes of Fig. 4, ms and N m/rad), ``n`` (samples per curve).
     """
 
-    o = Options(sc, ("theta_max", "p_max", "sigma_over_x0", "tau_max_ms", "kp_max", "n"))
-    theta_max = o.get("theta_max", float, 5.0, positive=True)
-    p_max = o.get("p_max", float, 5.0, positive=True)
-    s_x0 = o.get("sigma_over_x0", float, 1.0, positive=True)
-    tau_max_ms = o.get("tau_max_ms", float, 5.0, positive=True)
-    kp_max = o.get("kp_max", float, 1.0, positive=True)
-    n = o.get("n", int, 400)
-    if n < 10:
-        raise sc.error("analysis.n", f"value {n} is out of range: must be >= 10")
+    o = Options(sc, OPTIONS)
+    theta_max, p_max, s_x0 = o["theta_max"], o["p_max"], o["sigma_over_x0"]
+    tau_max_ms, kp_max, n = o["tau_max_ms"], o["kp_max"], o["n"]
     if ctx.quick:
         n = min(n, 60)
     out = AnalysisResult()

@@ -16,45 +16,31 @@ from ..scenario import Scenario
 from ..simulation import resolve_engine
 from ..tables import write_rows
 from . import AnalysisContext, AnalysisResult, register
-from .bk_common import RESIDUAL_TOL, VERDICTS, Options
+from .bk_common import RESIDUAL_TOL, VERDICTS
 from .bk_plots import map_figure
 from .bk_runs import LoopParameters, classify_point, loop_parameters, map_task, reference_point
+from .options import Opt, Options, Spec, at_least, positive
+
+OPTIONS: Spec = {"tau_min": positive(), "tau_max": positive(), "n_tau": at_least(2), "kp_min": positive(),
+                 "kp_max": positive(), "n_kp": at_least(2), "horizon": positive(float, 2.0),
+                 "steps_per_sample": at_least(1, 1), "quick_n": at_least(2, 12), "verify": at_least(0, 8),
+                 "engine": Opt(str, "auto", choices=("auto", "fmpy", "native")),
+                 "refine_taus": Opt(list, [], lo=0.0, lo_open=True, item=float),
+                 "refine_horizon": positive(float, 30.0), "refine_steps": at_least(0, 14)}
 
 
 def map_grid(sc: Scenario, quick: bool) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """The ``tau`` (s) and ``kp`` (N m/rad) axes of the map and the other options."""
-    o = Options(sc, ("tau_min", "tau_max", "n_tau", "kp_min", "kp_max", "n_kp", "horizon", "steps_per_sample",
-                     "quick_n", "verify", "engine", "refine_taus", "refine_horizon", "refine_steps"))
-    tau_min = o.get("tau_min", float, positive=True)
-    tau_max = o.get("tau_max", float, positive=True)
-    kp_min = o.get("kp_min", float, positive=True)
-    kp_max = o.get("kp_max", float, positive=True)
-    for lo, hi, key in ((tau_min, tau_max, "tau_max"), (kp_min, kp_max, "kp_max")):
-        if not hi > lo:
-            raise sc.error(f"analysis.{key}", f"value {hi} is out of range: must be > {lo}")
-    n_tau, n_kp = o.get("n_tau", int), o.get("n_kp", int)
-    quick_n = o.get("quick_n", int, 12)
-    for key, val in (("n_tau", n_tau), ("n_kp", n_kp), ("quick_n", quick_n)):
-        if val < 2:
-            raise sc.error(f"analysis.{key}", f"value {val} is out of range: must be >= 2")
-    opts = {"horizon": o.get("horizon", float, 2.0, positive=True),
-            "steps_per_sample": o.get("steps_per_sample", int, 1),
-            "verify": o.get("verify", int, 8),
-            "engine": o.get("engine", str, "auto", allowed=("auto", "fmpy", "native"))}
-    refine = o.get("refine_taus", list, [])
-    if not all(isinstance(t, int | float) and not isinstance(t, bool) and t > 0 for t in refine):
-        raise sc.error("analysis.refine_taus", f"value {refine!r} is out of range: must be sampling times > 0 [s]")
-    opts["refine_taus"] = [float(t) for t in refine]
-    opts["refine_horizon"] = o.get("refine_horizon", float, 30.0, positive=True)
-    opts["refine_steps"] = o.get("refine_steps", int, 14)
+    o = Options(sc, OPTIONS)
+    o.increasing("tau_min", "tau_max")
+    o.increasing("kp_min", "kp_max")
+    opts = {k: o[k] for k in ("horizon", "steps_per_sample", "verify", "engine", "refine_taus", "refine_horizon",
+                              "refine_steps")}
     if quick and opts["refine_taus"]:  # the cheapest sampling time (fewest samples), a coarser bisection
         opts["refine_taus"] = [max(opts["refine_taus"])]
         opts["refine_steps"] = min(opts["refine_steps"], 6)
-    if opts["steps_per_sample"] < 1:
-        raise sc.error("analysis.steps_per_sample", f"value {opts['steps_per_sample']} is out of range: must be >= 1")
-    if quick:
-        n_tau = n_kp = quick_n
-    return np.linspace(tau_min, tau_max, n_tau), np.linspace(kp_min, kp_max, n_kp), opts
+    n_tau, n_kp = (o["quick_n"], o["quick_n"]) if quick else (o["n_tau"], o["n_kp"])
+    return np.linspace(o["tau_min"], o["tau_max"], n_tau), np.linspace(o["kp_min"], o["kp_max"], n_kp), opts
 
 
 def analytic_predictions(tau: float, kp: float, lp: LoopParameters) -> dict[str, str]:
@@ -126,7 +112,7 @@ def _run_points(sc: Scenario, points: list[dict[str, Any]], ctx: AnalysisContext
     return rows, "frictionfmu.parallel.run_sweep (Dask)"
 
 
-@register("bk_stability_map")
+@register("bk_stability_map", OPTIONS)
 def bk_stability_map(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     """Fig. 4 by a sweep of co-simulations over ``(tau, kp)``.
 

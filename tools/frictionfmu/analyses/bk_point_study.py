@@ -15,10 +15,11 @@ from ..scenario import Scenario
 from ..simulation import simulate
 from ..tables import write_array_csv, write_rows
 from . import AnalysisContext, AnalysisResult, register, scenario_run
-from .bk_common import EVENT_T_TOL, PEAK_RTOL, RESIDUAL_TOL, SHAPES, VERDICTS, Options, fmt, study_engine
+from .bk_common import EVENT_T_TOL, PEAK_RTOL, RESIDUAL_TOL, SHAPES, VERDICTS, fmt, study_engine
 from .bk_events import LoopRun, reconstruct
 from .bk_plots import point_figure
 from .bk_runs import LoopParameters, loop_parameters
+from .options import Opt, Options, Spec
 
 
 def _peak_rows(model: str, env: bk.Envelope) -> list[dict[str, Any]]:
@@ -54,7 +55,13 @@ def compare_with_reference(loop: LoopRun, lp: LoopParameters) -> tuple[bk.Sample
     return ref, err, int(a.peaks.size - r.peaks.size)
 
 
-@register("bk_point")
+OPTIONS: Spec = {"point": Opt(str, choices=tuple(bk.TABLE2_POINTS)), "coulomb": Opt(str, choices=VERDICTS),
+                 "viscous": Opt(str, choices=VERDICTS), "envelope": Opt(str, "", choices=SHAPES),
+                 "plant": Opt(str, "plant"), "ctrl": Opt(str, "ctrl"), "plant_eff": Opt(str, "plant_eff"),
+                 "ctrl_eff": Opt(str, "ctrl_eff")}
+
+
+@register("bk_point", OPTIONS)
 def bk_point(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     """A Table 2 point with both models (Figs. 5 and 6).
 
@@ -64,12 +71,11 @@ def bk_point(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     ``ctrl_eff`` (instance names; defaults ``plant``, ``ctrl``, ``plant_eff``, ``ctrl_eff``).
     """
 
-    o = Options(sc, ("point", "coulomb", "viscous", "envelope", "plant", "ctrl", "plant_eff", "ctrl_eff"))
-    point = o.get("point", str, allowed=tuple(bk.TABLE2_POINTS))
-    expect = {"coulomb": o.get("coulomb", str, allowed=VERDICTS), "viscous": o.get("viscous", str, allowed=VERDICTS)}
-    shape = o.get("envelope", str, "", allowed=SHAPES)
-    loops = {"coulomb": (o.get("plant", str, "plant"), o.get("ctrl", str, "ctrl")),
-             "viscous": (o.get("plant_eff", str, "plant_eff"), o.get("ctrl_eff", str, "ctrl_eff"))}
+    o = Options(sc, OPTIONS)
+    point = o["point"]
+    expect = {"coulomb": o["coulomb"], "viscous": o["viscous"]}
+    shape = o["envelope"]
+    loops = {"coulomb": (o["plant"], o["ctrl"]), "viscous": (o["plant_eff"], o["ctrl_eff"])}
     out = AnalysisResult()
     eng, out.notes = study_engine(ctx)
     pt = bk.TABLE2_POINTS[point]

@@ -1,6 +1,7 @@
-"""What the Kim & Singh (2005) studies share: the oscillator a scenario describes, its switching times and
-``[analysis]`` options, the checks they report, the Dask sweep of :func:`~frictionfmu.analyses.ks_runs.cosim_point`
-and the design status an FMU refusal names."""
+"""What the Kim & Singh (2005) studies share: the oscillator a scenario describes, its switching times, the
+checks they report, the Dask sweep of :func:`~frictionfmu.analyses.ks_runs.cosim_point` (and its ``workers``
+option) and the design status an FMU refusal names. Each study declares its ``[analysis]`` options
+(:mod:`frictionfmu.analyses.options`)."""
 
 from __future__ import annotations
 
@@ -17,8 +18,10 @@ from ..scenario import Scenario
 from ..simulation import Run
 from . import AnalysisContext
 from .ks_runs import cosim_point, parameter
+from .options import at_least
 
 PLANT_KEYS = ("m1", "m2", "k", "fc", "fs")
+WORKERS = at_least(0, 2)  # option ``workers`` of a sweeping study: local Dask processes (0: in this process)
 
 
 def at_most(name: str, got: float, bound: float, what: str) -> CheckResult:
@@ -42,10 +45,6 @@ def oscillator(sc: Scenario, inst: str, overrides: dict[str, float] | None = Non
 def switching_times(sc: Scenario, n: int = 3) -> tuple[float, ...]:
     """The controller's ``T1 .. Tn`` [s]."""
     return tuple(parameter(sc, f"ctrl.T{i}") for i in range(1, n + 1))
-
-
-def option(sc: Scenario, key: str, default: Any) -> Any:
-    return sc.analysis.get(key, default)
 
 
 def final(res: np.ndarray, name: str) -> float:

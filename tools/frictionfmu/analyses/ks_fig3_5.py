@@ -12,9 +12,12 @@ from . import AnalysisContext, AnalysisResult, register, scenario_run
 from . import ks_plots as plots
 from .ks_common import at_most, final, holds, need, oscillator, switching_times
 from .ks_runs import parameter, settle
+from .options import Options, Spec
+
+OPTIONS: Spec = {}  # the study has no options
 
 
-@register("kim_singh_fig3_5")
+@register("kim_singh_fig3_5", OPTIONS)
 def fig3_5(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     """Three-pulse move of Sec. 6 (Figs. 3-5), co-simulated and compared with the closed form.
 
@@ -23,6 +26,7 @@ def fig3_5(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     Eq. 7, 11 at every communication point (1e-12 m, 1e-12 m/s); x1, x2 within 1e-9 m of d from Tf on; two
     stick/slip events only (breakaway at 0, rest at Tf: v1 never reaches zero in between).
     """
+    Options(sc, OPTIONS)
     out = AnalysisResult()
     res = need(scenario_run(sc, ctx), "Figs. 3-5")
     model, plant = oscillator(sc, "ctrl"), oscillator(sc, "plant")

@@ -14,8 +14,16 @@ from ..scenario import Scenario
 from ..tables import write_rows
 from . import AnalysisContext, AnalysisResult, register
 from . import ks_plots as plots
-from .ks_common import at_most, failure, holds, option, oscillator, refusal_reason, sweep, switching_times
+from .ks_common import WORKERS, at_most, failure, holds, oscillator, refusal_reason, sweep, switching_times
 from .ks_runs import parameter
+from .options import Opt, Options, Spec, at_least, positive
+
+FIG6_OPTIONS: Spec = {"d_min": positive(float, 0.002), "d_max": positive(float, 0.32), "n": at_least(3, 40),
+                      "n_quick": at_least(3, 8), "workers": WORKERS}
+FIG7_OPTIONS: Spec = {"omega_min": positive(float, 20.0), "omega_max": positive(float, 100.0), "n": at_least(2, 81),
+                      "omega_quick": Opt(list, [40.0, 50.0, 60.0, 77.0, 78.5, 80.0, 90.0], lo=0.0, lo_open=True,
+                                         item=float, min_len=1),
+                      "workers": WORKERS}
 
 
 def _amplitudes(rows: list[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
@@ -39,7 +47,7 @@ def _accepted_exact(rows: list[dict[str, Any]]) -> tuple[float, float, float]:
     return (max(abs(r["error1"]) for r in ok), max(r["x2_dev_max"] for r in ok), min(r["v1_min"] for r in ok))
 
 
-@register("kim_singh_fig6")
+@register("kim_singh_fig6", FIG6_OPTIONS)
 def fig6(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     """Pulse amplitudes versus the commanded displacement (Fig. 6), one co-simulation per displacement.
 
@@ -49,15 +57,17 @@ def fig6(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     amplitudes agree with the Python design (relative 1e-9). How many displacements inside the bounds the
     FMU refuses (its fixed-point iteration, Sec. 4) is reported as a check too.
     """
+    o = Options(sc, FIG6_OPTIONS)
+    o.increasing("d_min", "d_max")
     out = AnalysisResult()
     model, T = oscillator(sc, "ctrl"), switching_times(sc)
-    n = int(option(sc, "n_quick", 8) if ctx.quick else option(sc, "n", 40))
-    d_lo, d_hi = float(option(sc, "d_min", 0.002)), float(option(sc, "d_max", 0.32))
+    n = o["n_quick"] if ctx.quick else o["n"]
+    d_lo, d_hi = o["d_min"], o["d_max"]
     n_log = max(2, n // 5)  # a fifth of the points log-spaced over the first decade, where the lower bound is
     d = np.unique(np.r_[np.geomspace(d_lo, 10 * d_lo, n_log, endpoint=False), np.linspace(10 * d_lo, d_hi, n - n_log)])
     tasks = [{"fmi_version": ctx.fmi_version, "engine": ctx.engine,
               "parameters": {"ctrl.d": float(x)}} for x in d]
-    rows = sweep(sc, tasks, ctx, int(option(sc, "workers", 2)))
+    rows = sweep(sc, tasks, ctx, o["workers"])
     for r, x in zip(rows, d, strict=True):
         r["d"] = float(x)
     A, refused = _amplitudes(rows)
@@ -99,7 +109,7 @@ def fig6(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     return out
 
 
-@register("kim_singh_fig7")
+@register("kim_singh_fig7", FIG7_OPTIONS)
 def fig7(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     """Pulse amplitudes versus the flexible frequency (Fig. 7); plant and model retuned together.
 
@@ -112,17 +122,18 @@ def fig7(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     the least-Tc feasible Python design. The band where the paper's fixed-point iteration repels
     (:func:`ks.iteration_failure_band`; the paper: no solution for 76-79 rad/s) is shaded.
     """
+    o = Options(sc, FIG7_OPTIONS)
+    o.increasing("omega_min", "omega_max")
     out = AnalysisResult()
     model, T, d = oscillator(sc, "ctrl"), switching_times(sc), parameter(sc, "ctrl.d")
     if ctx.quick:
-        omega = np.array([float(x) for x in option(sc, "omega_quick", [40.0, 50.0, 60.0, 77.0, 78.5, 80.0, 90.0])])
+        omega = np.array(o["omega_quick"], dtype=float)
     else:
-        omega = np.linspace(float(option(sc, "omega_min", 20.0)), float(option(sc, "omega_max", 100.0)),
-                            int(option(sc, "n", 81)))
+        omega = np.linspace(o["omega_min"], o["omega_max"], o["n"])
     mu = model.m1 * model.m2 / model.total_mass
     tasks = [{"fmi_version": ctx.fmi_version, "engine": ctx.engine,
               "parameters": {"ctrl.k": float(w * w * mu), "plant.k": float(w * w * mu)}} for w in omega]
-    rows = sweep(sc, tasks, ctx, int(option(sc, "workers", 2)))
+    rows = sweep(sc, tasks, ctx, o["workers"])
     A, refused = _amplitudes(rows)
     w_sing = 2.0 * math.pi / (T[2] - T[0])
     band = ks.iteration_failure_band(model, T, d, w_sing)

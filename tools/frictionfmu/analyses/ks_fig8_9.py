@@ -13,8 +13,13 @@ from ..scenario import Scenario
 from ..tables import write_rows
 from . import AnalysisContext, AnalysisResult, register
 from . import ks_plots as plots
-from .ks_common import at_most, failure, holds, option, oscillator, refusal_reason, sweep, switching_times
+from .ks_common import WORKERS, at_most, failure, holds, oscillator, refusal_reason, sweep, switching_times
 from .ks_runs import parameter
+from .options import Opt, Options, Spec, at_least
+
+ESTIMATE_ERROR = Opt(float, 0.2, lo=0.0, hi=1.0, lo_open=True, hi_open=True)  # largest |relative error|
+OPTIONS: Spec = {"k_error": ESTIMATE_ERROR, "fc_error": ESTIMATE_ERROR, "n": at_least(3, 17),
+                 "n_quick": at_least(3, 5), "workers": WORKERS}
 
 
 def map_grid(sc: Scenario, quick: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -23,9 +28,10 @@ def map_grid(sc: Scenario, quick: bool) -> tuple[np.ndarray, np.ndarray]:
     Options ``k_error``, ``fc_error`` (largest |error|, default 0.2) and ``n`` (odd; ``n_quick`` in quick
     mode) give ``linspace(-e, e, n)``.
     """
-    n = int(option(sc, "n_quick", 5) if quick else option(sc, "n", 17))
+    o = Options(sc, OPTIONS)
+    n = o["n_quick"] if quick else o["n"]
     n += 1 - n % 2
-    ek, ef = float(option(sc, "k_error", 0.2)), float(option(sc, "fc_error", 0.2))
+    ek, ef = o["k_error"], o["fc_error"]
     return np.linspace(-ek, ek, n), np.linspace(-ef, ef, n)
 
 
@@ -40,7 +46,7 @@ def _exact_reference(plant: ks.FloatingOscillator, row: dict[str, Any], T: tuple
     return x1 - target, math.hypot(x2 - x1, v2 / sp.omega_s)
 
 
-@register("kim_singh_fig8_9")
+@register("kim_singh_fig8_9", OPTIONS)
 def fig8_9(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     """Final error of mass 1 (Fig. 8) and residual energy (Fig. 9) over the estimate errors of k and fc.
 
@@ -58,7 +64,7 @@ def fig8_9(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     tasks = [{"fmi_version": ctx.fmi_version, "engine": ctx.engine,
               "parameters": {"ctrl.k": k0 * (1.0 + a), "ctrl.fc": fc0 * (1.0 + b)}, "e_k": float(a), "e_fc": float(b)}
              for a in ek for b in ef]
-    rows = sweep(sc, tasks, ctx, int(option(sc, "workers", 2)))
+    rows = sweep(sc, tasks, ctx, Options(sc, OPTIONS)["workers"])
     shape = (len(ek), len(ef))
 
     def grid(key: str) -> np.ndarray:

@@ -15,8 +15,12 @@ from ..simulation import resolve_engine, simulate
 from ..tables import write_array_csv, write_rows
 from . import AnalysisContext, AnalysisResult, register, scenario_run
 from . import ks_plots as plots
-from .ks_common import at_most, final, holds, need, option, oscillator, switching_times
+from .ks_common import at_most, final, holds, need, oscillator, switching_times
 from .ks_runs import parameter, settle
+from .options import Opt, Options, Spec
+
+STEPS = Opt(list, [], lo=0.0, lo_open=True, item=float)  # communication steps [s]
+OPTIONS: Spec = {"steps": STEPS, "steps_native": STEPS, "halfway": Opt(bool, False)}
 
 
 def uncompensated_scenario(sc: Scenario, res: np.ndarray) -> Scenario:
@@ -55,7 +59,7 @@ def _sec8_case(label: str, res: np.ndarray, d: float, plant: ks.FloatingOscillat
             "t_rest": st.t_rest, "events": float(st.events), "stuck_for_good": float(st.stuck_for_good)}
 
 
-@register("kim_singh_sec8")
+@register("kim_singh_sec8", OPTIONS)
 def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     """Stiction-aware profile of Sec. 7 in co-simulation (Sec. 8, Figs. 13-19).
 
@@ -71,6 +75,7 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     (the final error goes as ``delay^2``); option ``halfway = true`` checks the paper's remark that mass 1
     sticks very close to d/2 (within 5% of d).
     """
+    o = Options(sc, OPTIONS)
     out = AnalysisResult()
     model, plant = oscillator(sc, "ctrl"), oscillator(sc, "plant")
     d, T = parameter(sc, "ctrl.d"), switching_times(sc, 4)
@@ -115,9 +120,9 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
         out.checks.append(at_most("compensated: backward sliding seen at one communication point at most",
                                   main["backward_samples"], 1.0, "samples with mode = -1"))
         runs = [main]
-        steps = [float(x) for x in option(sc, "steps", [])]
+        steps = list(o["steps"])
         if resolve_engine(ctx.engine)[0] == "native":
-            steps += [float(x) for x in option(sc, "steps_native", [])]
+            steps += o["steps_native"]
         for hs in ([] if ctx.quick else steps):
             stop = hs * math.ceil((tf + 0.01) / hs)  # at rest for good shortly after Tf
             rs = need(simulate(sc, ctx.fmi_version, ctx.engine, step=hs, stop=stop), f"Sec. 8, step {hs}")
@@ -175,7 +180,7 @@ def sec8(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     if comp == 0:
         out.checks.append(at_most("|x1 - d| at rest", abs(main["error1"]), 1e-9, "|x1 - d| [m]"))
         out.checks.append(at_most("residual vibration of mass 2", main["residual_vibration"], 1e-9, "R [m]"))
-    if option(sc, "halfway", False):
+    if o["halfway"]:
         out.checks.append(at_most("mass 1 sticks close to d/2 (Sec. 8)", abs(main["x1_stuck"] / d - 0.5), 0.05,
                                   "|x1s/d - 1/2|"))
     cols = ["case", "error1", "residual_vibration", "v1_min", "backward_samples", "x1_stuck",

@@ -14,8 +14,12 @@ from ..simulation import simulate
 from ..tables import write_rows
 from . import AnalysisContext, AnalysisResult, register
 from . import ks_plots as plots
-from .ks_common import at_most, final, holds, need, option, oscillator, switching_times
+from .ks_common import at_most, final, holds, need, oscillator, switching_times
 from .ks_runs import parameter, settle
+from .options import Opt, Options, Spec
+
+# relative errors of the controller's fc (> -1: a positive estimate); absent: the scenario's own ctrl.fc
+OPTIONS: Spec = {"fc_errors": Opt(list, None, lo=-1.0, lo_open=True, item=float, min_len=1)}
 
 
 def _moves(res: np.ndarray, k: float, m2: float) -> list[dict[str, float]]:
@@ -45,7 +49,7 @@ def _replay_move(res: np.ndarray, i0: int, i1: int, plant: ks.FloatingOscillator
     return ks.simulate(plant, prof, t_end, x0).state(t_end)
 
 
-@register("kim_singh_successive")
+@register("kim_singh_successive", OPTIONS)
 def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     """Successive application of the three-pulse move (Sec. 6) with a mis-estimated Coulomb friction.
 
@@ -56,10 +60,12 @@ def successive(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     input, replayed from that state on the controller's own plant model, ends at the target with no
     vibration, 1e-9); the error shrinks; the outcome against ``tol``.
     """
+    errs = Options(sc, OPTIONS)["fc_errors"]
     out = AnalysisResult()
     plant = oscillator(sc, "plant")
     fc_true = plant.fc
-    errs = [float(x) for x in option(sc, "fc_errors", [parameter(sc, "ctrl.fc") / fc_true - 1.0])]
+    if errs is None:
+        errs = [parameter(sc, "ctrl.fc") / fc_true - 1.0]
     tol = parameter(sc, "ctrl.tol")
     T = switching_times(sc)
     rows: list[dict[str, Any]] = []

@@ -5,9 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
+from frictionfmu import scratch
 from frictionfmu.fmu import Slave
 
 
@@ -17,9 +18,9 @@ def slave(path: Path, name: str = "inst") -> Slave:
 
 
 def raw_slave(path: Path) -> tuple[Any, Any]:
-    """(model description, un-instantiated fmpy slave)."""
+    """(model description, un-instantiated fmpy slave); its extraction is removed when the test process exits."""
     md = read_model_description(str(path))
-    d = extract(str(path))
+    d = str(scratch.unzip(path, "fmu"))
     cls = FMU2Slave if md.fmiVersion.startswith("2") else FMU3Slave
     return md, cls(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
                    instanceName="raw")

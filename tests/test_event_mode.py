@@ -19,9 +19,10 @@ from typing import Any
 
 import pytest
 from conftest import MODELS, fmi_sim, fmu_file
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave
+from frictionfmu import scratch
 
 SEC8 = dict(m1=80.0, m2=100.0, k=111111.11111111111, fc=111.0, fs=137.0, u_max=1000.0, d=0.01, T1=0.01, T2=0.02,
             T3=0.06, T4=0.08, profile=1, compensation=1, Ts=1e-3)
@@ -35,7 +36,8 @@ class Raw:
         md = read_model_description(str(path))
         self.vars = {v.name: v for v in md.modelVariables}
         self.log: list[str] = []
-        self.f = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier=name, instanceName=name)
+        self.f = FMU3Slave(guid=md.guid, unzipDirectory=str(scratch.unzip(path, "fmu")), modelIdentifier=name,
+                           instanceName=name)
         self.f.instantiate(eventModeUsed=event_mode, earlyReturnAllowed=early_return,
                            logMessage=lambda env, st, cat, msg: self.log.append(msg.decode()))
 

@@ -16,7 +16,7 @@ PKG = Path(__file__).resolve().parents[1] / "tools" / "frictionfmu"
 # Lowest first; a module may import modules of its own layer or below (never above).
 LAYERS: list[set[str]] = [
     {"scenario", "scenario_reader", "signals", "sweep_spec", "tables", "parallel", "inputs", "ssp_format", "analytic",
-     "resources", "streaming", "sinks"},
+     "resources", "streaming", "sinks", "scratch"},
     {"fmu", "checks"},
     {"plan", "validation", "fmu_design", "bundle"},
     {"master"},

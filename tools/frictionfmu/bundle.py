@@ -5,8 +5,9 @@ each FMU file it names for one FMI version (ours or a user's own ``.fmu``), keye
 bundle itself is named by a digest of all of it. It travels to every worker once, as the payload of a Dask
 worker plugin (:func:`frictionfmu.streaming.stream_map`: the scheduler hands it to workers that join later
 too, e.g. a restarted one), whose setup calls :func:`install`;
-:func:`unpack` writes each FMU file once per machine under a content-addressed name and gives the
-scenario whose FMU references are those local files, once per process. A worker thus needs only the
+:func:`unpack` writes each FMU file once per process under a content-addressed name (in a scratch directory
+the process owns and removes at exit, :mod:`frictionfmu.scratch`) and gives the scenario whose FMU references
+are those local files. A worker thus needs only the
 installed package: no checkout, no shared file system, and what runs is exactly what the client has.
 """
 
@@ -19,6 +20,7 @@ import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from . import scratch
 from .fmu import FmuNotBuiltError, fmu_path
 from .parallel import Payload
 from .scenario import Scenario
@@ -60,10 +62,20 @@ def pack(sc: Scenario, fmi_version: int) -> Bundle:
     return Bundle(h.hexdigest(), sc, fmi_version, fmus, blobs)
 
 
+_STORE: dict[int, Path] = {}  # pid -> this process's store (a forked child makes its own)
+
+
 def fmu_store() -> Path:
-    """Where a machine keeps the FMU files of bundles (``<tmp>/frictionfmu-fmus-<uid>/<sha256>.fmu``)."""
+    """Where this process keeps the FMU files of bundles (``<store>/<sha256>.fmu``): ``FRICTIONFMU_FMU_STORE`` if
+    set (kept, shared by the processes of a machine), else a ``frictionfmu-fmus-*`` scratch directory of this
+    process, removed at its exit."""
     env = os.environ.get("FRICTIONFMU_FMU_STORE")
-    return Path(env) if env else Path(tempfile.gettempdir()) / f"frictionfmu-fmus-{os.getuid()}"
+    if env:
+        return Path(env)
+    pid = os.getpid()
+    if pid not in _STORE:
+        _STORE[pid] = scratch.make("fmus")
+    return _STORE[pid]
 
 
 def _write_once(store: Path, digest: str, data: bytes) -> Path:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -23,6 +23,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Slave
 
+from . import scratch
 from .resources import layout
 from .scenario import ScenarioError
 
@@ -149,7 +150,9 @@ class Slave:
     ----------
     path : path of the ``.fmu`` archive (or of an unpacked FMU directory)
     instance_name : name given to the instance (appears in its log messages)
-    unzipdir : an already unpacked copy to reuse (workers extract once), or None
+    unzipdir : an already unpacked copy to reuse (workers extract once; its owner removes it), or None: the
+        slave then extracts the archive into a :mod:`frictionfmu.scratch` directory (``frictionfmu-fmu-*``) that
+        it owns and :meth:`free` removes
     logging_on : pass loggingOn = true to the FMU (debug categories)
     event_mode : instantiate with eventModeUsed (FMI 3.0 only; default :func:`uses_event_mode`). Such a
         slave leaves :meth:`exit_init` in Step Mode all the same, having settled its discrete states
@@ -167,12 +170,29 @@ class Slave:
             raise FmuError(f"{self.path}: not a co-simulation FMU")
         self.fmi_version = self.info.fmi_version
         self.name = instance_name
-        self.unzipdir = unzipdir or (str(self.path) if self.path.is_dir() else extract(str(self.path)))
         self.vars: dict[str, VarRef] = self.info.vars
         self.log: list[tuple[str, str, str]] = []  # (status, category, message)
+        self._owned_dir = ""  # the extraction this slave made and removes in free()
+        if unzipdir:
+            self.unzipdir = unzipdir
+        elif self.path.is_dir():
+            self.unzipdir = str(self.path)
+        else:
+            self.unzipdir = self._owned_dir = str(scratch.unzip(self.path, "fmu"))
+        try:
+            self._instantiate(logging_on, event_mode)
+        except BaseException:
+            scratch.remove(self._owned_dir)
+            raise
+        self.next_event = math.inf
+        self._h_ok = True
+        self.time = 0.0
+        self.used = False  # set up since instantiation or the last reset: a master resets it before a run
+
+    def _instantiate(self, logging_on: bool, event_mode: bool | None) -> None:
         kwargs: dict[str, Any] = dict(guid=self.md.guid, unzipDirectory=self.unzipdir,
                                       modelIdentifier=self.md.coSimulation.modelIdentifier,
-                                      instanceName=instance_name)
+                                      instanceName=self.name)
         if self.fmi_version == 2:
             self.event_mode = False
             self._fmu: Any = FMU2Slave(**kwargs)
@@ -194,10 +214,6 @@ class Slave:
             self.event_mode = uses_event_mode(self.md) if event_mode is None else bool(event_mode)
             self._call(lambda: self._fmu.instantiate(loggingOn=logging_on, eventModeUsed=self.event_mode,
                                                      logMessage=self._log3), "instantiate")
-        self.next_event = math.inf
-        self._h_ok = True
-        self.time = 0.0
-        self.used = False  # set up since instantiation or the last reset: a master resets it before a run
 
     # --- logging ---
     def _log2(self, env: Any, name: bytes, status: int, category: bytes, message: bytes) -> None:
@@ -323,7 +339,12 @@ class Slave:
         self._call(self._fmu.terminate, "terminate")
 
     def free(self) -> None:
-        self._fmu.freeInstance()
+        """Free the instance (and unload its library), then remove the extraction this slave made, if any."""
+        try:
+            self._fmu.freeInstance()
+        finally:
+            scratch.remove(self._owned_dir)
+            self._owned_dir = ""
 
     @property
     def raw(self) -> Any:

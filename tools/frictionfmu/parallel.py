@@ -20,6 +20,8 @@ from typing import Any
 import dask.config
 from tqdm import tqdm
 
+from . import scratch
+
 Point = dict[str, Any]
 Result = dict[str, Any]
 Payload = tuple[str, Callable[[Any], None], Any]  # (unique name, setup function, its argument)
@@ -67,7 +69,9 @@ def local_cluster(workers: int | None = None, fail_fast: bool = False) -> Any:
 
     One thread per worker because FMU instances in a worker's cache are not thread-safe; the dashboard
     (if any) listens on a free port, so several clusters on one machine do not collide; its periodic
-    bookkeeping is slowed (:data:`QUIET`: it would cost more than a tenth of a short-run sweep). ``fail_fast``: for
+    bookkeeping is slowed (:data:`QUIET`: it would cost more than a tenth of a short-run sweep); Dask's own
+    files go to a ``frictionfmu-dask-*`` scratch directory of this process (:mod:`frictionfmu.scratch`: removed
+    at its exit, where Dask would leave a ``dask-scratch-space`` folder behind). ``fail_fast``: for
     :func:`frictionfmu.streaming.stream_map`, which handles worker deaths itself (see below); otherwise
     Dask's defaults (a task whose worker died is re-run, up to 3 deaths).
     """
@@ -78,14 +82,16 @@ def local_cluster(workers: int | None = None, fail_fast: bool = False) -> Any:
     # client decides (split a batch, retry a point on its own); one task per worker thread at a time, so a
     # dying worker takes down only the task it was running, never a queued neighbour.
     faults = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
-    with dask.config.set({**QUIET, **(faults if fail_fast else {})}):
+    files = str(scratch.make("dask"))  # the scheduler's (temporary-directory) and the workers' (local_directory)
+    with dask.config.set({**QUIET, **(faults if fail_fast else {}), "temporary-directory": files}):
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                            silence_logs=40)
+                            silence_logs=40, local_directory=files)
 
 
 @functools.cache
 def _payload_plugin() -> type:
-    """A Dask worker plugin class that calls ``setup(payload)`` in every worker process it reaches."""
+    """A Dask worker plugin class that calls ``setup(payload)`` in every worker process it reaches, and removes
+    the worker's scratch directories (:func:`frictionfmu.scratch.remove_all`) when the worker closes."""
     from distributed.diagnostics.plugin import WorkerPlugin  # lazy: heavy optional (dask.distributed)
 
     class PayloadPlugin(WorkerPlugin):
@@ -96,6 +102,9 @@ def _payload_plugin() -> type:
 
         def setup(self, worker: Any) -> None:
             self._setup(self._payload)
+
+        def teardown(self, worker: Any) -> None:
+            scratch.remove_all()  # also at the process's exit; a worker may outlive its close (a nanny restart)
 
     return PayloadPlugin
 

@@ -2,7 +2,8 @@
 
 - **Engines**: :func:`resolve_engine` maps ``"fmpy"``, ``"native"`` or ``"auto"`` to the engine that runs
   here, with the one fallback message (the native engine needs a C compiler); :data:`ENGINES`.
-- **One pool per process** of extracted FMUs and reusable instances: an FMU archive is unpacked once, and
+- **One pool per process** of extracted FMUs and reusable instances: an FMU archive is unpacked once (into a
+  ``frictionfmu-fmu-*`` directory of :mod:`frictionfmu.scratch`, removed at interpreter exit), and
   an instance (keyed by FMU file and instance name) is created once and FMI-reset between runs (one that
   cannot be reset is replaced). A master per scenario variant and engine is kept too, so a sweep point is
   a re-run of a built plan (:meth:`frictionfmu.plan.Plan.with_run`).
@@ -21,8 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract
 
+from . import scratch
 from .fmu import FmuError, FmuNotBuiltError, Slave
 from .master import Master
 from .native import NativeMaster, native_library
@@ -82,7 +83,7 @@ def load_scenario(path: str | Path) -> Scenario:
 def _extracted(path: Path) -> str:
     key = str(path.resolve())
     if key not in _UNZIPPED:
-        _UNZIPPED[key] = extract(key)
+        _UNZIPPED[key] = str(scratch.unzip(key, "fmu"))  # this process's: removed at exit (frictionfmu.scratch)
     return _UNZIPPED[key]
 
 

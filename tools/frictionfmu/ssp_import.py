@@ -25,16 +25,17 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import os
 import re
-import tempfile
 import zipfile
 from dataclasses import dataclass
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 from typing import Any
 
 from fmpy import read_model_description
 from lxml import etree  # fmpy's dependency
 
+from . import scratch
 from .scenario import Connection, FmuSpec, Scenario, ScenarioError, Signal, parse
 from .ssp_format import (
     FMU_MIME,
@@ -59,29 +60,25 @@ class _Var:
     variability: str
 
 
+_UNPACKED: dict[tuple[int, str], Path] = {}  # (pid, digest of the archive's bytes) -> its unpacked copy
+
+
 def _unpack(path: Path) -> Path:
-    """The archive's content in a directory keyed by its bytes (reused when the same archive runs again)."""
+    """The archive's content in a ``frictionfmu-ssp-*`` scratch directory of this process (removed at its exit:
+    the scenario's FMU files are in it), unpacked once per process for the same bytes."""
     try:
         data = path.read_bytes()
     except OSError as exc:
         raise ScenarioError(path, "(file)", f"cannot be read: {exc.strerror}") from None
-    digest = hashlib.sha256(data).hexdigest()[:20]
-    dest = Path(tempfile.gettempdir()) / "frictionfmu-ssp" / digest
-    done = dest / ".complete"
-    if done.exists():
-        return dest
-    try:
-        with zipfile.ZipFile(path) as z:
-            for n in z.namelist():
-                pp = PurePosixPath(n)
-                if pp.is_absolute() or ".." in pp.parts:
-                    raise ScenarioError(path, n, "an archive entry outside the archive's root is refused")
-            dest.mkdir(parents=True, exist_ok=True)
-            z.extractall(dest)
-    except zipfile.BadZipFile:
-        raise ScenarioError(path, "(file)", "is not an SSP archive (not a ZIP file)") from None
-    done.touch()
-    return dest
+    key = (os.getpid(), hashlib.sha256(data).hexdigest())
+    if key not in _UNPACKED:
+        try:
+            _UNPACKED[key] = scratch.unzip(path, "ssp")
+        except scratch.UnsafeEntryError as exc:
+            raise ScenarioError(path, exc.entry, "an archive entry outside the archive's root is refused") from None
+        except zipfile.BadZipFile:
+            raise ScenarioError(path, "(file)", "is not an SSP archive (not a ZIP file)") from None
+    return _UNPACKED[key]
 
 
 class _Reader:
@@ -115,7 +112,8 @@ def _model_vars(md: Any) -> dict[str, _Var]:
 
 
 def load_ssp(path: str | Path) -> Scenario:
-    """Read the SSP archive at ``path`` into a Scenario (its FMUs unpacked under the temp directory)."""
+    """Read the SSP archive at ``path`` into a Scenario (its FMUs unpacked in a scratch directory of this
+    process, :func:`_unpack`)."""
     file = Path(path)
     rd = _Reader(file, _unpack(file))
     ssd = rd.parse_xml(SSD_NAME, SSD_NAME, "ssd")

@@ -170,12 +170,15 @@ def _best(runs: list[dict[str, Any]]) -> dict[str, float]:
     return {k: min(r["ns"][k] for r in runs) for k in runs[0]["ns"]}
 
 
-def run(fmi_version: int = 2, quick: bool = False, before: Path | None = None) -> dict[str, Any]:
+def run(fmi_version: int = 2, quick: bool = False, before: Path | None = None,
+        before_missing: str = "") -> dict[str, Any]:
+    """``before``: the build directory of an earlier commit, measured beside ours; without it,
+    ``before_missing`` says why (the "now / before" rows then say "not measured" and why)."""
     steps, repeat, rounds = (5000, 3, 1) if quick else (20000, 7, 5)
     out_dir = ROOT / "build" / "bench" / "floor"
     exe = compile_floor(out_dir)
     res: dict[str, Any] = {"name": "e. floor: the FMI layer from a plain-C importer", "steps": steps, "repeat": repeat,
-                           "rounds": rounds}
+                           "rounds": rounds, "before_missing": "" if before else before_missing or "no --before"}
     for fmi in (2, 3):
         ours = floor_args(ROOT / "build", fmi, out_dir / "now")
         theirs = floor_args(before, fmi, out_dir / "before") if before else None
@@ -194,12 +197,12 @@ def run(fmi_version: int = 2, quick: bool = False, before: Path | None = None) -
         finally:
             nat.close()
         per_round = sorted(n / r["ns"]["macro_rec"] for n, r in zip(natives, runs_now, strict=True))
-        macro_rounds = sorted(a["ns"]["macro"] / b["ns"]["macro"] for a, b in zip(runs_now, runs_before, strict=True))
         r: dict[str, Any] = {"ns": _best(runs_now), "x_end": runs_now[0]["x_end_bits"], "native_ns": min(natives),
                              "native_loop_ns": min(loops), "native_over_floor_rounds": per_round,
                              "ir": callgrind_counts(exe, ours, out_dir, steps)}
         if theirs:
-            r["macro_over_before_rounds"] = macro_rounds
+            r["macro_over_before_rounds"] = sorted(a["ns"]["macro"] / b["ns"]["macro"]
+                                                   for a, b in zip(runs_now, runs_before, strict=True))
             r["before"] = {"ns": _best(runs_before), "x_end": runs_before[0]["x_end_bits"],
                            "ir": callgrind_counts(exe, theirs, out_dir / "before", steps)}
             if r["before"]["x_end"] != r["x_end"]:
@@ -241,7 +244,8 @@ def rows(res: dict[str, Any], fmi_version: int) -> list[tuple[str, str, str, str
         out.append(("   floor macro step, now / before", f"{ns['macro']:.0f} ns", f"{b['macro']:.0f} ns before",
                     f"{q:.2f}x (rounds {mr[0]:.2f}-{mr[-1]:.2f})", "<= 0.5x", q <= 0.5))
     else:
-        out.append(("   floor macro step", f"{ns['macro']:.0f} ns", "", "", "", None))
+        out.append(("   floor macro step, now / before", f"{ns['macro']:.0f} ns", "before: not measured",
+                    f"not measured ({res.get('before_missing') or 'no --before'})", "<= 0.5x", None))
     for key, label in (("get_plant_x", "scalar get (plant x)"), ("set_ctrl_x", "scalar set (ctrl x)"),
                        ("set_plant_u", "scalar set (plant u)")):
         q = ns[key] / ns["copy"]
@@ -255,8 +259,9 @@ def rows(res: dict[str, Any], fmi_version: int) -> list[tuple[str, str, str, str
                     f"{q:.2f}x (Ir {qi:.2f}x)", f"<= {target:g}x", q <= target))
     bir = r["before"]["ir"] if "before" in r else None
     m_now, m_before = macro_ir(ir), macro_ir(bir) if bir else None
-    out.append(("   Ir per macro step (callgrind)", f"{m_now:.0f}", f"{m_before:.0f} before" if m_before else "",
-                f"{m_now / m_before:.2f}x" if m_before else "", "<= 0.5x" if m_before else "",
+    out.append(("   Ir per macro step (callgrind)", f"{m_now:.0f}",
+                f"{m_before:.0f} before" if m_before else "before: not measured",
+                f"{m_now / m_before:.2f}x" if m_before else "not measured", "<= 0.5x",
                 m_now <= 0.5 * m_before if m_before else None))
     for key, label in IR_ROWS:
         out.append((f"   Ir per {label} (callgrind)", f"{ir[key]:.0f}", f"{bir[key]:.0f} before" if bir else "",

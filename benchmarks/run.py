@@ -6,7 +6,9 @@ c. FrictionMass doStep vs the trivial Integrator FMU (within 5x), timed through 
 d. a 100 x 100 stability-map sweep serially and on Dask with 2 workers (< 60 s), memory per instance;
 e. the floor (benchmarks/floor.c, a plain-C importer): native loop / floor (<= 1.1x), scalar get/set against a
    plain pointer copy (<= 4x), FrictionMass / FloatingOscillator doStep against the Integrator (<= 2x, 3x),
-   callgrind instructions per call; with --before BUILD_DIR also against an earlier commit's binaries;
+   callgrind instructions per call, and against the binaries of the commit before issue 18 (5dea460, built
+   once into build/bench/before-5dea460 from this checkout's git history; --before BUILD_DIR or
+   FRICTIONFMU_BENCH_BEFORE: another build directory instead; without the history the rows say "not measured");
 f. the event-exact loop (FMI 3 event mode) per recorded step, also with the FMUs of --before-events BUILD_DIR.
 
 Every row with a target says PASS or FAIL.
@@ -28,6 +30,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import before_build
 import bench_dostep
 import bench_events
 import bench_floor
@@ -89,23 +92,34 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="shorter runs (a smoke test, not the numbers)")
     ap.add_argument("--only", default="abcdef", help="which benchmarks to run, e.g. 'ab'")
     ap.add_argument("--before", type=Path, default=os.environ.get("FRICTIONFMU_BENCH_BEFORE") or None,
-                    help="build directory of an earlier commit: the floor (e) measures its FMUs beside ours")
+                    help="build directory of an earlier commit: the floor (e) measures its FMUs beside ours "
+                         f"(default: commit {before_build.BEFORE_COMMIT}, built once from the git history)")
     ap.add_argument("--before-events", type=Path, default=os.environ.get("FRICTIONFMU_BENCH_BEFORE_EVENTS") or None,
                     help="build directory of an earlier commit with FMI 3 event mode, for f (default: --before)")
     ap.add_argument("--out", type=Path, default=ROOT / "build" / "bench")
     args = ap.parse_args(argv)
     native_library()  # compile before anything is timed
-    load0 = os.getloadavg()[0]
+    load0 = os.getloadavg()[0]  # before the earlier commit's build below: the other processes' load
     if load0 > 1.0:
         print(f"note: load average {load0:.1f} on {os.cpu_count()} CPUs before the run: other processes "
               "compete; ratios are measured side by side, absolute times and the Dask speed-up suffer")
+    before_missing = ""
+    if args.before is None and set(args.only) & set("ef"):
+        try:
+            args.before = before_build.before_build()
+        except before_build.BeforeUnavailableError as e:
+            before_missing = str(e)
+            print(f"note: the 'now / before' rows are not measured: {e}", flush=True)
     mods = {"a": bench_loop, "b": bench_scipy, "c": bench_dostep, "d": bench_sweep, "e": bench_floor, "f": bench_events}
     res: dict[str, dict[str, Any]] = {}
     t0 = time.perf_counter()
     for key in args.only:
         t = time.perf_counter()
-        kw = {"before": args.before} if key == "e" else {"before": args.before_events or args.before} if key == "f" \
-            else {}
+        kw: dict[str, Any] = {}
+        if key == "e":
+            kw = {"before": args.before, "before_missing": before_missing}
+        elif key == "f":
+            kw = {"before": args.before_events or args.before}
         res[key] = mods[key].run(fmi_version=args.fmi_version, quick=args.quick, **kw)
         res[key].pop("ratios", None)
         dt = time.perf_counter() - t
@@ -123,6 +137,10 @@ def main(argv: list[str] | None = None) -> int:
         print(table)
         (args.out / "results.md").write_text(f"# make bench ({meta['platform']}, FMI {args.fmi_version})\n\n"
                                              f"{table}\n\nfloor per call:\n\n{bench_floor.breakdown(res['e'])}\n")
+    elif "e" in res:
+        rows = bench_floor.rows(res["e"], args.fmi_version)
+        print()
+        print(_table([(*r[:5], "" if r[5] is None else _ok(r[5])) for r in rows]))
     print(f"\nwrote {args.out / 'results.json'} ({meta['total_s']:.0f} s)")
     return 0
 

@@ -498,3 +498,90 @@ def test_set_checks_are_one_rule_in_both_engines(version: int, value: float) -> 
         assert (not calls) == c_refused  # refused before any FMI call
         if c_refused:
             assert err.kind == (lib.FMX_NOT_FINITE if typ == "Real" else lib.FMX_NOT_INTEGER)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_real_only_loop_stops_where_the_header_says(version: int, coupling: str) -> None:
+    """The common plan shape (Real links, no signals, no events: the C loop's precompiled path) on a stand-in
+    FMU: a NaN output is refused at the set of its link (kind NOT_FINITE, where LINK_SET, the link's index,
+    the point n and the value), a doStep above Warning stops with its status, the slave and h, a failing
+    record get with the record's index; a Warning passes, and nothing is called after the failure."""
+    nat = native.native_library()
+    ffi, lib = nat.ffi, nat.lib
+    h = 0.1
+    fail: dict[str, Any] = {}
+    calls: list[tuple[str, int]] = []
+    state = {"n": 0, "u": 0.0}
+
+    def get(c: Any, vr: Any, nvr: int, out: Any, *rest: Any) -> int:
+        calls.append(("get", vr[0]))
+        n = state["n"]
+        out[0] = float("nan") if fail.get("nan") == n and vr[0] == 1 else 0.5 * n
+        return 3 if fail.get("record") == n and vr[0] == 3 else 1 if n == 1 else 0
+
+    def set_(c: Any, vr: Any, nvr: int, val: Any, *rest: Any) -> int:
+        calls.append(("set", vr[0]))
+        state["u"] = float(val[0])
+        return 0
+
+    def step(c: Any, t: float, hh: float, *rest: Any) -> int:
+        calls.append(("step", 0))
+        state["n"] += 1
+        return 4 if fail.get("step") == state["n"] else 0
+
+    keep: list[Any] = []
+    s = ffi.new("fmx_slave *")
+    s.fmi_version, s.component = version, ffi.cast("void *", 1)
+    names = (("get_real2", "fmx2_get_real_fn", get), ("set_real2", "fmx2_set_real_fn", set_),
+             ("do_step2", "fmx2_do_step_fn", step))
+    if version == 3:
+        names = (("get_f64", "fmx3_get_f64_fn", get), ("set_f64", "fmx3_set_f64_fn", set_),
+                 ("do_step3", "fmx3_do_step_fn", step))
+    for field, ctype, fn in names:
+        keep.append(ffi.callback(ctype, fn))
+        setattr(s, field, keep[-1])
+    links = ffi.new("fmx_link[]", 2)  # vr 1 -> vr 10, vr 2 -> vr 11; recorded: vr 3
+    for i in range(2):
+        links[i].signal = -1
+        links[i].src.slave, links[i].src.vr, links[i].src.type = 0, 1 + i, lib.FMX_REAL
+        links[i].dst.slave, links[i].dst.vr, links[i].dst.type = 0, 10 + i, lib.FMX_REAL
+    rec = ffi.new("fmx_var[]", 1)
+    rec[0].slave, rec[0].vr, rec[0].type = 0, 3, lib.FMX_REAL
+    order, scratch = ffi.new("int[]", [0]), ffi.new("double[]", 2)
+    times, steps, record_at = np.arange(6) * h, np.full(5, h), np.arange(6, dtype=np.int64)
+    p = ffi.new("fmx_plan *")
+    p.n_slaves, p.slaves, p.n_links, p.links, p.n_record, p.record = 1, s, 2, links, 1, rec
+    p.coupling = lib.FMX_JACOBI if coupling == "jacobi" else lib.FMX_GAUSS_SEIDEL
+    p.scratch, p.n_step, p.step_order, p.n_steps, p.n_rows = scratch, 1, order, 5, 6
+    keep += [ffi.from_buffer("double[]", times), ffi.from_buffer("double[]", steps),
+             ffi.from_buffer("int64_t[]", record_at)]
+    p.times, p.steps, p.record_at = keep[-3:]
+    err = ffi.new("fmx_error *")
+
+    def run(**f: int) -> int:
+        fail.clear()
+        fail.update(f)
+        calls.clear()
+        state.update(n=0, u=0.0)
+        out = np.zeros((6, 2))
+        got = lib.fmx_run(p, ffi.from_buffer("double[]", out), err)
+        if got == 6:
+            np.testing.assert_array_equal(out[:, 0], times)
+            np.testing.assert_array_equal(out[:, 1], 0.5 * np.arange(6))
+        return int(got)
+
+    assert run() == 6 and err.kind == lib.FMX_OK  # the Warning at n = 1 passes
+    assert len(calls) == 6 * 5 + 5  # per point: 2 gets, 2 sets, 1 record get; 5 doSteps
+    assert run(nan=3) == -1
+    assert (err.kind, err.where, err.index, err.n, err.t) == (lib.FMX_NOT_FINITE, lib.FMX_AT_LINK_SET, 0, 3, 3 * h)
+    assert np.isnan(err.value)
+    # Gauss-Seidel: refused after the first get; Jacobi: after both gets; never set
+    assert calls[-1] == ("get", 1 if coupling == "gauss-seidel" else 2)
+    assert run(step=2) == -1
+    assert (err.kind, err.status, err.where, err.index, err.n, err.t, err.value) == (
+        lib.FMX_FMI_STATUS, 4, lib.FMX_AT_DO_STEP, 0, 1, 1 * h, h)
+    assert calls[-1] == ("step", 0)
+    assert run(record=4) == -1
+    assert (err.kind, err.status, err.where, err.index, err.n) == (lib.FMX_FMI_STATUS, 3, lib.FMX_AT_RECORD, 0, 4)
+    assert calls[-1] == ("get", 3)

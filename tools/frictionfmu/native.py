@@ -296,7 +296,9 @@ class NativeMaster(Master):
             raise self._error(self._err, n_log)
         for s in self._list:
             s.time = p.start
-        buf = np.zeros((rows, 1 + len(p.record)), dtype=np.float64)
+        # the rows themselves, written by C and returned as they are (np.empty: no calloc'd pages to fault in
+        # while the loop runs, no copy after it)
+        buf = np.empty(rows, dtype=p.dtype)
         n_log = self._log_lengths()
         got = lib.fmx_run(c, ffi.from_buffer("double[]", buf), self._err)
         if got == -2:  # more event rows than room: again, with twice the room (the FMUs are reset first)
@@ -305,7 +307,7 @@ class NativeMaster(Master):
             raise self._error(self._err, n_log)
         for s in self._list:
             s.time = p.stop
-        return buf[:got].copy().view(p.dtype).reshape(int(got))
+        return buf if got == rows else buf[:got].copy()
 
     def _log_lengths(self) -> dict[str, int]:
         return {inst: len(s.log) for inst, s in self.slaves.items()}

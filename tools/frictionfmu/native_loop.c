@@ -237,9 +237,177 @@ static int event_iteration(const fmx_plan *p, int64_t n, double t, double *te, f
     return 0;
 }
 
+/* --- the fixed-step loop of the common plan shape ------------------------------------------------------------
+ * No cut (no event slaves stepped to their time events, no signal breakpoints), no signals, every link and
+ * every recorded variable Real, every slave of one FMI version, at most FAST_MAX links, recorded variables and
+ * stepped slaves: the plan precompiled onto the stack as flat arrays of (function, component, vr), then the
+ * loop of fmx_run's docstring with nothing left to decide per call. The same calls with the same arguments in
+ * the same order as the general loop below (which runs every other plan), so the results are the same bits;
+ * an error is reported through check_status with the same place, index and value. */
+#define FAST_MAX 32
+
+typedef struct {
+    void *c;
+    fmx2_get_real_fn get2;
+    fmx3_get_f64_fn get3;
+    unsigned int vr;
+} fast_get;
+
+typedef struct {
+    fast_get src;
+    void *c;
+    fmx2_set_real_fn set2;
+    fmx3_set_f64_fn set3;
+    unsigned int vr;
+} fast_link;
+
+typedef struct {
+    void *c;
+    fmx2_do_step_fn step2;
+    fmx3_do_step_fn step3;
+    int slave;
+} fast_step;
+
+typedef struct {
+    int version, jacobi, n_links, n_record, n_step;
+    fast_link links[FAST_MAX];
+    fast_get record[FAST_MAX];
+    fast_step step[FAST_MAX];
+} fast_plan;
+
+static int fast_var(const fmx_plan *p, const fmx_var *v, int version, fast_get *g) {
+    const fmx_slave *s = &p->slaves[v->slave];
+    g->c = s->component;
+    g->get2 = s->get_real2;
+    g->get3 = s->get_f64;
+    g->vr = (unsigned int)v->vr;
+    return v->type == FMX_REAL && s->fmi_version == version && (version == 2 ? g->get2 != NULL : g->get3 != NULL);
+}
+
+/* Precompile a checked plan; 0 if it is not of the common shape (the general loop runs it). */
+static int fast_compile(const fmx_plan *p, fast_plan *f) {
+    if ((p->cut && p->n_event > 0) || p->record_events || p->n_slaves < 1 || p->n_links > FAST_MAX ||
+        p->n_record > FAST_MAX || p->n_step > FAST_MAX)
+        return 0;
+    const int version = p->slaves[0].fmi_version;
+    f->version = version;
+    f->jacobi = p->coupling == FMX_JACOBI;
+    f->n_links = p->n_links;
+    f->n_record = p->n_record;
+    f->n_step = p->n_step;
+    for (int i = 0; i < p->n_links; ++i) {
+        const fmx_link *ln = &p->links[i];
+        fast_link *fl = &f->links[i];
+        if (ln->signal >= 0 || !fast_var(p, &ln->src, version, &fl->src)) return 0;
+        const fmx_slave *d = &p->slaves[ln->dst.slave];
+        fl->c = d->component;
+        fl->set2 = d->set_real2;
+        fl->set3 = d->set_f64;
+        fl->vr = (unsigned int)ln->dst.vr;
+        if (ln->dst.type != FMX_REAL || d->fmi_version != version || (version == 2 ? !fl->set2 : !fl->set3))
+            return 0;
+    }
+    for (int i = 0; i < p->n_record; ++i)
+        if (!fast_var(p, &p->record[i], version, &f->record[i])) return 0;
+    for (int i = 0; i < p->n_step; ++i) {
+        const fmx_slave *s = &p->slaves[p->step_order[i]];
+        fast_step *fs = &f->step[i];
+        fs->c = s->component;
+        fs->step2 = s->do_step2;
+        fs->step3 = s->do_step3;
+        fs->slave = p->step_order[i];
+        if (s->fmi_version != version || (version == 2 ? !fs->step2 : !fs->step3)) return 0;
+    }
+    return 1;
+}
+
+#if defined(__GNUC__)
+#define FAST_INLINE __attribute__((always_inline)) inline
+#else
+#define FAST_INLINE inline
+#endif
+
+static FAST_INLINE int fast_get_call(const fast_get *g, int version, double *out) {
+    if (version == 2) return g->get2(g->c, &g->vr, 1, out);
+    const uint32_t vr = g->vr;
+    return g->get3(g->c, &vr, 1, out, 1);
+}
+
+static FAST_INLINE int fast_set_call(const fast_link *fl, int version, double value) {
+    if (version == 2) return fl->set2(fl->c, &fl->vr, 1, &value);
+    const uint32_t vr = fl->vr;
+    return fl->set3(fl->c, &vr, 1, &value, 1);
+}
+
+static FAST_INLINE int fast_step_call(const fast_step *fs, int version, double t, double h) {
+    if (version == 2) return fs->step2(fs->c, t, h, 1);
+    bool event = false, terminate = false, early = false;
+    double last = t;
+    return fs->step3(fs->c, t, h, true, &event, &terminate, &early, &last);
+}
+
+/* A status above Warning, or a refusal (negative), ends the loop with check_status's error record. */
+#define FAST_FAILED(st) ((unsigned)(st) > (unsigned)FMX_WARNING)
+
+static FAST_INLINE int fast_set_checked(const fast_link *fl, int version, int i, int64_t n, double t, double val,
+                                        fmx_error *err) {
+    const int st = isfinite(val) ? fast_set_call(fl, version, val) : -(10 + FMX_NOT_FINITE);
+    return FAST_FAILED(st) ? check_status(st, err, FMX_AT_LINK_SET, i, n, t, val) : 0;
+}
+
+static FAST_INLINE int64_t fast_run(const fmx_plan *p, const fast_plan *f, const int version, double *out,
+                                    fmx_error *err) {
+    double scratch[FAST_MAX];
+    const int64_t n_steps = p->n_steps, n_rows = p->n_rows;
+    const int64_t *record_at = p->record_at;
+    int64_t row = 0, next_rec = record_at[0];
+    for (int64_t n = 0;; ++n) {
+        const double t = p->times[n];
+        for (int i = 0; i < f->n_links; ++i) {
+            const fast_link *fl = &f->links[i];
+            double val = 0.0;
+            const int st = fast_get_call(&fl->src, version, &val);
+            if (FAST_FAILED(st)) return check_status(st, err, FMX_AT_LINK_GET, i, n, t, 0.0);
+            if (f->jacobi)
+                scratch[i] = val;
+            else if (fast_set_checked(fl, version, i, n, t, val, err) != 0)
+                return -1;
+        }
+        if (f->jacobi)
+            for (int i = 0; i < f->n_links; ++i)
+                if (fast_set_checked(&f->links[i], version, i, n, t, scratch[i], err) != 0) return -1;
+        if (n == next_rec) {
+            out[0] = t;
+            for (int k = 0; k < f->n_record; ++k) {
+                const int st = fast_get_call(&f->record[k], version, &out[1 + k]);
+                if (FAST_FAILED(st)) return check_status(st, err, FMX_AT_RECORD, k, n, t, 0.0);
+            }
+            out += 1 + f->n_record;
+            next_rec = ++row < n_rows ? record_at[row] : -1;
+        }
+        if (n == n_steps) return row;
+        const double h = p->steps[n];
+        for (int i = 0; i < f->n_step; ++i) {
+            const int st = fast_step_call(&f->step[i], version, t, h);
+            if (FAST_FAILED(st)) return check_status(st, err, FMX_AT_DO_STEP, f->step[i].slave, n, t, h);
+        }
+    }
+}
+
+/* One copy of the loop per FMI version, the version a constant in each. */
+static int64_t fast_run2(const fmx_plan *p, const fast_plan *f, double *out, fmx_error *err) {
+    return fast_run(p, f, 2, out, err);
+}
+
+static int64_t fast_run3(const fmx_plan *p, const fast_plan *f, double *out, fmx_error *err) {
+    return fast_run(p, f, 3, out, err);
+}
+
 int64_t fmx_run(const fmx_plan *p, double *out, fmx_error *err) {
     err->kind = FMX_OK;
     if (check_plan(p, err) != 0) return -1;
+    fast_plan fast;
+    if (fast_compile(p, &fast)) return fast.version == 2 ? fast_run2(p, &fast, out, err) : fast_run3(p, &fast, out, err);
     const int64_t cols = 1 + p->n_record;
     const int n_ev = p->cut ? p->n_event : 0;
     double te = HUGE_VAL;

@@ -8,11 +8,17 @@ static void on_event(void *ctx, double t, int old_mode, int new_mode) {
             fr_mode_name(new_mode));
 }
 
-static void publish(Instance *in) {
+/* The outputs the core's common step changes (FrictionMassState.kinematics_only): x, v, a. */
+static void publish_motion(Instance *in) {
     const FrictionMassState *st = &in->s.st;
     in->v[IX_x] = st->x;
     in->v[IX_v] = st->v;
     in->v[IX_a] = st->a;
+}
+
+static void publish(Instance *in) {
+    const FrictionMassState *st = &in->s.st;
+    publish_motion(in);
     in->v[IX_f] = st->f;
     in->v[IX_mode] = (double)st->mode;
     in->v[IX_events] = (double)st->events;
@@ -37,13 +43,17 @@ FmuStatus model_exit_init(Instance *in) {
 }
 
 FmuStatus model_do_step(Instance *in, double t, double h) {
-    const int st = frmass_step(&in->s.st, &in->s.p, t, h, in->v[IX_u], in->v[IX_du]);
+    /* the parameters are fixed after initialization: the core's own copy (in->s.p as frmass_init took it) */
+    const int st = frmass_step(&in->s.st, &in->s.st.par, t, h, in->v[IX_u], in->v[IX_du]);
     if (st != 0) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "doStep at t = %g s, h = %g s (u = %g N, du = %g N/s): %s", t, h,
                 in->v[IX_u], in->v[IX_du], fr_status_text(st));
         return FMU_ERROR;
     }
-    publish(in);
+    if (in->s.st.kinematics_only)
+        publish_motion(in);
+    else
+        publish(in);
     return FMU_OK;
 }
 

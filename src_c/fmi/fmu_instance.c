@@ -215,13 +215,30 @@ static void outputs_save(const Instance *in, SavedOutputs *saved) {
 }
 
 /* Whether every output is finite, in one pass without a branch per output: x * 0 is (+-)0 for a finite x and
- * NaN for an infinite or NaN one, and a NaN makes a sum NaN. Four sums (outputs k mod 4), added at the end, so
- * that the additions are not one chain of N_OUTPUTS dependent ones (the same instructions, less latency). */
+ * NaN for an infinite or NaN one, and a NaN makes a sum NaN. With the outputs one block of in->v (the generated
+ * OUTPUTS_CONTIGUOUS), two at a time in a pair of doubles (GCC/Clang vector extension: one SSE2 or NEON
+ * instruction per pair, plain code elsewhere); else four sums (outputs k mod 4), added at the end. */
+#if defined(__GNUC__) && OUTPUTS_CONTIGUOUS
+typedef double OutputPair __attribute__((vector_size(2 * sizeof(double))));
+static int outputs_finite(const Instance *in) {
+    const double *o = &in->v[OUTPUT_IX[0]];
+    OutputPair z = {0.0, 0.0};
+    for (int k = 0; k + 2 <= N_OUTPUTS; k += 2) {
+        OutputPair x;
+        memcpy(&x, o + k, sizeof x); /* unaligned load */
+        z += x * 0.0;
+    }
+    double sum = z[0] + z[1];
+    if (N_OUTPUTS & 1) sum += o[N_OUTPUTS - 1] * 0.0;
+    return sum == 0.0;
+}
+#else
 static int outputs_finite(const Instance *in) {
     double z[4] = {0.0, 0.0, 0.0, 0.0};
     for (int k = 0; k < N_OUTPUTS; ++k) z[k & 3] += in->v[OUTPUT_IX[k]] * 0.0;
     return (z[0] + z[1]) + (z[2] + z[3]) == 0.0;
 }
+#endif
 
 /* outputs_checked's failure path: name every non-finite output, restore, enter Error. */
 static FMU_NOINLINE FmuStatus outputs_failed(Instance *in, FmuStatus st, const SavedOutputs *saved, const char *fn) {
@@ -499,10 +516,11 @@ static int in_range(Instance *in, const char *fn, int ix, double x) {
     return ok;
 }
 
-/* Whether a set of variable ix now makes the outputs stale: in Step Mode only a parameter or an input some
- * output depends on does; before it, any set. */
-static int set_dirties(const Instance *in, unsigned ix) {
-    return VAR_FAST[ix].stale_in_step || in->state != LS_STEP_MODE;
+/* The one rule of when a set makes the outputs stale (set_checked, set_any and fmu_set decide with it): before
+ * Step Mode any set does (Initialization Mode keeps them when no value changes, see set_checked); in Step Mode
+ * only a set of a parameter or of an input some output depends on (the generated VarFast.stale_in_step). */
+static inline int set_makes_stale(LifeState state, unsigned ix) {
+    return (state != LS_STEP_MODE) | VAR_FAST[ix].stale_in_step;
 }
 
 /* Whether a set may store x in the variable of reference vr = ix + 1 now without further checks (the generated
@@ -529,12 +547,12 @@ static FMU_NOINLINE FmuStatus set_checked(Instance *in, const char *fn, VarType 
         const unsigned ix = vr[i] - 1u;
         const VarInfo *vi = &VAR_TABLE[ix < (unsigned)N_VARS ? ix : 0];
         if (ix < (unsigned)N_VARS && vi->type == type && (VAR_FAST[ix].set_states & now) && value_ok(vi, val[i])) {
-            dirties |= set_dirties(in, ix);
+            dirties |= set_makes_stale(in->state, ix);
             continue;
         }
         const int jx = lookup(in, fn, vr[i], type); /* the slow path names the reason */
         if (jx < 0 || !settable(in, fn, jx) || !in_range(in, fn, jx, val[i])) return FMU_ERROR;
-        dirties = 1;
+        dirties |= set_makes_stale(in->state, (unsigned)jx);
     }
     int changed = 0;
     for (size_t i = 0; i < n; ++i) {
@@ -561,11 +579,11 @@ static FMU_NOINLINE FmuStatus set_any(Instance *in, const char *fn, VarType type
                                       const double val[]) {
     const unsigned now = ST(in->state);
     if (!(SET_CALL_STATES & now) || vr == NULL || val == NULL || n == 0) return set_checked(in, fn, type, vr, n, val);
-    int dirties = in->state != LS_STEP_MODE;
+    int dirties = 0;
     for (size_t i = 0; i < n; ++i) {
         const unsigned ix = vr[i] - 1u;
         if (!set_fast_ok(ix, type, now, val[i])) return set_checked(in, fn, type, vr, n, val);
-        dirties |= VAR_FAST[ix].stale_in_step;
+        dirties |= set_makes_stale(in->state, ix);
     }
     if (in->state == LS_INITIALIZATION_MODE && init_unchanged(in, vr, n, val)) return FMU_OK;
     for (size_t i = 0; i < n; ++i) in->v[vr[i] - 1] = val[i];
@@ -582,7 +600,7 @@ FmuStatus fmu_set(Instance *in, const char *fn, VarType type, const unsigned vr[
         const unsigned ix = vr[0] - 1u;
         if (set_fast_ok(ix, type, now, val[0])) {
             in->v[ix] = val[0];
-            in->dirty |= (in->state != LS_STEP_MODE) | VAR_FAST[ix].stale_in_step;
+            in->dirty |= set_makes_stale(in->state, ix);
             return FMU_OK;
         }
     }

@@ -216,6 +216,7 @@ void frmass_init(FrictionMassState *s, const FrictionMassParams *p, double t0, d
     s->on_event = NULL;
     s->event_ctx = NULL;
     s->par.m = NAN;
+    s->kinematics_only = 0;
     derive_constants(s, p);
     if (frictionless(p))
         s->mode = (v0 < 0.0 || (v0 == 0.0 && u0 < 0.0)) ? FR_SLIDING_BACKWARD : FR_SLIDING_FORWARD;
@@ -237,6 +238,7 @@ void frmass_init(FrictionMassState *s, const FrictionMassParams *p, double t0, d
 static NOINLINE int step_any(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h, double u0,
                              double du) {
     if (!isfinite(t_start) || !isfinite(h) || !(h > 0.0) || !isfinite(u0) || !isfinite(du)) return FR_ERR_INPUT;
+    s->kinematics_only = 0; /* (also when it ends as the common step does: the outputs are then rewritten alike) */
     const int new_params = derive_constants(s, p); /* (not in FMI) they take effect from t_start */
     if (new_params) s->n_prop = 0;                   /* the state as it is: the new segment's origin */
     const double t_end = t_start + h;
@@ -302,13 +304,17 @@ static NOINLINE int step_any(FrictionMassState *s, const FrictionMassParams *p, 
  * the result is step_any's, bit for bit; anything else is step_any's from the start. */
 int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h, double u0, double du) {
     const int finite = fabs(t_start) <= DBL_MAX && h > 0.0 && h <= DBL_MAX && fabs(u0) <= DBL_MAX;
-    if (finite && du == 0.0 && s->seg_du == 0.0 && u0 == s->seg_u && same_params(&s->par, p)) {
+    if (finite && du == 0.0 && s->seg_du == 0.0 && u0 == s->seg_u && (p == &s->par || same_params(&s->par, p))) {
         if (s->mode == FR_STUCK) { /* held by a constant force within fs: no event, nothing moves */
             rest(s, t_start + h);
+            s->kinematics_only = 1;
             return FR_OK;
         }
         if (s->phi_h.t != h) fr_modal_phi(s->alpha, 0.0, h, &s->phi_h);
-        if (propagate(s, p, t_start, h)) return FR_OK;
+        if (propagate(s, p, t_start, h)) {
+            s->kinematics_only = 1;
+            return FR_OK;
+        }
     }
     return step_any(s, p, t_start, h, u0, du);
 }

@@ -47,6 +47,8 @@ typedef struct {
     double alpha, inv_m;    /* b/m [1/s], 1/m [1/kg] */
     FrModalPhi phi_h; /* closed-form coefficients of the sliding mode over one step, phi_h.t = h (NaN: none) */
     int n_prop;       /* steps propagated from the step's start since the last evaluation from the origin */
+    int kinematics_only; /* the last frmass_step was the common one (same segment, no event): it changed t, x,
+                          * v, a only; f, mode, events and t_last_event are what they were before it */
 } FrictionMassState;
 
 /* Returns 0 if the parameters are valid; else nonzero, with a sentence in msg naming the parameter, its
@@ -60,8 +62,9 @@ void frmass_init(FrictionMassState *s, const FrictionMassParams *p, double t0, d
 
 /* Advances from t_start (authoritative; == s->t up to round-off) by h > 0 under u(t) = u0 + du (t - t_start),
  * exactly, through any number of stick/slip events. The parameters are those given to frmass_init; changed
- * ones take effect from t_start, as a new segment. Returns FR_OK, or FR_ERR_INPUT (non-finite argument,
- * h <= 0; state untouched), FR_ERR_TOO_MANY_EVENTS, FR_ERR_NONFINITE. */
+ * ones take effect from t_start, as a new segment (p = &s->par: the parameters the state has, not compared).
+ * Returns FR_OK, or FR_ERR_INPUT (non-finite argument, h <= 0; state untouched), FR_ERR_TOO_MANY_EVENTS,
+ * FR_ERR_NONFINITE. */
 int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h, double u0, double du);
 
 #endif

@@ -392,12 +392,15 @@ def vars_header(model: Model) -> str:
         fast.append(f"    {{{lo!r}, {hi!r}, SET_STATES({ca}, {va}), {TYPES[v.type][2]}, {int(v.type == 'Integer')}, "
                     f"{int(v.causality != 'input' or v.name in feeds)}}}, /* {v.name} */")
     outputs = [i for i, v in enumerate(model.variables) if v.causality == "output"]
+    contiguous = bool(outputs) and outputs == list(range(outputs[0], outputs[0] + len(outputs)))
     lines += ["};", "",
               "/* the FMI layer's per-variable facts for its common path (fmu_types.h VarFast) */",
               "static const VarFast VAR_FAST[N_VARS] = {", *fast, "};", "",
-              "/* indices of the outputs in Instance.v[] (the per-step finiteness check walks only these) */",
+              "/* indices of the outputs in Instance.v[] (the per-step finiteness check walks only these);",
+              " * OUTPUTS_CONTIGUOUS: they are one block, v[OUTPUT_IX[0]] .. v[OUTPUT_IX[0] + N_OUTPUTS - 1] */",
               f"#define N_OUTPUTS {len(outputs)}",
               f"static const int OUTPUT_IX[{max(len(outputs), 1)}] = {{{', '.join(map(str, outputs or [-1]))}}};",
+              f"#define OUTPUTS_CONTIGUOUS {int(contiguous)}",
               "", "#endif", ""]
     return "\n".join(lines)
 

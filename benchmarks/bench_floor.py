@@ -5,7 +5,9 @@ calls (see its header for every figure). This module compiles it, unpacks the FM
 FMI 2 and 3 and, for the per-call instruction counts, once under callgrind (valgrind). With ``before`` (the
 build directory of an earlier commit, e.g. ``git archive <commit> | tar -x -C /tmp/b && cmake ... -B
 /tmp/b/build``) the same program runs on those binaries too, alternately with ours, so both are measured
-side by side and the loop's final state is compared bit for bit.
+side by side and the loop's final state is compared bit for bit. The program also runs the native loop's C
+source on the same instances (``native_rec``: ``fmx_run`` called from C, no Python), so the cost of the loop
+itself is measured beside the hand-written one, in time and in instructions.
 """
 
 from __future__ import annotations
@@ -24,10 +26,11 @@ from typing import Any
 import fmpy
 from common import POINT_A, ROOT, TABLE1, budai_loop
 from fmpy import read_model_description
-from frictionfmu.native import NativeMaster
+from frictionfmu.native import NativeMaster, native_cflags
 
 SOURCE = Path(__file__).with_name("floor.c")
 LOADER_DIR = Path(__file__).resolve().parents[1] / "tests" / "c"  # fmi_load.h, the C drivers' FMI loading
+NATIVE_DIR = Path(__file__).resolve().parents[1] / "tools" / "frictionfmu"  # native_loop.c, the native C loop
 PLATFORM = {2: "linux64", 3: "x86_64-linux"}
 #: instance role -> (FMU name, folder under the build directory, start values)
 INSTANCES: dict[str, tuple[str, str, dict[str, float]]] = {
@@ -44,18 +47,25 @@ INSTANCES: dict[str, tuple[str, str, dict[str, float]]] = {
 }
 VRS = {"plant": ("x", "v", "u", "events"), "ctrl": ("x", "u"), "slide": ("events",), "osc": ("events",)}
 CG_FUNCS = ("w_get_plant_x", "w_set_ctrl_x", "w_get_ctrl_u", "w_set_plant_u", "w_step_ctrl", "w_step_plant",
-            "w_step_slide", "w_step_integ", "w_step_osc", "w_copy")
+            "w_step_slide", "w_step_integ", "w_step_osc", "w_copy", "w_macro_rec", "w_native_rec")
 
 
 def compile_floor(out_dir: Path) -> Path:
-    """Compile floor.c against fmpy's FMI headers and tests/c/fmi_load.h into ``out_dir/floor``."""
+    """Compile floor.c against fmpy's FMI headers and tests/c/fmi_load.h, with the native loop's
+    native_loop.c (its flags as frictionfmu.native builds it, without -shared), into ``out_dir/floor``."""
     exe = out_dir / "floor"
     out_dir.mkdir(parents=True, exist_ok=True)
     headers = Path(fmpy.__file__).parent / "c-code"
     cc = os.environ.get("CC", "cc")
-    cmd = [cc, "-O2", "-std=c11", "-Wall", "-Wextra", "-Wpedantic", "-Werror", f"-I{headers}", f"-I{LOADER_DIR}",
-           str(SOURCE), "-o", str(exe), "-ldl"]
-    subprocess.run(cmd, check=True)
+    warn = ["-Wall", "-Wextra", "-Wpedantic", "-Werror"]
+    objs = []
+    for src, flags in ((SOURCE, ["-O2", "-std=c11"]),
+                       (NATIVE_DIR / "native_loop.c", [f for f in native_cflags() if f not in ("-shared", "-fPIC")])):
+        obj = out_dir / f"{src.stem}.o"
+        subprocess.run([cc, *flags, *warn, f"-I{headers}", f"-I{LOADER_DIR}", f"-I{NATIVE_DIR}", "-c", str(src), "-o",
+                        str(obj)], check=True)
+        objs.append(str(obj))
+    subprocess.run([cc, *objs, "-o", str(exe), "-ldl", "-lm"], check=True)
     return exe
 
 
@@ -237,6 +247,10 @@ def rows(res: dict[str, Any], fmi_version: int) -> list[tuple[str, str, str, str
     if "native_loop_ns" in r:
         out.append(("   of it the C loop alone (fmx_run)", f"{r['native_loop_ns']:.0f} ns", f"{ns['macro_rec']:.0f} ns",
                     f"{r['native_loop_ns'] / ns['macro_rec']:.2f}x", "", None))
+    if "native_rec" in ns:
+        out.append(("   the C loop driven from C (floor.c)", f"{ns['native_rec']:.0f} ns", f"{ns['macro_rec']:.0f} ns",
+                    f"{ns['native_rec'] / ns['macro_rec']:.2f}x (Ir {ir['native_rec']:.0f} / {ir['macro_rec']:.0f})",
+                    "", None))
     if "before" in r:
         b = r["before"]["ns"]
         q = ns["macro"] / b["macro"]
@@ -285,7 +299,8 @@ def breakdown(res: dict[str, Any]) -> str:
         cols += [("fmi2", "before"), ("fmi3", "before")]
     irkey = {"get_plant_x": "get_plant_x", "set_ctrl_x": "set_ctrl_x", "set_get_ctrl": "get_ctrl_u",
              "set_plant_u": "set_plant_u", "step_ctrl": "step_ctrl", "step_slide": "step_slide",
-             "step_integ": "step_integ", "step_osc": "step_osc", "copy": "copy"}
+             "step_integ": "step_integ", "step_osc": "step_osc", "copy": "copy", "macro_rec": "macro_rec",
+             "native_rec": "native_rec"}
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for k in keys:
         cells = [k]

@@ -11,7 +11,12 @@
  *   step_ctrl  the controller's doStep with a constant input; step_slide FrictionMass sliding without
  *              events; step_integ the Integrator benchmark FMU; step_osc FloatingOscillator without events
  *   copy       a plain function call that copies one double through a pointer (the get/set baseline)
- * mode=cg runs every loop once through the w_* wrappers below, for callgrind's per-call instruction counts.
+ *   native_rec the native loop (tools/frictionfmu/native_loop.c, compiled into this program) running the
+ *              macro_rec loop on the same instances: fmx_run with the plan of frictionfmu.native for it (two
+ *              Real links, the three recorded values every point, one row each into a buffer), without the
+ *              Python side; its final plant x must be macro's to the bit
+ * mode=cg runs every loop once through the w_* wrappers below, for callgrind's per-call instruction counts
+ * (and macro_rec and native_rec whole, for their instructions per macro step).
  *
  * Arguments are key=value: fmi=2|3 steps=N repeat=R mode=time|cg, and for each instance
  * C in {plant, ctrl, slide, integ, osc}: C=<shared library> C.token=<instantiation token>
@@ -26,6 +31,7 @@
 #include <time.h>
 
 #include "fmi_load.h"
+#include "native_loop.h"
 
 #define H 1e-4
 #define MAX_ARGS 64
@@ -148,6 +154,80 @@ NOINLINE static int w_step_slide(const Bench *b, double t) { return step1(b->fmi
 NOINLINE static int w_step_integ(const Bench *b, double t) { return step1(b->fmi, &b->integ, t); }
 NOINLINE static int w_step_osc(const Bench *b, double t) { return step1(b->fmi, &b->osc, t); }
 
+/* The native loop's plan for the macro_rec loop: plant = slave 0, ctrl = slave 1; links plant x -> ctrl x,
+ * ctrl u -> plant u (Gauss-Seidel, in that order); recorded plant x, plant v, ctrl u at every point; doSteps
+ * ctrl then plant. The arrays are the caller's (steps + 1 points). */
+typedef struct {
+    fmx_slave slaves[2];
+    fmx_link links[2];
+    fmx_var record[3];
+    int order[2];
+    double scratch[2];
+    fmx_plan plan;
+} Native;
+
+static void native_slave(const Bench *b, const Fmu *f, fmx_slave *s) {
+    memset(s, 0, sizeof *s);
+    s->fmi_version = b->fmi;
+    s->component = f->c;
+    typedef void (*any_fn)(void); /* the FMI types return enums, the loop's int: cast through void (*)(void) */
+    if (b->fmi == 2) {
+        s->get_real2 = (fmx2_get_real_fn)(any_fn)f->api.get_real2;
+        s->set_real2 = (fmx2_set_real_fn)(any_fn)f->api.set_real2;
+        s->do_step2 = (fmx2_do_step_fn)(any_fn)f->api.do_step2;
+    } else {
+        s->get_f64 = (fmx3_get_f64_fn)(any_fn)f->api.get_real3;
+        s->set_f64 = (fmx3_set_f64_fn)(any_fn)f->api.set_real3;
+        s->do_step3 = (fmx3_do_step_fn)(any_fn)f->api.do_step3;
+    }
+}
+
+static void native_plan(const Bench *b, Native *nv, long steps, double *times, double *hs, int64_t *record_at) {
+    memset(nv, 0, sizeof *nv);
+    native_slave(b, &b->plant, &nv->slaves[0]);
+    native_slave(b, &b->ctrl, &nv->slaves[1]);
+    const fmx_var px = {0, b->vr_plant_x, FMX_REAL}, pv = {0, b->vr_plant_v, FMX_REAL},
+                  pu = {0, b->vr_plant_u, FMX_REAL}, cx = {1, b->vr_ctrl_x, FMX_REAL}, cu = {1, b->vr_ctrl_u, FMX_REAL};
+    nv->links[0] = (fmx_link){px, -1, cx};
+    nv->links[1] = (fmx_link){cu, -1, pu};
+    nv->record[0] = px;
+    nv->record[1] = pv;
+    nv->record[2] = cu;
+    nv->order[0] = 1;
+    nv->order[1] = 0;
+    for (long n = 0; n <= steps; ++n) {
+        times[n] = (double)n * H;
+        record_at[n] = n;
+        if (n < steps) hs[n] = H;
+    }
+    fmx_plan *p = &nv->plan;
+    p->n_slaves = 2;
+    p->slaves = nv->slaves;
+    p->n_links = 2;
+    p->links = nv->links;
+    p->coupling = FMX_GAUSS_SEIDEL;
+    p->scratch = nv->scratch;
+    p->n_record = 3;
+    p->record = nv->record;
+    p->n_step = 2;
+    p->step_order = nv->order;
+    p->n_steps = steps;
+    p->times = times;
+    p->steps = hs;
+    p->n_rows = steps + 1;
+    p->record_at = record_at;
+    p->n_cap = steps + 1;
+}
+
+NOINLINE static void w_native_rec(const fmx_plan *p, double *out) {
+    fmx_error err;
+    if (fmx_run(p, out, &err) != p->n_rows) {
+        fprintf(stderr, "floor: the native loop failed (kind %d, status %d, where %d, index %d, n %lld)\n", err.kind,
+                err.status, err.where, err.index, (long long)err.n);
+        exit(3);
+    }
+}
+
 /* The plain function call of the get/set baseline (called through a volatile pointer, as dlsym'd calls are). */
 NOINLINE static void copy_double(const double *src, double *dst) { *dst = *src; }
 
@@ -191,8 +271,10 @@ static inline void macro_loop(const Bench *b, long steps, int rec, int cg, doubl
     }
 }
 
+NOINLINE static void w_macro_rec(const Bench *b, long steps, double *row) { macro_loop(b, steps, 1, 0, row); }
+
 typedef struct {
-    double macro, macro_rec, get_plant_x, set_ctrl_x, set_get_ctrl, set_plant_u, step_ctrl, step_slide, step_integ,
+    double macro, macro_rec, native_rec, get_plant_x, set_ctrl_x, set_get_ctrl, set_plant_u, step_ctrl, step_slide, step_integ,
         step_osc, copy;
 } Times;
 
@@ -252,6 +334,21 @@ static double time_macro(Bench *b, long steps, int repeat, int rec, double *x_en
         start(b, &b->ctrl);
         const double t0 = now();
         macro_loop(b, steps, rec, 0, row);
+        const double dt = now() - t0;
+        if (dt < best) best = dt;
+        check(get1(b->fmi, &b->plant, b->vr_plant_x, x_end), &b->plant, "final x");
+    }
+    return best / (double)steps * 1e9;
+}
+
+/* Best time per macro step [ns] of the native loop on the macro_rec plan (from a fresh start each run). */
+static double time_native(Bench *b, long steps, int repeat, const fmx_plan *p, double *out, double *x_end) {
+    double best = 1e300;
+    for (int r = 0; r < repeat; ++r) {
+        start(b, &b->plant);
+        start(b, &b->ctrl);
+        const double t0 = now();
+        w_native_rec(p, out);
         const double dt = now() - t0;
         if (dt < best) best = dt;
         check(get1(b->fmi, &b->plant, b->vr_plant_x, x_end), &b->plant, "final x");
@@ -319,7 +416,14 @@ int main(int argc, char **argv) {
         load(&b, fmus[k], paths[k]);
         start(&b, fmus[k]);
     }
+    double *times = malloc(sizeof(double) * (size_t)(steps + 1)), *hs = malloc(sizeof(double) * (size_t)steps);
+    int64_t *record_at = malloc(sizeof(int64_t) * (size_t)(steps + 1));
+    double *out = calloc((size_t)(steps + 1) * 4, sizeof(double));
+    if (times == NULL || hs == NULL || record_at == NULL || out == NULL) die("out of memory", NULL);
+    Native nv;
+    native_plan(&b, &nv, steps, times, hs, record_at);
     Times tm;
+    double x_end_native = 0.0;
     double x_end = 0.0, x_end_rec = 0.0, t_ctrl = 0.0, t_slide = 0.0, t_integ = 0.0, t_osc = 0.0, row[4];
     if (cg) { /* one pass of each, through the wrappers */
         macro_loop(&b, steps, 0, 1, row);
@@ -327,11 +431,22 @@ int main(int argc, char **argv) {
         int kinds[] = {K_STEP_SLIDE, K_STEP_INTEG, K_STEP_OSC, K_COPY};
         double *ts[] = {&t_slide, &t_integ, &t_osc, &t_ctrl};
         for (int k = 0; k < 4; ++k) one_kind(&b, kinds[k], steps, 1, ts[k]);
+        start(&b, &b.plant);
+        start(&b, &b.ctrl);
+        w_macro_rec(&b, steps, row);
+        check(get1(b.fmi, &b.plant, b.vr_plant_x, &x_end_rec), &b.plant, "final x");
+        start(&b, &b.plant);
+        start(&b, &b.ctrl);
+        w_native_rec(&nv.plan, out);
+        check(get1(b.fmi, &b.plant, b.vr_plant_x, &x_end_native), &b.plant, "final x");
+        if (x_end_rec != x_end || x_end_native != x_end) die("the loops' final x differ", NULL);
         memset(&tm, 0, sizeof tm);
     } else {
         tm.macro = time_macro(&b, steps, repeat, 0, &x_end);
         tm.macro_rec = time_macro(&b, steps, repeat, 1, &x_end_rec);
         if (x_end_rec != x_end) die("recording changed the result", NULL);
+        tm.native_rec = time_native(&b, steps, repeat, &nv.plan, out, &x_end_native);
+        if (x_end_native != x_end) die("the native loop's final x differs from the floor's", NULL);
         tm.get_plant_x = time_kind(&b, K_GET_PLANT_X, steps, repeat, &t_ctrl);
         tm.set_ctrl_x = time_kind(&b, K_SET_CTRL_X, steps, repeat, &t_ctrl);
         tm.set_get_ctrl = time_kind(&b, K_SET_GET_CTRL, steps, repeat, &t_ctrl);
@@ -354,10 +469,10 @@ int main(int argc, char **argv) {
            "\"x_end_bits\": \"%016llx\", \"slide_events\": %d, \"osc_events\": %d,\n \"ns\": {",
            b.fmi, steps, repeat, cg ? "cg" : "time", x_end, (unsigned long long)bits,
            ev_slide, ev_osc);
-    printf("\"macro\": %.3f, \"macro_rec\": %.3f, \"get_plant_x\": %.3f, \"set_ctrl_x\": %.3f, "
+    printf("\"macro\": %.3f, \"macro_rec\": %.3f, \"native_rec\": %.3f, \"get_plant_x\": %.3f, \"set_ctrl_x\": %.3f, "
            "\"set_get_ctrl\": %.3f, \"set_plant_u\": %.3f, \"step_ctrl\": %.3f, \"step_slide\": %.3f, "
            "\"step_integ\": %.3f, \"step_osc\": %.3f, \"copy\": %.3f}}\n",
-           tm.macro, tm.macro_rec, tm.get_plant_x, tm.set_ctrl_x, tm.set_get_ctrl, tm.set_plant_u, tm.step_ctrl,
+           tm.macro, tm.macro_rec, tm.native_rec, tm.get_plant_x, tm.set_ctrl_x, tm.set_get_ctrl, tm.set_plant_u, tm.step_ctrl,
            tm.step_slide, tm.step_integ, tm.step_osc, tm.copy);
     for (int k = 0; k < 5; ++k) {
         if (b.fmi == 2)
@@ -366,5 +481,9 @@ int main(int argc, char **argv) {
             fmus[k]->api.free3(fmus[k]->c);
         fmi_lib_close(fmus[k]->lib);
     }
+    free(times);
+    free(hs);
+    free(record_at);
+    free(out);
     return 0;
 }

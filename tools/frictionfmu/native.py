@@ -52,13 +52,18 @@ from .plan import EVENT_TOL, Link, Plan, Start, Var
 from .resources import layout
 from .scenario import Scenario
 
-__all__ = ["NativeBuildError", "NativeMaster", "native_library", "step_only"]
+__all__ = ["NativeBuildError", "NativeMaster", "native_cflags", "native_library", "step_only"]
 
 _HERE = Path(__file__).resolve().parent
 _HEADER = _HERE / "native_loop.h"
 _SOURCE = _HERE / "native_loop.c"
 _CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra", "-Wpedantic",
            "-Werror"]
+
+
+def native_cflags() -> list[str]:
+    """The compiler flags the C loop is built with (the benchmarks' floor program builds it the same way)."""
+    return list(_CFLAGS)
 
 
 class NativeBuildError(RuntimeError):

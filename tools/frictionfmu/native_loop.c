@@ -135,7 +135,8 @@ static int check_link(const fmx_plan *p, const fmx_link *ln) {
 }
 
 static int check_plan(const fmx_plan *p, fmx_error *err) {
-    if (p->n_steps < 0 || p->n_rows < 1 || p->times == NULL || (p->n_steps > 0 && p->steps == NULL) ||
+    if (p->n_steps < 0 || p->n_rows < 1 || p->times == NULL || p->record_at == NULL ||
+        (p->n_steps > 0 && p->steps == NULL) ||
         (p->coupling != FMX_GAUSS_SEIDEL && p->coupling != FMX_JACOBI) ||
         (p->coupling == FMX_JACOBI && p->n_links > 0 && p->scratch == NULL) ||
         (p->n_signals > 0 && p->signal_values == NULL) ||
@@ -144,8 +145,12 @@ static int check_plan(const fmx_plan *p, fmx_error *err) {
     for (int i = 0; i < p->n_event; ++i)
         if (p->event_slaves[i] < 0 || p->event_slaves[i] >= p->n_slaves || !p->slaves[p->event_slaves[i]].event_mode)
             return fail(err, FMX_BAD_PLAN, 0, FMX_AT_EVENT, i, 0, p->times[0], 0.0);
-    for (int64_t r = 0; r < p->n_rows; ++r)
-        if (p->record_at[r] < 0 || p->record_at[r] > p->n_steps || (r > 0 && p->record_at[r] <= p->record_at[r - 1]))
+    /* increasing from >= 0 up to <= n_steps: the branch-free pass of the common (valid) plan, then the row */
+    const int64_t *at = p->record_at;
+    int bad = at[0] < 0 || at[p->n_rows - 1] > p->n_steps;
+    for (int64_t r = 1; r < p->n_rows; ++r) bad |= at[r] <= at[r - 1];
+    for (int64_t r = 0; bad && r < p->n_rows; ++r)
+        if (at[r] < 0 || at[r] > p->n_steps || (r > 0 && at[r] <= at[r - 1]))
             return fail(err, FMX_BAD_PLAN, 0, FMX_AT_RECORD, -1, r, 0.0, 0.0);
     for (int i = 0; i < p->n_slaves; ++i) {
         const int v = p->slaves[i].fmi_version;
@@ -207,14 +212,17 @@ static int propagate(const fmx_plan *p, int64_t n, double t, fmx_error *err) {
     return 0;
 }
 
-/* Event Mode at t (plan.py's docstring): the links were set; iterate the event slaves' updates, set the links
- * again (Gauss-Seidel), enter Step Mode; *te becomes the least next time event. */
-static int event_iteration(const fmx_plan *p, int64_t n, double t, double *te, fmx_error *err) {
-    int iter = 0;
-    for (;;) {
+/* Settle the discrete states of the event slaves ev[0 .. n_ev) at point n, time t (FMI 3.0 Event Mode): rounds
+ * of updateDiscreteStates, slave by slave in order, until none needs another, the links set again between
+ * rounds if relink; a round that still needs one after FMX_MAX_EVENT_ITERATIONS rounds fails. Then every one of
+ * them enters Step Mode, and *te (if not NULL) becomes the least of their next time events. One rule for the
+ * initialisation (one slave at a time, as Slave.exit_init) and for the loop's event points (plan.py). */
+static int settle(const fmx_plan *p, const int *ev, int n_ev, int relink, int64_t n, double t, double *te,
+                  fmx_error *err) {
+    for (int round = 1;; ++round) {
         int any = 0;
-        for (int i = 0; i < p->n_event; ++i) {
-            const int k = p->event_slaves[i];
+        for (int i = 0; i < n_ev; ++i) {
+            const int k = ev[i];
             int need = 0, term = 0;
             if (check_status(update_discrete(&p->slaves[k], &need, &term, &p->next_event[k]), err, FMX_AT_EVENT, k,
                              n, t, 2.0) != 0)
@@ -223,17 +231,18 @@ static int event_iteration(const fmx_plan *p, int64_t n, double t, double *te, f
             any |= need;
         }
         if (!any) break;
-        if (++iter >= FMX_MAX_EVENT_ITERATIONS) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_EVENT, -1, n, t, 4.0);
-        if (propagate(p, n, t, err) != 0) return -1;
+        if (round >= FMX_MAX_EVENT_ITERATIONS)
+            return fail(err, FMX_BAD_PLAN, 0, FMX_AT_EVENT, n_ev == 1 ? ev[0] : -1, n, t, 4.0);
+        if (relink && propagate(p, n, t, err) != 0) return -1;
     }
-    if (p->coupling != FMX_JACOBI && propagate(p, n, t, err) != 0) return -1;
+    if (relink && p->coupling != FMX_JACOBI && propagate(p, n, t, err) != 0) return -1;
     double least = HUGE_VAL;
-    for (int i = 0; i < p->n_event; ++i) {
-        const int k = p->event_slaves[i];
+    for (int i = 0; i < n_ev; ++i) {
+        const int k = ev[i];
         if (check_status(event_call(&p->slaves[k], 3), err, FMX_AT_EVENT, k, n, t, 3.0) != 0) return -1;
         if (p->next_event[k] < least) least = p->next_event[k];
     }
-    *te = least;
+    if (te != NULL) *te = least;
     return 0;
 }
 
@@ -287,7 +296,7 @@ static int fast_var(const fmx_plan *p, const fmx_var *v, int version, fast_get *
 /* Precompile a checked plan; 0 if it is not of the common shape (the general loop runs it). */
 static int fast_compile(const fmx_plan *p, fast_plan *f) {
     if ((p->cut && p->n_event > 0) || p->record_events || p->n_slaves < 1 || p->n_links > FAST_MAX ||
-        p->n_record > FAST_MAX || p->n_step > FAST_MAX)
+        p->n_record > FAST_MAX || p->n_step > FAST_MAX || p->record_at[p->n_rows - 1] != p->n_steps)
         return 0;
     const int version = p->slaves[0].fmi_version;
     f->version = version;
@@ -327,16 +336,20 @@ static int fast_compile(const fmx_plan *p, fast_plan *f) {
 #define FAST_INLINE inline
 #endif
 
+/* The calls themselves. The value reference goes in as a copy on the stack, as an importer passes it: the FMU
+ * gets no pointer into the fast_plan, so the compiler may keep the plan's fields in registers across calls. */
 static FAST_INLINE int fast_get_call(const fast_get *g, int version, double *out) {
-    if (version == 2) return g->get2(g->c, &g->vr, 1, out);
-    const uint32_t vr = g->vr;
-    return g->get3(g->c, &vr, 1, out, 1);
+    const unsigned int vr = g->vr;
+    if (version == 2) return g->get2(g->c, &vr, 1, out);
+    const uint32_t vr3 = vr;
+    return g->get3(g->c, &vr3, 1, out, 1);
 }
 
 static FAST_INLINE int fast_set_call(const fast_link *fl, int version, double value) {
-    if (version == 2) return fl->set2(fl->c, &fl->vr, 1, &value);
-    const uint32_t vr = fl->vr;
-    return fl->set3(fl->c, &vr, 1, &value, 1);
+    const unsigned int vr = fl->vr;
+    if (version == 2) return fl->set2(fl->c, &vr, 1, &value);
+    const uint32_t vr3 = vr;
+    return fl->set3(fl->c, &vr3, 1, &value, 1);
 }
 
 static FAST_INLINE int fast_step_call(const fast_step *fs, int version, double t, double h) {
@@ -355,59 +368,80 @@ static FAST_INLINE int fast_set_checked(const fast_link *fl, int version, int i,
     return FAST_FAILED(st) ? check_status(st, err, FMX_AT_LINK_SET, i, n, t, val) : 0;
 }
 
-static FAST_INLINE int64_t fast_run(const fmx_plan *p, const fast_plan *f, const int version, double *out,
-                                    fmx_error *err) {
+/* The loop; version and jacobi are constants in each copy below. The last point is always recorded
+ * (fast_compile), so the loop ends right after its row. */
+static FAST_INLINE int64_t fast_run(const fmx_plan *p, const fast_plan *f, const int version, const int jacobi,
+                                    double *out, fmx_error *err) {
     double scratch[FAST_MAX];
-    const int64_t n_steps = p->n_steps, n_rows = p->n_rows;
-    const int64_t *record_at = p->record_at;
+    const double *const times = p->times, *const steps = p->steps;
+    const int64_t *const record_at = p->record_at;
+    const int64_t n_steps = p->n_steps;
+    const fast_link *const links = f->links, *const links_end = f->links + f->n_links;
+    const fast_get *const record = f->record, *const record_end = f->record + f->n_record;
+    const fast_step *const stepped = f->step, *const stepped_end = f->step + f->n_step;
+    const int64_t cols = 1 + f->n_record;
     int64_t row = 0, next_rec = record_at[0];
     for (int64_t n = 0;; ++n) {
-        const double t = p->times[n];
-        for (int i = 0; i < f->n_links; ++i) {
-            const fast_link *fl = &f->links[i];
-            double val = 0.0;
+        const double t = times[n];
+        double *sc = scratch;
+        for (const fast_link *fl = links; fl != links_end; ++fl) {
+            double val;
             const int st = fast_get_call(&fl->src, version, &val);
-            if (FAST_FAILED(st)) return check_status(st, err, FMX_AT_LINK_GET, i, n, t, 0.0);
-            if (f->jacobi)
-                scratch[i] = val;
-            else if (fast_set_checked(fl, version, i, n, t, val, err) != 0)
+            if (FAST_FAILED(st)) return check_status(st, err, FMX_AT_LINK_GET, (int)(fl - links), n, t, 0.0);
+            if (jacobi)
+                *sc++ = val;
+            else if (fast_set_checked(fl, version, (int)(fl - links), n, t, val, err) != 0)
                 return -1;
         }
-        if (f->jacobi)
-            for (int i = 0; i < f->n_links; ++i)
-                if (fast_set_checked(&f->links[i], version, i, n, t, scratch[i], err) != 0) return -1;
+        if (jacobi)
+            for (const fast_link *fl = links; fl != links_end; ++fl)
+                if (fast_set_checked(fl, version, (int)(fl - links), n, t, scratch[fl - links], err) != 0) return -1;
         if (n == next_rec) {
             out[0] = t;
-            for (int k = 0; k < f->n_record; ++k) {
-                const int st = fast_get_call(&f->record[k], version, &out[1 + k]);
-                if (FAST_FAILED(st)) return check_status(st, err, FMX_AT_RECORD, k, n, t, 0.0);
+            double *o = out + 1;
+            for (const fast_get *g = record; g != record_end; ++g, ++o) {
+                const int st = fast_get_call(g, version, o);
+                if (FAST_FAILED(st)) return check_status(st, err, FMX_AT_RECORD, (int)(g - record), n, t, 0.0);
             }
-            out += 1 + f->n_record;
-            next_rec = ++row < n_rows ? record_at[row] : -1;
+            if (n == n_steps) return row + 1;
+            out += cols;
+            next_rec = record_at[++row];
         }
-        if (n == n_steps) return row;
-        const double h = p->steps[n];
-        for (int i = 0; i < f->n_step; ++i) {
-            const int st = fast_step_call(&f->step[i], version, t, h);
-            if (FAST_FAILED(st)) return check_status(st, err, FMX_AT_DO_STEP, f->step[i].slave, n, t, h);
+        const double h = steps[n];
+        for (const fast_step *fs = stepped; fs != stepped_end; ++fs) {
+            const int st = fast_step_call(fs, version, t, h);
+            if (FAST_FAILED(st)) return check_status(st, err, FMX_AT_DO_STEP, fs->slave, n, t, h);
         }
     }
 }
 
-/* One copy of the loop per FMI version, the version a constant in each. */
-static int64_t fast_run2(const fmx_plan *p, const fast_plan *f, double *out, fmx_error *err) {
-    return fast_run(p, f, 2, out, err);
+/* One copy of the loop per FMI version and coupling, each with its constants folded in. */
+static int64_t fast_run_gs2(const fmx_plan *p, const fast_plan *f, double *out, fmx_error *err) {
+    return fast_run(p, f, 2, 0, out, err);
 }
 
-static int64_t fast_run3(const fmx_plan *p, const fast_plan *f, double *out, fmx_error *err) {
-    return fast_run(p, f, 3, out, err);
+static int64_t fast_run_jacobi2(const fmx_plan *p, const fast_plan *f, double *out, fmx_error *err) {
+    return fast_run(p, f, 2, 1, out, err);
+}
+
+static int64_t fast_run_gs3(const fmx_plan *p, const fast_plan *f, double *out, fmx_error *err) {
+    return fast_run(p, f, 3, 0, out, err);
+}
+
+static int64_t fast_run_jacobi3(const fmx_plan *p, const fast_plan *f, double *out, fmx_error *err) {
+    return fast_run(p, f, 3, 1, out, err);
+}
+
+static int64_t fast_dispatch(const fmx_plan *p, const fast_plan *f, double *out, fmx_error *err) {
+    if (f->version == 2) return f->jacobi ? fast_run_jacobi2(p, f, out, err) : fast_run_gs2(p, f, out, err);
+    return f->jacobi ? fast_run_jacobi3(p, f, out, err) : fast_run_gs3(p, f, out, err);
 }
 
 int64_t fmx_run(const fmx_plan *p, double *out, fmx_error *err) {
     err->kind = FMX_OK;
     if (check_plan(p, err) != 0) return -1;
     fast_plan fast;
-    if (fast_compile(p, &fast)) return fast.version == 2 ? fast_run2(p, &fast, out, err) : fast_run3(p, &fast, out, err);
+    if (fast_compile(p, &fast)) return fast_dispatch(p, &fast, out, err);
     const int64_t cols = 1 + p->n_record;
     const int n_ev = p->cut ? p->n_event : 0;
     double te = HUGE_VAL;
@@ -424,7 +458,7 @@ int64_t fmx_run(const fmx_plan *p, double *out, fmx_error *err) {
                 if (check_status(event_call(&p->slaves[k], 1), err, FMX_AT_EVENT, k, n, t, 1.0) != 0) return -1;
             }
         if (propagate(p, n, t, err) != 0) return -1;
-        if (at_event && event_iteration(p, n, t, &te, err) != 0) return -1;
+        if (at_event && settle(p, p->event_slaves, p->n_event, 1, n, t, &te, err) != 0) return -1;
         const int grid_row = on_grid && grid_rows < p->n_rows && p->record_at[grid_rows] == n;
         if (grid_row || (p->record_events && at_event && !on_grid)) {
             if (row >= cap) return -2;
@@ -525,15 +559,7 @@ int fmx_initialise(const fmx_plan *p, const fmx_init_plan *ip, fmx_error *err) {
             return -1;
         if (p->slaves[j].event_mode) { /* as Slave.exit_init: settle the discrete states, then Step Mode */
             if (p->next_event == NULL) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_EVENT, j, 0, t0, 0.0);
-            int need = 1, term = 0, iter = 0;
-            while (need) {
-                if (iter++ >= FMX_MAX_EVENT_ITERATIONS) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_EVENT, j, 0, t0, 4.0);
-                if (check_status(update_discrete(&p->slaves[j], &need, &term, &p->next_event[j]), err, FMX_AT_EVENT, j,
-                                 0, t0, 2.0) != 0)
-                    return -1;
-                if (term) return fail(err, FMX_BAD_PLAN, 0, FMX_AT_EVENT, j, 0, t0, 5.0);
-            }
-            if (check_status(event_call(&p->slaves[j], 3), err, FMX_AT_EVENT, j, 0, t0, 3.0) != 0) return -1;
+            if (settle(p, &ip->order[k], 1, 0, 0, t0, NULL, err) != 0) return -1;
         }
     }
     return 0;

@@ -126,6 +126,13 @@ function(add_fmu model_dir out_dir with_cross)
     add_library(${target} SHARED ${sources})
     target_include_directories(${target} PRIVATE ${header_dirs} ${FMI_HEADERS_DIR})
     target_compile_options(${target} PRIVATE ${FMU_WARNINGS} ${FMU_FP_FLAGS})
+    # One library, optimised as a whole (issue 18): the FMI layer's calls of the model glue (model_do_step,
+    # model_eval_outputs) and the glue's calls of its core inline across files. The link step compiles, so it
+    # gets the same warnings and floating-point flags (results bit for bit those of the separate compilation).
+    if(NOT FRICTIONFMU_SANITIZE)
+      target_compile_options(${target} PRIVATE -flto)
+      target_link_options(${target} PRIVATE -flto ${FMU_WARNINGS} ${FMU_FP_FLAGS})
+    endif()
     # unprefixed fmi2.../fmi3... exports, as the FMI 3 buildDescription.xml asks
     target_compile_definitions(${target} PRIVATE FMI3_OVERRIDE_FUNCTION_PREFIX=1)
     target_link_libraries(${target} PRIVATE m)

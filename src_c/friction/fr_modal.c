@@ -202,7 +202,7 @@ void fr_modal_increment(double alpha, double kappa, double v0, double a0, double
         r->small = 1;
         return;
     }
-    FrModalPhi f;
+    FrModalPhi f = {0}; /* (every field: fr_modal_phi sets those of its regime only) */
     fr_modal_phi(alpha, kappa, t, &f);
     fr_modal_apply(&f, v0, a0, f1, r);
 }

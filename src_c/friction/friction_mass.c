@@ -196,6 +196,34 @@ static ALWAYS_INLINE int propagate(FrictionMassState *s, const FrictionMassParam
     return 1;
 }
 
+/* A step of a sliding segment under the same constant input that propagate refused (every FR_MODAL_REANCHOR
+ * steps, or near a possible event), taken as step_any takes it when its event search finds nothing, without
+ * that search's machinery: the same indicator evaluations and the same decisions as fr_first_event on (ta, tb]
+ * (one sub-interval, kappa = 0): g(ta) >= 0 (the cached value if there is one), g(tb) >= 0 and no interior dip
+ * (dg from - to + with a slope that matters), then the outputs at tb from those numbers. So the result is
+ * step_any's bit for bit. Returns -1 (state untouched) when any of these says "maybe an event": then step_any
+ * searches. */
+static NOINLINE int slide_without_event(FrictionMassState *s, const FrictionMassParams *p, double t_start, double h) {
+    const double t_end = t_start + h;
+    const double tb = s->seg_t == t_start ? h : t_end - s->seg_t, ta = t_start - s->seg_t;
+    if (frictionless(p) || !(tb > ta)) return -1;
+    MassCtx c = {s, p, NAN, {0.0, 0.0, 0.0, 0.0, 0}};
+    double ga, dga, gb, dgb;
+    if (s->ind_tau == ta) {
+        ga = s->ind_g;
+        dga = s->ind_dg;
+    } else {
+        slide_indicator(&c, ta, &ga, &dga);
+    }
+    if (ga < 0.0) return -1;
+    slide_indicator(&c, tb, &gb, &dgb);
+    const double slope = fabs(dga) > fabs(dgb) ? fabs(dga) : fabs(dgb);
+    if (gb < 0.0 || (dga < 0.0 && dgb > 0.0 && (tb - ta) * slope > 1e-6 * ga)) return -1;
+    s->kinematics_only = 0;
+    evaluate(s, p, &c, t_end, tb);
+    return isfinite(s->x) && isfinite(s->v) ? FR_OK : FR_ERR_NONFINITE;
+}
+
 /* Parameter ranges of Budai & Kovacs (2017) Eq. 1: m > 0; b, fc >= 0; fs >= fc. */
 int frmass_check_params(const FrictionMassParams *p, char *msg, size_t msg_len) {
     if (fr_check_lower_bound("m", p->m, 0.0, NULL, 1, "kg", msg, msg_len)) return 1;
@@ -315,6 +343,8 @@ int frmass_step(FrictionMassState *s, const FrictionMassParams *p, double t_star
             s->kinematics_only = 1;
             return FR_OK;
         }
+        const int st = slide_without_event(s, p, t_start, h);
+        if (st >= 0) return st;
     }
     return step_any(s, p, t_start, h, u0, du);
 }

@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 import pytest
+from frictionfmu.analyses.bk_runs import LoopParameters
+from frictionfmu.analyses.budai_kovacs import analytic_predictions
 from frictionfmu.analytic import budai_kovacs as bk
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
@@ -303,6 +305,32 @@ def test_fig4_boundaries() -> None:
     kp_x = float(bk.fig4_boundaries([tau_x]).friction[0])
     print(f"  Eq. 24 and DF boundaries cross at tau = {tau_x:.6f} ms, kp = {kp_x:.6f} Nm/rad (near point A)")
     assert 2.0 < tau_x < 2.3
+
+
+def test_map_describing_function_prediction_is_the_scenario_plants_own() -> None:
+    """The map's DF verdict for a plant other than Table 1: b_C = 4 fc / (pi V) (Eq. 10) at the velocity
+    amplitude of the loop's own motion from rest at x0, V = x0 sqrt(kp/m) (Sec. 3.2: V = A omega), added to b in
+    the Neimark-Sacker limit, which Eq. 14's constant term = 1 gives in closed form:
+    p_NS = (1 - e^-theta) / (1 - e^-theta - theta e^-theta) (small theta, where NS binds)."""
+    m, b, fc, x0, tau = 2.0e-4, 3.0e-4, 2.0e-2, 0.25, 1.0e-3
+
+    def excess(kp: float) -> float:
+        b_tot = b + 4.0 * fc / (math.pi * x0 * math.sqrt(kp / m))
+        th = b_tot * tau / m
+        p_ns = -math.expm1(-th) / (-math.expm1(-th) - th * math.exp(-th))
+        return p_ns * b_tot**2 / m - kp
+
+    lo, hi = 1e-3, 1e3  # bisection of the closed form (excess falls with kp)
+    for _ in range(200):
+        lo, hi = ((lo + hi) / 2, hi) if excess((lo + hi) / 2) > 0 else (lo, (lo + hi) / 2)
+    kp_df = 0.5 * (lo + hi)
+    lp = LoopParameters(m=m, b=b, fc=fc, x0=x0, v0=0.0, kp=kp_df, tau=tau)
+    assert analytic_predictions(tau, kp_df * (1 - 1e-6), lp)["describing_function"] == "stable"
+    assert analytic_predictions(tau, kp_df * (1 + 1e-6), lp)["describing_function"] == "unstable"
+    # the curve the map draws is the same limit
+    assert float(bk.describing_function_gain_limit_from_rest(tau, m, b, fc, x0)[0]) == pytest.approx(kp_df, rel=1e-9)
+    # Table 1 (right)'s v0 is this V of Table 1's disk at point A's gain, to 0.09 %
+    assert float(bk.describing_function_velocity(0.5, P.m, P.x0)) == pytest.approx(EFF.v0, rel=1e-3)
 
 
 def test_eq24_matches_the_exact_simulation_boundary() -> None:

@@ -44,19 +44,24 @@ def map_grid(sc: Scenario, quick: bool) -> tuple[np.ndarray, np.ndarray, dict[st
 
 
 def analytic_predictions(tau: float, kp: float, lp: LoopParameters) -> dict[str, str]:
-    """Verdicts of the frictionless test (Sec. 3.1), Eq. 24 (Sec. 3.3) and the describing function (Sec. 3.2)."""
+    """Verdicts of the frictionless test (Sec. 3.1), Eq. 24 (Sec. 3.3) and the describing function (Sec. 3.2)
+    for the loop ``lp`` (from rest at ``lp.x0``) at ``(tau, kp)``.
+
+    The describing function is evaluated at the velocity amplitude of this loop's own motion, ``V = x0
+    sqrt(kp/m)`` (:func:`~frictionfmu.analytic.budai_kovacs.is_stable_describing_function_from_rest`), not at
+    Table 1's ``v0`` (the paper's value for its disk at point A's gain): every quantity is the scenario's.
+    """
     theta = float(bk.dimensionless_time(tau, lp.b, lp.m))
     p = float(bk.dimensionless_gain(kp, lp.b, lp.m))
     sigma = float(bk.dimensionless_friction(lp.fc, lp.b, lp.m))
-    e = bk.TABLE1_EFFECTIVE
-    b_c = float(bk.coulomb_effective_damping(lp.fc, e.v0))
 
     def word(ok: bool) -> str:
         return "stable" if ok else "unstable"
 
     return {"frictionless": word(bool(bk.is_stable_frictionless(p, theta))),
             "eq24": word(bk.is_stable_with_friction(p, theta, sigma / lp.x0)),
-            "describing_function": word(bool(bk.is_stable_describing_function(tau, kp, lp.m, lp.b, b_c)))}
+            "describing_function": word(bool(bk.is_stable_describing_function_from_rest(tau, kp, lp.m, lp.b, lp.fc,
+                                                                                          lp.x0)))}
 
 
 def refine_limit(tau: float, lp: LoopParameters, verdict_at: Any, rel: float = 1e-3,

@@ -7,6 +7,7 @@ charts) and :func:`map_figure` (the co-simulated stability map over Fig. 4's bou
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -196,7 +197,9 @@ def map_figure(rows: list[dict[str, Any]], taus: np.ndarray, kps: np.ndarray, lp
     ax.pcolormesh(taus * 1e3, kps, z, cmap=cmap, vmin=-0.5, vmax=2.5, shading="nearest")
     plant = bk.PlantParameters(m=lp.m, b=lp.b, fc=lp.fc, x0=lp.x0, v0=lp.v0)
     tau_ms = np.linspace(taus[0] * 1e3 * 0.5, taus[-1] * 1e3, n_curve)
-    _boundaries(ax, bk.fig4_boundaries(tau_ms, plant), False, float(kps[-1]))
+    # the describing function at each gain's own velocity amplitude, as the map's verdicts take it
+    df = bk.describing_function_gain_limit_from_rest(tau_ms * 1e-3, lp.m, lp.b, lp.fc, lp.x0)
+    _boundaries(ax, replace(bk.fig4_boundaries(tau_ms, plant), describing_function=df), False, float(kps[-1]))
     dis = [r for r in rows if r.get("sim_verdict") in ("stable", "unstable") and r.get("eq24") != r["sim_verdict"]]
     if dis:
         ax.plot([r["tau"] * 1e3 for r in dis], [r["kp"] for r in dis], "x", color="k", ms=4, mew=0.8,

@@ -19,11 +19,14 @@ from .charts import (
     Fig3Boundaries,
     Fig4Boundaries,
     describing_function_gain_limit,
+    describing_function_gain_limit_from_rest,
+    describing_function_velocity,
     fig3_boundaries,
     fig4_boundaries,
     friction_gain_limit,
     frictionless_gain_limit,
     is_stable_describing_function,
+    is_stable_describing_function_from_rest,
 )
 from .classify import Envelope, StabilityVerdict, Verdict, classify_run, envelope
 from .coulomb import (
@@ -108,6 +111,8 @@ __all__ = [
     "decay_integral",
     "departure_kind",
     "describing_function_gain_limit",
+    "describing_function_gain_limit_from_rest",
+    "describing_function_velocity",
     "dimensionless_friction",
     "dimensionless_gain",
     "dimensionless_time",
@@ -125,6 +130,7 @@ __all__ = [
     "frictionless_gain_limit",
     "frictionless_stability_boundary",
     "is_stable_describing_function",
+    "is_stable_describing_function_from_rest",
     "is_stable_frictionless",
     "is_stable_with_friction",
     "neimark_sacker_flip_crossover",

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
 
 from ..arrays import FloatArray
 from .coulomb import critical_gain_curve
+from .describing_function import coulomb_effective_damping
 from .frictionless import flip_gain, frictionless_stability_boundary, is_stable_frictionless, neimark_sacker_gain
 from .parameters import (
     TABLE1,
@@ -44,6 +47,46 @@ def is_stable_describing_function(
     as in Table 1, although the describing function depends on the velocity amplitude."""
     b = b_v + b_c
     return is_stable_frictionless(dimensionless_gain(kp, b, m), dimensionless_time(tau, b, m))
+
+
+def describing_function_velocity(kp: ArrayLike, m: float, x0: float) -> FloatArray:
+    """Velocity amplitude ``V = A omega`` (Sec. 3.2) of the loop's motion from rest at ``x0`` (rad): the
+    harmonic ``x = x0 cos(omega t)`` at the loop's frequency ``omega = sqrt(kp/m)``, so ``V = x0 sqrt(kp/m)``
+    (rad/s). At point A's gain (0.5 N m/rad) with Table 1 it is 32.487 rad/s, the paper's ``v0 = 32.4593`` of
+    Table 1 (right) to 0.09 % (the paper's value is the damped frequency's, ``sqrt(kp/m - (b/2m)^2)``)."""
+    return float(x0) * np.sqrt(np.asarray(kp, dtype=float) / m)
+
+
+def is_stable_describing_function_from_rest(
+    tau: ArrayLike, kp: ArrayLike, m: float, b: float, fc: float, x0: float
+) -> NDArray[np.bool_]:
+    """DF stability prediction (Sec. 3.2) for the loop started from rest at ``x0``: the frictionless test with
+    ``b + b_C``, ``b_C = N(V) = 4 fc / (pi V)`` (Eq. 10) at the velocity amplitude of each gain's own motion,
+    ``V = x0 sqrt(kp/m)`` (:func:`describing_function_velocity`). SI units as in
+    :func:`is_stable_describing_function`."""
+    b_c = coulomb_effective_damping(fc, describing_function_velocity(kp, m, x0))
+    return is_stable_describing_function(tau, kp, m, b, b_c)
+
+
+def describing_function_gain_limit_from_rest(tau: ArrayLike, m: float, b: float, fc: float, x0: float) -> FloatArray:
+    """The largest ``kp`` (N m/rad) that :func:`is_stable_describing_function_from_rest` calls stable, at each
+    sampling time ``tau`` (s): the root of ``kp = describing_function_gain_limit(tau, m, b, b_C(kp))`` (one
+    root: ``b_C`` falls as ``kp`` grows, and so does the limit for sampling times below the NS/flip
+    crossover); NaN where no root is bracketed."""
+
+    def excess(kp: float, t: float) -> float:
+        b_c = float(coulomb_effective_damping(fc, describing_function_velocity(kp, m, x0)))
+        return float(describing_function_gain_limit(t, m, b, b_c)) - kp
+
+    out = []
+    for t in np.atleast_1d(np.asarray(tau, dtype=float)):
+        lo = float(frictionless_gain_limit(t, m, b))
+        hi = 2.0 * lo
+        while math.isfinite(hi) and excess(hi, t) > 0.0:
+            hi *= 2.0
+        ok = excess(lo, t) > 0.0 and math.isfinite(hi)
+        out.append(float(brentq(excess, lo, hi, args=(t,), xtol=1e-14, rtol=1e-13)) if ok else math.nan)
+    return np.asarray(out)
 
 
 def friction_gain_limit(tau: ArrayLike, m: float, b: float, fc: float, x0: float) -> FloatArray:

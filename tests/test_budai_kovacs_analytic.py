@@ -257,6 +257,24 @@ def test_critical_gain_solves_eq24() -> None:
     assert bk.critical_gain(0.3, SIGMA / P.x0, saturate=True) == float(p_high)
 
 
+def test_critical_gain_is_a_value_or_nan_never_an_error() -> None:
+    """Eq. 24 over sampling times from 1e-12 to past the NS/flip crossover: a gain above p_NS, or NaN where it
+    has no value (at and above theta*, always); the same for the stability test next to p_NS, and for Fig. 4
+    down to tau = 1 ns (the chart draws it as is, with no point-by-point retry)."""
+    theta_star = bk.neimark_sacker_flip_crossover()
+    for theta in np.geomspace(1e-12, 10.0, 40):
+        for s_x0 in (1e-3, 1.0, SIGMA / P.x0):
+            p_cr = bk.critical_gain(float(theta), s_x0)
+            assert isinstance(p_cr, float)
+            assert p_cr > float(bk.neimark_sacker_gain(theta)) if math.isfinite(p_cr) else math.isnan(p_cr)
+            if theta >= theta_star:
+                assert math.isnan(p_cr)
+            p_ns = float(bk.neimark_sacker_gain(theta))
+            assert isinstance(bk.is_stable_with_friction(p_ns * (1 + 1e-15), float(theta), s_x0), bool)
+    f4 = bk.fig4_boundaries(np.geomspace(1e-6, 5.0, 30))
+    assert np.all(np.isfinite(f4.frictionless)) and np.all(np.isfinite(f4.friction))
+
+
 def test_fig3_boundaries() -> None:
     theta = np.array([0.05, 0.1, 0.5, 1.0, 1.5, 2.5, 4.0])
     f3 = bk.fig3_boundaries(theta, 1.0)

@@ -59,7 +59,7 @@ def fig3(path: Path, sigma_over_x0: float = 1.0, n: int = 300) -> Path:
 def fig4(path: Path, n: int = 120) -> Path:
     """Dimensional chart for the Table 1 disk with the Table 2 points (Fig. 4)."""
     tau_ms = np.linspace(0.05, 5.0, n)
-    b = _fig4_pointwise(tau_ms)
+    b = bk.fig4_boundaries(tau_ms)
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     ax.fill_between(tau_ms, 0, b.frictionless, color="gold", alpha=0.45, label="viscous b only (Sec. 3.1)")
     ok = np.isfinite(b.friction)
@@ -71,31 +71,6 @@ def fig4(path: Path, n: int = 120) -> Path:
         ax.annotate(name, (pt.tau * 1e3, pt.kp), textcoords="offset points", xytext=(4, 4), fontsize=8)
     return _finish(fig, ax, (tau_ms[-1], 1.2), ("tau [ms]", "kp [N m/rad]"),
                    "Fig. 4: stability limits of the disk (Table 1)", path)
-
-
-def _fig4_pointwise(tau_ms: np.ndarray) -> bk.Fig4Boundaries:
-    """:func:`bk.fig4_boundaries`, else point by point with NaN where Eq. 24 cannot be evaluated.
-
-    (``critical_gain`` divides by ``tanh(pi ln rho / (2 vartheta))``, which rounds to 0 just above the
-    Neimark-Sacker gain for small ``theta``, e.g. ``tau < 0.17 ms`` with Table 1.)
-    """
-    try:
-        return bk.fig4_boundaries(tau_ms)
-    except (ZeroDivisionError, ValueError):
-        pass
-    cols: dict[str, list[float]] = {"frictionless": [], "friction": [], "describing_function": []}
-    for t in tau_ms:
-        try:
-            b = bk.fig4_boundaries([float(t)])
-            vals = (float(b.frictionless[0]), float(b.friction[0]), float(b.describing_function[0]))
-        except (ZeroDivisionError, ValueError):
-            eff = bk.TABLE1_EFFECTIVE
-            vals = (float(bk.frictionless_gain_limit(t * 1e-3, bk.TABLE1.m, bk.TABLE1.b)), np.nan,
-                    float(bk.describing_function_gain_limit(t * 1e-3, eff.m, eff.b_v, eff.b_c)))
-        for k, v in zip(cols, vals, strict=True):
-            cols[k].append(v)
-    return bk.Fig4Boundaries(tau_ms=np.asarray(tau_ms, dtype=float),
-                             **{k: np.asarray(v) for k, v in cols.items()})
 
 
 def _finish(fig: plt.Figure, ax: Any, limits: tuple[float, float], labels: tuple[str, str], title: str,

@@ -116,8 +116,10 @@ def critical_gain(theta: float, sigma_over_x0: float, saturate: bool = False) ->
     Returns
     -------
     float
-        ``p_cr``; NaN where Eq. 24 does not apply (``theta`` at or above the Neimark-Sacker/flip crossover,
-        where the frictionless limit is a flip with real multipliers; see also ``saturate``).
+        ``p_cr``; NaN where Eq. 24 has no value: ``theta`` at or above the Neimark-Sacker/flip crossover
+        (the frictionless limit is a flip with real multipliers), ``rho`` rounding to 1 on the whole complex
+        region (``coth`` of 0), no sign change of ``g``; see also ``saturate``. It never raises for a finite
+        ``theta > 0`` and ``sigma_over_x0 > 0``.
     """
     p_ns = float(neimark_sacker_gain(theta))
     _, p_high = real_eigenvalue_gains(theta)
@@ -136,7 +138,7 @@ def critical_gain(theta: float, sigma_over_x0: float, saturate: bool = False) ->
     hi = p_ns + (p_high - p_ns) * (1.0 - 1e-9)
     while arg(lo) <= 0.0 and lo < hi:  # small theta: rho rounds to 1 next to p_NS; step off until rho > 1
         lo = p_ns + 10.0 * (lo - p_ns)
-    if not g(lo) < 0.0:
+    if not (lo < hi and arg(lo) > 0.0 and g(lo) < 0.0):  # no gain with rho > 1 (coth(0)), or no sign change
         return math.nan
     if not g(hi) > 0.0:
         return p_high if saturate else math.nan
@@ -174,6 +176,6 @@ def is_stable_with_friction(p: float, theta: float, sigma_over_x0: float) -> boo
         return False
     rho, vartheta, _, _ = effective_oscillator(p, theta)
     arg = math.pi * math.log(float(rho)) / (2.0 * float(vartheta))
-    return p / sigma_over_x0 < 1.0 / math.tanh(arg)
+    return arg <= 0.0 or p / sigma_over_x0 < 1.0 / math.tanh(arg)  # rho rounds to 1: x_cr = coth(0) = inf
 
 

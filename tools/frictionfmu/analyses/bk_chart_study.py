@@ -8,11 +8,12 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..analytic import budai_kovacs as bk
+from ..charts import fig1, fig3, fig4
 from ..checks import CheckResult
 from ..scenario import Scenario
 from ..tables import write_rows
 from . import AnalysisContext, AnalysisResult, register
-from .bk_plots import fig1, fig3, fig4
+from .bk_plots import DPI
 from .options import Options, Spec, at_least, positive
 
 
@@ -49,9 +50,9 @@ def bk_charts(sc: Scenario, ctx: AnalysisContext) -> AnalysisResult:
     d = ctx.out_dir
     tau_ms = np.linspace(tau_max_ms / n, tau_max_ms, n)
     f4 = bk.fig4_boundaries(tau_ms)
-    out.plots += [fig1(theta_max, p_max, n, d / "fig1_frictionless.png"),
-                  fig3(theta_max, p_max, s_x0, n, d / "fig3_dimensionless.png"),
-                  fig4(f4, tau_max_ms, kp_max, d / "fig4_stability_chart.png")]
+    out.plots += [fig1(theta_max, p_max, n, d / "fig1_frictionless.png", DPI),
+                  fig3(theta_max, p_max, s_x0, n, d / "fig3_dimensionless.png", DPI),
+                  fig4(f4, tau_max_ms, kp_max, d / "fig4_stability_chart.png", DPI)]
     rows = [{"tau_ms": float(t), "kp_frictionless": float(a), "kp_eq24": float(b), "kp_describing_function": float(c)}
             for t, a, b, c in zip(f4.tau_ms, f4.frictionless, f4.friction, f4.describing_function, strict=True)]
     out.tables += write_rows(rows, list(rows[0]), d / "fig4_boundaries.csv")[:1]

@@ -20,6 +20,7 @@ import tempfile
 from pathlib import Path
 
 import cffi
+from frictionfmu.analytic.kim_singh import FloatingOscillator
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE_DIRS = [ROOT / "src_c" / "friction", ROOT / "src_c" / "control"]
@@ -98,3 +99,11 @@ def load_core(cdef: str) -> tuple[cffi.FFI, object]:
 def load_headers(*headers: str) -> tuple[cffi.FFI, object]:
     """Return (ffi, lib) for the C cores with the declarations of the named headers (:func:`header_cdef`)."""
     return load_core(header_cdef(*headers))
+
+
+def pulse_plant(ffi: cffi.FFI, p: FloatingOscillator, **overrides: float) -> object:
+    """A C ``PulsePlant`` (the design model of ``pulse_design.h``) of the floating oscillator ``p``, undamped
+    (``c = 0``), with any of ``m1, m2, k, c, fc, fs, u_max`` replaced by ``overrides`` (e.g. invalid values)."""
+    vals = {"m1": p.m1, "m2": p.m2, "k": p.k, "c": 0.0, "fc": p.fc, "fs": p.fs, "u_max": p.u_max, **overrides}
+    u_max = vals.pop("u_max")
+    return ffi.new("PulsePlant *", {"osc": vals, "u_max": u_max})

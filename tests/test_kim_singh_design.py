@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from ccore import load_headers
+from ccore import load_headers, pulse_plant
 from frictionfmu.analytic import kim_singh as ks
 from scipy.linalg import expm
 from scipy.optimize import brentq
@@ -47,14 +47,9 @@ class CDesign:
         return self.status in CONVERGED
 
 
-def c_plant(ffi, plant: ks.FloatingOscillator):
-    osc = {"m1": plant.m1, "m2": plant.m2, "k": plant.k, "c": 0.0, "fc": plant.fc, "fs": plant.fs}
-    return ffi.new("PulsePlant *", {"osc": osc, "u_max": plant.u_max})
-
-
 def c_design(core, plant, d, times, cond_max=COND_MAX, method=0, max_iter=1000):
     ffi, lib = core
-    p = c_plant(ffi, plant)
+    p = pulse_plant(ffi, plant)
     opt = ffi.new("PulseIterOptions *")
     opt[0] = lib.pulse_default_options()
     opt.method, opt.max_iter = method, max_iter
@@ -399,7 +394,7 @@ BAD = [
 @pytest.mark.parametrize(("name", "value", "text"), BAD)
 def test_bad_input_is_refused_with_the_parameter_and_range(core, name, value, text):
     ffi, lib = core
-    p = c_plant(ffi, ks.TABLE1)
+    p = pulse_plant(ffi, ks.TABLE1)
     d, times, cond_max = D_MAIN, tuple(ks.MAIN_TIMES), COND_MAX
     if name == "d":
         d = value
@@ -423,7 +418,7 @@ def test_bad_input_null_and_python_validation(core):
     ffi, lib = core
     out = ffi.new("PulseDesign *")
     assert lib.pulse_design_three(ffi.NULL, D_MAIN, *ks.MAIN_TIMES, COND_MAX, out) == lib.PD_BAD_INPUT
-    assert lib.pulse_design_three(c_plant(ffi, ks.TABLE1), D_MAIN, *ks.MAIN_TIMES, COND_MAX, ffi.NULL) == \
+    assert lib.pulse_design_three(pulse_plant(ffi, ks.TABLE1), D_MAIN, *ks.MAIN_TIMES, COND_MAX, ffi.NULL) == \
         lib.PD_BAD_INPUT
     with pytest.raises(ValueError, match="m1"):
         ks.FloatingOscillator(0.0, 100.0, 1.0, 111.0, 137.0, 1000.0)

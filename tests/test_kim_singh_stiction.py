@@ -12,10 +12,9 @@ import random
 
 import numpy as np
 import pytest
-from ccore import load_headers
+from ccore import load_headers, pulse_plant
 from frictionfmu.analytic.kim_singh import (
     TABLE1,
-    FloatingOscillator,
     Mode,
     PiecewiseConstantInput,
     design_stiction_profile,
@@ -47,17 +46,10 @@ def core():
     return load_headers("stiction_design.h")
 
 
-def _plant(ffi, p: FloatingOscillator = TABLE1, **kw):
-    vals = dict(m1=p.m1, m2=p.m2, k=p.k, c=0.0, fc=p.fc, fs=p.fs, u_max=p.u_max)
-    vals.update(kw)
-    u_max = vals.pop("u_max")
-    return ffi.new("PulsePlant *", {"osc": vals, "u_max": u_max})
-
-
 def c_design(core, d, T, K=0.0, comp=SC_AUTO, Ts=1e-3, plant=None, **plant_kw):
     ffi, lib = core
     out = ffi.new("StictionDesign *")
-    pl = plant if plant is not None else _plant(ffi, **plant_kw)
+    pl = plant if plant is not None else pulse_plant(ffi, TABLE1, **plant_kw)
     st = lib.stiction_design(pl, d, *T, K, comp, Ts, out)
     assert st == out.status
     return out

@@ -15,7 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from ccore import load_headers
+from ccore import load_headers, pulse_plant
 from frictionfmu.analytic import kim_singh as ks
 from scipy.linalg import expm
 from scipy.optimize import minimize_scalar
@@ -35,11 +35,6 @@ def core():
     return load_headers("pulse_design.h")
 
 
-def _plant(ffi, p: ks.FloatingOscillator):
-    osc = {"m1": p.m1, "m2": p.m2, "k": p.k, "c": 0.0, "fc": p.fc, "fs": p.fs}
-    return ffi.new("PulsePlant *", {"osc": osc, "u_max": p.u_max})
-
-
 def _opts(ffi, lib, method: int):
     o = ffi.new("PulseIterOptions *")
     o[0] = lib.pulse_default_options()
@@ -52,7 +47,7 @@ def design_from(core, d: float, times, x0, method: int = SCAN, plant: ks.Floatin
     ffi, lib = core
     out = ffi.new("PulseDesign *")
     x = ffi.NULL if x0 is None else ffi.new("double[4]", list(x0))
-    lib.pulse_design_three_from(_plant(ffi, plant), d, *times, COND_MAX, x, _opts(ffi, lib, method), out)
+    lib.pulse_design_three_from(pulse_plant(ffi, plant), d, *times, COND_MAX, x, _opts(ffi, lib, method), out)
     return out
 
 
@@ -149,7 +144,7 @@ def test_rest_state_reproduces_the_paper_design_bit_for_bit(core) -> None:
         p = ks.FloatingOscillator(PLANT.m1, PLANT.m2, PLANT.k, fc, PLANT.fs, PLANT.u_max)
         times = tuple(scale * x for x in (0.1, 0.2, 0.3))
         ref = ffi.new("PulseDesign *")
-        lib.pulse_design_three_opts(_plant(ffi, p), float(d), *times, COND_MAX, _opts(ffi, lib, method), ref)
+        lib.pulse_design_three_opts(pulse_plant(ffi, p), float(d), *times, COND_MAX, _opts(ffi, lib, method), ref)
         for x0 in ((0.0, 0.0, 0.0, 0.0), (0.0731, 0.0, 0.0731, 0.0), None):
             got = design_from(core, float(d), times, x0, method, p)
             pairs = [*zip(ref.A, got.A, strict=True), *((getattr(ref, f), getattr(got, f)) for f in FIELDS)]
@@ -180,7 +175,7 @@ def test_design_from_state_brings_both_masses_to_rest_at_the_target(core, x0, d,
     resp = ffi.new("double[4]")
     dev = 0.0
     for t in np.linspace(0.0, out.Tf, 41):
-        lib.pulse_response_from(_plant(ffi, PLANT), out, *times, ffi.new("double[4]", list(x0)), float(t), resp)
+        lib.pulse_response_from(pulse_plant(ffi, PLANT), out, *times, ffi.new("double[4]", list(x0)), float(t), resp)
         dev = max(dev, float(np.max(np.abs(np.array(list(resp)) - expm_state(PLANT, out, times, x0, float(t))))))
     v_ref, t_ref = expm_v1_minimum(PLANT, out, times, x0)
     print(f"\nx0 = {x0}, d = {d} m, T = {times} s: {st}, A = {[round(a, 4) for a in out.A]} N, Tf = {out.Tf:.9f} s; "

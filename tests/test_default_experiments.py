@@ -65,3 +65,25 @@ def test_pulse_sequencer_default_experiment_covers_the_move() -> None:
     switches = res["time"][1:][np.diff(res["u"]) != 0]
     assert np.allclose(switches, [p["T1"], p["T2"], p["T3"]], rtol=0, atol=1e-9)
     assert res["u"][-1] == 0.0
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_sampled_p_controller_documented_ramp_shows_the_zero_order_hold(version: int) -> None:
+    """Default experiment: x = 0, so u = 0. The documentation plot's ramp of x (set at every communication
+    point): the controller samples at t_j = j tau and holds u = -kp (x(t_j) - x_ref); a point read at t_k,
+    before the sample taken there, holds the sample of the last t_j < t_k."""
+    outs = ["u", "x_sampled", "samples"]
+    res, p = _run("SampledPController", version, outs)
+    assert np.all(res["u"] == 0.0)
+    spec = tomllib.loads((ROOT / "fmus" / "SampledPController" / "model.toml").read_text())["documentation_plot"]
+    t, x = spec["input"]["t"], spec["input"]["values"]
+    assert spec["input"]["name"] == "x" and set(outs) <= set(spec["outputs"])
+    ramped, _ = _run("SampledPController", version, outs,
+                     input=np.array(list(zip(t, x, strict=True)), dtype=[("time", float), ("x", float)]))
+    tk = ramped["time"][1:]
+    j = np.ceil(tk / p["tau"] - 1e-9) - 1  # the last sample before t_k
+    x_j = np.interp(j * p["tau"], t, x)
+    np.testing.assert_allclose(ramped["x_sampled"][1:], x_j, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(ramped["u"][1:], -p["kp"] * (x_j - p["x_ref"]), rtol=1e-12, atol=1e-15)
+    assert np.array_equal(ramped["samples"][1:], j + 1)
+    assert len(np.unique(ramped["u"])) >= 10  # a staircase: one level per sample over the run

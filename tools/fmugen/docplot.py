@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 # the build runs this script from the source tree, in whatever Python CMake found (pip's isolated build
 # environment has fmpy and matplotlib, not frictionfmu): the package is imported from the tree beside it
@@ -36,7 +37,8 @@ def main(stage: str, png: str, spec_file: str | None = None) -> int:
     runs = [("default experiment", simulate_fmu(stage, output=names, output_interval=h), "-")]
     if spec.input is not None:
         inp = spec.input
-        signal = piecewise_linear(inp.t, inp.values, name=inp.name, rate=inp.rate)
+        signal = (piecewise_linear(inp.t, inp.values, name=inp.name, rate=inp.rate) if inp.rate else
+                  np.array(list(zip(inp.t, inp.values, strict=True)), dtype=[("time", float), (inp.name, float)]))
         res = simulate_fmu(stage, output=[*names, inp.name], output_interval=h, input=signal)
         runs.append((f"with the input {inp.name}(t)", res, "--"))
         outs = [*outs, by_name[inp.name]]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import uuid
 from pathlib import Path
 from typing import NoReturn
 
@@ -47,3 +48,34 @@ def missing_tool(reason: str) -> NoReturn:
     if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
         pytest.fail(f"{reason} (CI=true: .ci/run should have installed it)")
     pytest.skip(reason)
+
+
+# --- one id per test run, shared by the xdist workers, and what the run leaves in /tmp under it -------------
+def pytest_configure(config: pytest.Config) -> None:
+    """The controller chooses the run's id before xdist starts its workers (they receive it as ``testrunuid``)."""
+    if not hasattr(config, "workerinput"):
+        config.option.testrunuid = getattr(config.option, "testrunuid", None) or uuid.uuid4().hex
+
+
+def run_id(config: pytest.Config) -> str:
+    """This test run's id: the same in the controller and in every xdist worker (also with ``-n 0``)."""
+    if hasattr(config, "workerinput"):
+        return str(config.workerinput["testrunuid"])
+    return str(config.option.testrunuid)
+
+
+def wheel_dir(uid: str) -> Path:
+    """Where this run's wheel and its venv live (tests/installed.py): outside the checkout, removed at the end of
+    the run (:func:`pytest_sessionfinish`)."""
+    return Path("/tmp") / f"frictionfmu-wheel-{uid}"
+
+
+@pytest.fixture(scope="session")
+def testrun_id(request: pytest.FixtureRequest) -> str:
+    return run_id(request.config)
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """The controller (after every worker has finished) removes what this run put under :func:`wheel_dir`."""
+    if not hasattr(session.config, "workerinput"):
+        shutil.rmtree(wheel_dir(run_id(session.config)), ignore_errors=True)

@@ -4,7 +4,7 @@ own venv outside the checkout, and commands run with the checkout hidden.
 The wheel is built by pip through the project's build backend (scikit-build-core: CMake builds every FMU
 into the package), without build isolation (the test venv holds the pinned build requirements) and with a
 persistent CMake tree (``build/wheel``), so a second test run only checks it. xdist workers share one
-build per run (a file lock, keyed by the run's id).
+build per run (a file lock, keyed by the run's id); the run's end removes it (conftest.wheel_dir).
 
 The venv is fresh and holds only the installed wheel; the third-party dependencies come read-only from the
 test venv's site-packages through a ``.pth`` line (installing numpy, scipy, matplotlib, dask... again would
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from conftest import missing_tool
+from conftest import missing_tool, wheel_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 HIDDEN = ROOT  # what a worker on another machine would not have: the checkout (with its build/ and .venv/)
@@ -65,7 +65,7 @@ def _build(out: Path) -> float:
 
 def installed(run_id: str) -> Installed:
     """The wheel of this checkout and a venv holding it (built by the first caller of this test run)."""
-    base = Path("/tmp") / f"frictionfmu-wheel-{run_id}"  # outside the checkout: visible with it hidden
+    base = wheel_dir(run_id)  # outside the checkout: visible with it hidden
     base.mkdir(parents=True, exist_ok=True)
     with open(base / "lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)

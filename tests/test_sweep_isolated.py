@@ -36,9 +36,9 @@ values = [1e-3, 2e-3, 4e-3]
 
 
 @pytest.fixture(scope="module")
-def inst(testrun_uid: str) -> Installed:
+def inst(testrun_id: str) -> Installed:
     need_root()
-    return installed(testrun_uid)
+    return installed(testrun_id)
 
 
 @pytest.fixture(scope="module")

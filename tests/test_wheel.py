@@ -12,9 +12,9 @@ from installed import HIDDEN, ROOT, Installed, hidden_checkout, installed, need_
 
 
 @pytest.fixture(scope="module")
-def inst(testrun_uid: str) -> Installed:
+def inst(testrun_id: str) -> Installed:
     need_root()
-    got = installed(testrun_uid)
+    got = installed(testrun_id)
     print(f"\nwheel {got.wheel.name}: {got.wheel.stat().st_size / 1e6:.2f} MB, built in {got.build_seconds:.0f} s")
     return got
 

@@ -29,7 +29,7 @@ from .checks import CheckResult, evaluate_all
 from .fmu import FmuError
 from .plots import time_series
 from .scenario import Scenario, ScenarioError
-from .simulation import resolve_engine, simulate
+from .simulation import refused_parameters, resolve_engine, simulate
 from .tables import write_array_csv
 
 
@@ -117,7 +117,7 @@ def run_to_dir(sc: Scenario, out_root: Path, fmi_version: int | None = None, eng
         if oc.simulated:
             run = simulate(sc, v, eng_name, record_checks=True)
             if run.refused:
-                raise FmuError(run.refused)
+                raise refused_parameters(sc, v) or FmuError(run.refused)
             res = run.res
             oc.tables.append(_rel(write_array_csv(res, out / "results.csv"), out))
             oc.plots += [_rel(p, out) for p in time_series(sc, res, out)]

@@ -27,11 +27,11 @@ from . import scratch
 from .fmu import FmuError, FmuNotBuiltError, Slave
 from .master import Master
 from .native import NativeMaster, native_library
-from .plan import COUPLINGS, build_plan
-from .scenario import Scenario, load
+from .plan import COUPLINGS, build_plan, scenario_models
+from .scenario import Scenario, ScenarioError, load
 
-__all__ = ["ENGINES", "FmuNotBuiltError", "Run", "load_scenario", "pool_info", "resolve_engine", "simulate",
-           "simulate_array"]
+__all__ = ["ENGINES", "FmuNotBuiltError", "Run", "load_scenario", "pool_info", "refused_parameters",
+           "resolve_engine", "simulate", "simulate_array"]
 
 ENGINES = ("fmpy", "native", "auto")
 
@@ -211,3 +211,30 @@ def simulate_array(sc: Scenario, fmi_version: int | None = None, engine: str = "
     if run.refused:
         raise FmuError(run.refused)
     return run.res
+
+
+def refused_parameters(sc: Scenario, fmi_version: int | None = None) -> ScenarioError | None:
+    """Why a run of ``sc`` was refused, if its own start values are the reason: each FMU alone, on a fresh
+    instance, is given the scenario's ``parameters`` one by one (the first it refuses is named by its key
+    ``fmus.<instance>.parameters.<name>``), then initialised (a refusal there names ``fmus.<instance>.parameters``:
+    the values together, e.g. fs < fc). ``None`` when every FMU takes its values alone: the run failed for
+    another reason (its inputs, a step). The FMU decides what it refuses; this only finds which key it was."""
+    v = int(fmi_version or sc.fmi_version)
+    models = scenario_models(sc, v)
+    for inst, spec in sc.fmus.items():
+        s = Slave(models[inst].path, instance_name=inst, unzipdir=_extracted(models[inst].path))
+        key = f"fmus.{inst}.parameters"
+        try:
+            for name, value in spec.parameters.items():
+                try:
+                    s.set(name, value)
+                except (FmuError, ValueError) as exc:
+                    return ScenarioError(sc.file, f"{key}.{name}", f"{value!r} is refused: {exc}")
+            try:
+                s.setup(sc.start, sc.stop, {})
+                s.exit_init()
+            except FmuError as exc:
+                return ScenarioError(sc.file, key, f"the values together are refused: {exc}")
+        finally:
+            s.free()
+    return None

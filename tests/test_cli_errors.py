@@ -1,0 +1,53 @@
+"""What a user meets with bad input on the command line: one line naming the file (or the option), the key, the
+value and the allowed range, exit code 2, no traceback, and no work done before the input is known to be good."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from bk_loop import loop_scenario, write_loop
+from frictionfmu import cli
+
+LOOP = loop_scenario('name = "cli_errors"\nstop = 0.02\nstep = 1e-3', """
+[[checks]]
+name = "samples"
+kind = "final"
+variable = "ctrl.samples"
+expected = 21
+tol = 0
+[sweep]
+mode = "grid"
+metrics = ["final(plant.x)"]
+[sweep.parameters."ctrl.kp"]
+values = [0.1]
+""")
+
+
+def _scenario(tmp_path: Path, old: str = "", new: str = "") -> Path:
+    assert old in LOOP
+    return write_loop(tmp_path / "loop.toml", LOOP.replace(old, new, 1))
+
+
+def _invalid(capsys: pytest.CaptureFixture[str], args: list[str], *words: str) -> str:
+    """``frictionfmu ARGS`` exits with 2 and its last stderr line holds every one of ``words``."""
+    rc = cli.main(args)
+    err = capsys.readouterr().err
+    assert rc == cli.EXIT_INVALID and "Traceback" not in err, err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("error: ") and all(w in last for w in words), last
+    return last
+
+
+@pytest.mark.parametrize("engine", ["fmpy", "native"])
+def test_a_start_value_the_fmu_refuses_names_the_file_key_value_and_range(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], engine: str) -> None:
+    f = _scenario(tmp_path, "tau = 0.002", "tau = 0.0")  # SampledPController: tau in (0, inf)
+    _invalid(capsys, ["run", str(f), "--engine", engine, "--out", str(tmp_path / "r")],
+             f"{f}: fmus.ctrl.parameters.tau: 0.0 is refused", "allowed (0, inf] [s]")
+
+
+def test_start_values_refused_together_name_the_instance(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    f = _scenario(tmp_path, "fs = 0.0105", "fs = 0.001")  # FrictionMass: fs >= fc = 0.0105, checked at init
+    _invalid(capsys, ["run", str(f), "--out", str(tmp_path / "r")],
+             f"{f}: fmus.plant.parameters: the values together are refused", "fs = 0.001", "must be >= fc = 0.0105")

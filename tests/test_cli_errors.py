@@ -51,3 +51,10 @@ def test_start_values_refused_together_name_the_instance(tmp_path: Path, capsys:
     f = _scenario(tmp_path, "fs = 0.0105", "fs = 0.001")  # FrictionMass: fs >= fc = 0.0105, checked at init
     _invalid(capsys, ["run", str(f), "--out", str(tmp_path / "r")],
              f"{f}: fmus.plant.parameters: the values together are refused", "fs = 0.001", "must be >= fc = 0.0105")
+
+
+def test_a_check_on_an_unknown_variable_names_the_check_not_the_record(tmp_path: Path,
+                                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    f = _scenario(tmp_path, 'variable = "ctrl.samples"', 'variable = "ctrl.sample"')
+    _invalid(capsys, ["run", str(f), "--out", str(tmp_path / "r")],
+             f"{f}: checks[0].variable: SampledPController (ctrl) has no variable 'sample'")

@@ -385,6 +385,9 @@ def build_plan(sc: Scenario, fmi_version: int | None = None, parameters: dict[st
         if rate_refs[-1]:
             _var(models, index, sc, rate_refs[-1], f"signals[{i}].rate_to")
             _need(sc, models, rate_refs[-1], f"signals[{i}].rate_to", "input")
+    for i, c in enumerate(sc.checks):  # named by their own keys here, before they join the recorded names
+        for key, ref in [("variable", c.variable), *((k, o) for k, o in c.options.items() if isinstance(o, str))]:
+            _var(models, index, sc, ref, f"checks[{i}].{key}")
     names = list(record if record is not None else (sc.record or default_record(sc, models)))
     extra = [*(checked_variables(sc) if record_checks else []), *(record_extra or [])]
     names += [r for r in dict.fromkeys(extra) if r not in names]

@@ -58,3 +58,12 @@ def test_a_check_on_an_unknown_variable_names_the_check_not_the_record(tmp_path:
     f = _scenario(tmp_path, 'variable = "ctrl.samples"', 'variable = "ctrl.sample"')
     _invalid(capsys, ["run", str(f), "--out", str(tmp_path / "r")],
              f"{f}: checks[0].variable: SampledPController (ctrl) has no variable 'sample'")
+
+
+@pytest.mark.parametrize(("old", "new", "n"), [("step = 1e-3", "step = 1e-300", "2e+298"),
+                                               ("stop = 0.02", "stop = 1e300", "1e+303")])
+def test_a_run_of_more_steps_than_the_limit_is_refused_naming_the_step(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], old: str, new: str, n: str) -> None:
+    f = _scenario(tmp_path, old, new)
+    _invalid(capsys, ["run", str(f), "--out", str(tmp_path / "r")],
+             f"{f}: scenario.step: ", f"gives {n} communication steps", "at most 1e+08")

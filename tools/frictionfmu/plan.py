@@ -72,6 +72,7 @@ from .fmu import FmuNotBuiltError, ModelInfo, VarRef, fmu_path, model_info, uses
 from .scenario import Scenario, ScenarioError, Signal
 
 COUPLINGS = ("gauss-seidel", "jacobi")
+MAX_STEPS = 10**8  # communication steps of one run (at 1e8 its time grid alone is 0.8 GB)
 EVENT_TOL = 1e-14  # a time event within EVENT_TOL max(1, |t|) [s] of a grid point happens at that point
 
 
@@ -218,6 +219,10 @@ def time_grid(file: Path, start: float, stop: float, step: float, every: int = 1
     if isinstance(every, bool) or int(every) != every or every < 1:
         raise ValueError(f"every = {every!r}: must be an integer >= 1")
     n_steps = round((stop - start) / step)
+    if n_steps > MAX_STEPS:
+        raise ScenarioError(file, "scenario.step", f"step {step} gives {n_steps:.3g} communication steps over stop - "
+                                                   f"start = {stop - start}: at most {MAX_STEPS:.0e} (a larger step or "
+                                                   f"a shorter run)")
     if abs(start + n_steps * step - stop) > 1e-9 * max(1.0, abs(stop)):
         raise ScenarioError(file, "scenario.step", f"step {step} does not divide stop - start = {stop - start}")
     grid = start + np.arange(n_steps + 1, dtype=np.float64) * step

@@ -67,3 +67,25 @@ def test_a_run_of_more_steps_than_the_limit_is_refused_naming_the_step(
     f = _scenario(tmp_path, old, new)
     _invalid(capsys, ["run", str(f), "--out", str(tmp_path / "r")],
              f"{f}: scenario.step: ", f"gives {n} communication steps", "at most 1e+08")
+
+
+@pytest.mark.parametrize("command", [["run", "SC"], ["sweep", "SC", "--workers", "0"], ["chart"], ["demo"],
+                                     ["export-ssp", "SC"], ["export-fmu", "SC"]], ids=lambda c: c[0])
+def test_an_out_path_through_a_file_is_refused_before_any_work(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                               command: list[str]) -> None:
+    f = _scenario(tmp_path)
+    blocker = tmp_path / "notes.txt"
+    blocker.write_text("a file, not a folder\n")
+    out = str(blocker / "sub" / ("x.fmu" if command[0] == "export-fmu" else "x"))
+    args = [str(f) if a == "SC" else a for a in command]
+    _invalid(capsys, [*args, "--out", out], f"--out {out}: '{blocker}' is a file, not a folder")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["loop.toml", "notes.txt"]  # nothing written anywhere
+
+
+def test_export_fmu_onto_a_folder_and_report_of_a_missing_folder_are_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    f = _scenario(tmp_path)
+    _invalid(capsys, ["export-fmu", str(f), "--out", str(tmp_path)], f"--out {tmp_path}: is a folder")
+    missing = tmp_path / "results"
+    _invalid(capsys, ["report", "--out", str(missing)], f"--out {missing}: no such folder")
+    assert not missing.exists()

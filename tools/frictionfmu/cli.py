@@ -9,6 +9,7 @@ with Ctrl-C (its finished rows kept for --resume).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -35,6 +36,33 @@ SCENARIOS = layout().scenarios
 
 def _err(msg: str) -> None:
     print(f"error: {msg}", file=sys.stderr)
+
+
+def out_dir(path: str | Path, option: str = "--out", given: str | Path | None = None) -> Path:
+    """``path`` as a folder to write into, created if missing; a usage error (exit code 2, before any work)
+    naming the option, its value (``given``, default ``path``) and the reason when it cannot be: the one rule for
+    every ``--out`` folder."""
+    p = Path(path)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        blocker = next((a for a in (p, *p.parents) if a.exists()), None)
+        why = (f"{str(blocker)!r} is a file, not a folder" if blocker is not None and not blocker.is_dir()
+               else f"cannot be created ({exc.strerror})")
+        raise _UsageError(f"{option} {given or path}: {why}") from None
+    if not os.access(p, os.W_OK):
+        raise _UsageError(f"{option} {given or path}: the folder {str(p)!r} is not writable")
+    return p
+
+
+def out_file(path: str | Path, option: str = "--out") -> Path:
+    """``path`` as a file to write (its folder created if missing, :func:`out_dir`); an existing folder there is a
+    usage error."""
+    p = Path(path)
+    if p.is_dir():
+        raise _UsageError(f"{option} {path}: is a folder; give the file to write")
+    out_dir(p.parent, option, given=path)
+    return p
 
 
 def resolve_scenario(arg: str) -> Path:
@@ -68,7 +96,7 @@ def cmd_run(a: argparse.Namespace) -> int:
     sc = _load(a.scenario)
     if a.scenario.endswith(".ssp") and a.fmi not in (None, sc.fmi_version):
         raise ScenarioError(a.scenario, "--fmi", f"{a.fmi}: the archive's FMUs are FMI {sc.fmi_version}")
-    oc = run_to_dir(sc, Path(a.out), fmi_version=a.fmi, engine=a.engine, scheduler=a.scheduler,
+    oc = run_to_dir(sc, out_dir(a.out), fmi_version=a.fmi, engine=a.engine, scheduler=a.scheduler,
                     quick=a.quick)
     folder = Path(a.out) / sc.name
     print(f"{sc.name} ({sc.file}): FMI {oc.fmi_version}, engine {oc.engine}, "
@@ -100,7 +128,7 @@ def cmd_sweep(a: argparse.Namespace) -> int:
     if msg:
         print(msg)
     try:
-        so, _ = sweep_to_dir(sc, Path(a.out), fmi_version=a.fmi, scheduler=a.scheduler, workers=a.workers,
+        so, _ = sweep_to_dir(sc, out_dir(a.out), fmi_version=a.fmi, scheduler=a.scheduler, workers=a.workers,
                                 progress=not a.no_progress, engine=engine, resume=a.resume,
                                 points_per_task=a.points_per_task)
     except KeyboardInterrupt:
@@ -148,7 +176,7 @@ def cmd_design(a: argparse.Namespace) -> int:
 # chart, validate, report, export-ssp
 # --------------------------------------------------------------------------------------------------
 def cmd_chart(a: argparse.Namespace) -> int:
-    for p in all_charts(Path(a.out) / "charts"):
+    for p in all_charts(out_dir(a.out) / "charts"):
         print(p)
     return EXIT_OK
 
@@ -169,7 +197,10 @@ def cmd_validate(a: argparse.Namespace) -> int:
 
 
 def cmd_report(a: argparse.Namespace) -> int:
-    path = write_report(Path(a.out))
+    if not Path(a.out).is_dir():
+        raise _UsageError(f"--out {a.out}: no such folder (the results of 'run', 'sweep', 'chart' or 'demo' go "
+                          f"there: the report is made of them)")
+    path = write_report(out_dir(a.out))
     entries = collect(Path(a.out))
     print(f"{path}: {len(entries)} scenarios, {sum(e.status == 'PASS' for e in entries)} pass")
     return EXIT_OK
@@ -177,7 +208,7 @@ def cmd_report(a: argparse.Namespace) -> int:
 
 def cmd_export_fmu(a: argparse.Namespace) -> int:
     sc = _load(a.scenario)
-    ex = export_fmu(sc, Path(a.out))
+    ex = export_fmu(sc, out_file(a.out))
     print(f"{ex.path}: {len(ex.order)} FMUs stepped in the order {' -> '.join(ex.order)}; outputs "
           f"{', '.join(ex.outputs)}")
     print(f"  equal to our master: max relative difference of the plants' outputs {ex.max_rel_diff:.3g}")
@@ -187,7 +218,7 @@ def cmd_export_fmu(a: argparse.Namespace) -> int:
 def cmd_export_ssp(a: argparse.Namespace) -> int:
     sc = _load(a.scenario)
     out = Path(a.out)
-    path = out if out.suffix == ".ssp" else out / sc.name / f"{sc.name}.ssp"
+    path = out_file(out if out.suffix == ".ssp" else out_dir(out) / sc.name / f"{sc.name}.ssp")
     ex = export_ssp(sc, path, fmi_version=a.fmi, bindings=a.bindings, system_connectors=a.system_connectors)
     print(f"{ex.path}: components {', '.join(f'{i} ({s})' for i, s in ex.components.items())}")
     for inst, ps in ex.parameters.items():
@@ -206,7 +237,7 @@ def cmd_export_ssp(a: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------------------------------
 def cmd_demo(a: argparse.Namespace) -> int:
     t0 = time.perf_counter()
-    out = Path(a.out)
+    out = out_dir(a.out)
     a.engine, msg = resolve_engine(a.engine)
     if msg:
         print(msg)

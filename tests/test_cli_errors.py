@@ -89,3 +89,8 @@ def test_export_fmu_onto_a_folder_and_report_of_a_missing_folder_are_refused(
     missing = tmp_path / "results"
     _invalid(capsys, ["report", "--out", str(missing)], f"--out {missing}: no such folder")
     assert not missing.exists()
+
+
+def test_an_unknown_scenario_name_lists_the_names_there_are(capsys: pytest.CaptureFixture[str]) -> None:
+    _invalid(capsys, ["run", "point_Z"], "point_Z: (file): no such file, and no scenario of that name",
+             "point_A, point_B")

@@ -79,7 +79,9 @@ def resolve_scenario(arg: str) -> Path:
                 return f
         except ScenarioError:
             continue
-    return p
+    names = sorted(f.stem for f in discover(SCENARIOS))
+    raise ScenarioError(arg, "(file)", f"no such file, and no scenario of that name under {SCENARIOS} "
+                                       f"(a .toml or .ssp path, or the name of a file there: {', '.join(names)})")
 
 
 def _load(arg: str) -> Scenario:

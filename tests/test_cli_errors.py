@@ -94,3 +94,7 @@ def test_export_fmu_onto_a_folder_and_report_of_a_missing_folder_are_refused(
 def test_an_unknown_scenario_name_lists_the_names_there_are(capsys: pytest.CaptureFixture[str]) -> None:
     _invalid(capsys, ["run", "point_Z"], "point_Z: (file): no such file, and no scenario of that name",
              "point_A, point_B")
+
+
+def test_validate_of_a_missing_file_is_invalid_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    _invalid(capsys, ["validate", str(tmp_path / "Nothing.fmu")], f"FMU {tmp_path / 'Nothing.fmu'}: no such file")

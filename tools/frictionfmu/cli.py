@@ -185,6 +185,9 @@ def cmd_chart(a: argparse.Namespace) -> int:
 
 def cmd_validate(a: argparse.Namespace) -> int:
     paths = [Path(p) for p in a.fmus] if a.fmus else built_fmus()
+    missing = [str(p) for p in paths if not p.is_file()]
+    if missing:
+        raise _UsageError(f"FMU {', '.join(missing)}: no such file")
     if not paths:
         _err(f"no FMU found under {layout().fmus} ({layout().how_to_build()})")
         return EXIT_ERROR

@@ -98,3 +98,8 @@ def test_an_unknown_scenario_name_lists_the_names_there_are(capsys: pytest.Captu
 
 def test_validate_of_a_missing_file_is_invalid_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     _invalid(capsys, ["validate", str(tmp_path / "Nothing.fmu")], f"FMU {tmp_path / 'Nothing.fmu'}: no such file")
+
+
+def test_design_with_an_invalid_plant_is_invalid_input(capsys: pytest.CaptureFixture[str]) -> None:
+    _invalid(capsys, ["design", "--d", "-0.1", "--T", "0.1", "0.2", "0.3"], "d = -0.1 m, allowed 0 < d < inf")
+    _invalid(capsys, ["design", "--d", "0.1", "--m1", "nan", "--T", "0.1", "0.2", "0.3"], "m1 = nan")

@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from . import design_text
+from .analytic.kim_singh import DesignError
 from .charts import all_charts
 from .container import export_fmu
 from .report import collect, write_report
@@ -167,9 +168,12 @@ def cmd_design(a: argparse.Namespace) -> int:
     except ImportError as exc:
         _err(f"the pulse designer is not available: {exc}")
         return EXIT_ERROR
-    except ValueError as exc:  # invalid plant or times, or no design (DesignError is a ValueError)
+    except DesignError as exc:  # valid input, no design: the move is infeasible
         _err(str(exc))
         return EXIT_FAIL
+    except ValueError as exc:  # an invalid plant, move or times: the message names it, its value and its range
+        _err(str(exc))
+        return EXIT_INVALID
     print("\n".join(lines))
     return EXIT_OK if ok else EXIT_FAIL
 

@@ -103,3 +103,14 @@ def test_validate_of_a_missing_file_is_invalid_input(tmp_path: Path, capsys: pyt
 def test_design_with_an_invalid_plant_is_invalid_input(capsys: pytest.CaptureFixture[str]) -> None:
     _invalid(capsys, ["design", "--d", "-0.1", "--T", "0.1", "0.2", "0.3"], "d = -0.1 m, allowed 0 < d < inf")
     _invalid(capsys, ["design", "--d", "0.1", "--m1", "nan", "--T", "0.1", "0.2", "0.3"], "m1 = nan")
+
+
+@pytest.mark.parametrize(("option", "value", "words"), [("--workers", "-1", "-1 is out of range: must be >= 0"),
+                                                        ("--workers", "two", "'two' is not an integer"),
+                                                        ("--points-per-task", "0", "0 is out of range: must be >= 1")])
+def test_sweep_counts_out_of_range_are_refused_by_the_parser(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                             option: str, value: str, words: str) -> None:
+    with pytest.raises(SystemExit) as ei:  # argparse: usage and the error on stderr, exit code 2
+        cli.main(["sweep", str(tmp_path / "loop.toml"), option, value])
+    err = capsys.readouterr().err
+    assert ei.value.code == cli.EXIT_INVALID and f"argument {option}: {words}" in err, err

@@ -321,6 +321,20 @@ def _sub(subs: argparse._SubParsersAction, name: str, help_: str, description: s
     return p
 
 
+def _at_least(low: int) -> Callable[[str], int]:
+    """An argparse type: an integer >= ``low`` (argparse then names the option, the value and the range)."""
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if n < low:
+            raise argparse.ArgumentTypeError(f"{n} is out of range: must be >= {low}")
+        return n
+
+    return parse
+
+
 def _out_option(p: argparse.ArgumentParser, help_: str = "results root (default: results)") -> None:
     """``--out``: where results go, ``results/`` unless given (one default for every command)."""
     p.add_argument("--out", default="results", help=help_)
@@ -366,7 +380,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", metavar="SCENARIO")
     p.add_argument("--scheduler", default=None, metavar="ADDR",
                    help="existing Dask scheduler, tcp://host:8786")
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument("--workers", type=_at_least(0), default=None,
                    help="local cluster size (default: the machine's cores; 0: serial, no Dask)")
     _fmi_option(p)
     _out_option(p)
@@ -374,7 +388,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--resume", action="store_true",
                    help="keep the rows of an interrupted run in --out and run only the missing points")
-    p.add_argument("--points-per-task", type=int, default=None, metavar="N",
+    p.add_argument("--points-per-task", type=_at_least(1), default=None, metavar="N",
                    help="points per Dask task (default: about 50 tasks per worker, at most 2000 points)")
 
     p = _sub(subs, "design", "print a Kim & Singh (2005) pulse design and its feasibility checks",
@@ -458,7 +472,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", choices=("fmpy", "native"), default="native",
                    help="as for 'run'; default native (the C loop, which agrees with the fmpy master row for "
                         "row), falling back to fmpy with a message when it cannot be built")
-    p.add_argument("--workers", type=int, default=None, help="Dask workers for sweeps (default: cores)")
+    p.add_argument("--workers", type=_at_least(0), default=None,
+                   help="Dask workers for sweeps (default: cores; 0: serial, no Dask)")
     p.add_argument("--quick", action="store_true", help="smaller grids in [analysis] studies")
     p.add_argument("--no-sweeps", action="store_true", help="skip the [sweep] tables")
     return ap

@@ -77,6 +77,8 @@ def local_cluster(workers: int | None = None, fail_fast: bool = False) -> Any:
     """
     from distributed import LocalCluster  # lazy: heavy optional (dask.distributed, ~1 s to import)
 
+    if workers is not None and workers < 0:
+        raise ValueError(f"workers = {workers}: must be >= 0 (0: the machine's cores)")
     n = workers or os.cpu_count() or 1
     # fail_fast (frictionfmu.streaming): a task whose worker dies is given up at once (KilledWorker) and the
     # client decides (split a batch, retry a point on its own); one task per worker thread at a time, so a

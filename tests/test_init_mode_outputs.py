@@ -132,3 +132,25 @@ def test_the_sample_at_t0_is_of_the_last_x_set_before_the_first_step(version: in
     if version == 3:
         want["event_mode"] = (-kp * (0.4 - x_ref), 0.4, 1.0)
     assert held == want
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_a_retaken_sample_is_logged_once_as_taken_then_as_retaken(version: int) -> None:
+    """Sample 0 is taken in Initialization Mode from x = 0.4 (a get there computes the initial outputs); each
+    later set of x at t0 retakes it (FMI 3.0 without Event Mode too): the log says 'sample 0 at' once, then one
+    'retaken' per new x."""
+    s = Slave(fmu_file("SampledPController", version), instance_name="retake", logging_on=True, event_mode=False)
+    s.setup(0.0, None, {})
+    s.set("x", 0.4)
+    s.get("u")
+    s.exit_init()
+    for x in (0.25, 0.3):
+        s.set("x", x)
+        s.get("u")
+    events = [m for _, cat, m in s.log if cat == "logEvents"]
+    s.terminate()
+    s.free()
+    taken = [m for m in events if m.startswith("sample ")]
+    assert len(taken) == 1 and taken[0].startswith(f"sample 0 at t = 0 s: x = {0.4:.17g},"), events
+    retaken = [m for m in events if "retaken" in m]
+    assert [f"x = {x:.17g}," in m for x, m in zip((0.25, 0.3), retaken, strict=True)] == [True, True], events

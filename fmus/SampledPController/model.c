@@ -20,6 +20,22 @@ static void publish(Instance *in) {
     in->v[IX_samples] = in->s.samples;
 }
 
+/* The next sampling instant is t_j, j = `j`: kept with the time before which maybe_sample takes no sample
+ * (the same numbers as its own test, t < t_next - eps). */
+static void set_next(ModelState *s, double j) {
+    s->j_next = j;
+    s->t_due = (s->t0 + j * s->p.tau) - 1e-9 * s->p.tau;
+}
+
+/* Whether maybe_sample(in, new_inputs) would do nothing now: no sample due (t < t_due) and none to retake (a
+ * retake needs new inputs at the instant of the last sample). A sufficient test on the numbers maybe_sample
+ * decides with, so that the common call (between samples) costs two comparisons. */
+static int nothing_due(const Instance *in, int new_inputs) {
+    const ModelState *s = &in->s;
+    const double t = in->time;
+    return t < s->t_due && !(new_inputs && s->samples > 0.0 && fabs(t - s->t_last) <= 1e-9 * s->p.tau);
+}
+
 /* Take the sample due at the current communication point, if any. The sample of t_j is a function of the
  * input x at t_j, and the input at a communication point is the last value set there (FMI: a set in Step
  * Mode sets the input at the current communication point; one set in Initialization Mode holds at the start
@@ -31,12 +47,13 @@ static void maybe_sample(Instance *in, int new_inputs) {
     ModelState *s = &in->s;
     double t = in->time;
     double eps = 1e-9 * s->p.tau;
-    int may_retake = !in->event_mode_used || in->state == LS_EVENT_MODE;
+    int may_retake = !in->event_mode_used || in->state == LS_EVENT_MODE, retake = 0;
     if (new_inputs && may_retake && s->samples > 0.0 && fabs(t - s->t_last) <= eps) {
         s->u_hold = s->u_hold_before;
         s->u_pending = s->u_pending_before;
-        s->j_next = s->j_before;
+        set_next(s, s->j_before);
         s->samples -= 1.0;
+        retake = 1;
     }
     double t_next = s->t0 + s->j_next * s->p.tau;
     if (t < t_next - eps) return;
@@ -61,9 +78,15 @@ static void maybe_sample(Instance *in, int new_inputs) {
     }
     s->x_sampled = sampled_p_quantise(&s->p, in->v[IX_x]);
     s->samples += 1.0;
-    s->j_next = floor((t - s->t0) / s->p.tau + 1e-9) + 1.0;
-    fmu_log(in, FMU_OK, LOG_EVENTS, "sample %.0f at t = %.17g s: x = %.17g, u = %.17g", s->samples - 1.0, t,
-            in->v[IX_x], s->u_hold);
+    set_next(s, floor((t - s->t0) / s->p.tau + 1e-9) + 1.0);
+    if (fmu_log_on(in, LOG_EVENTS)) { /* tested first: a variadic call costs its register spills even unlogged */
+        if (retake) /* logged once as taken, then as retaken (the log shows which x it now holds) */
+            fmu_log(in, FMU_OK, LOG_EVENTS, "t = %.17g s: x set again, sample %.0f retaken: x = %.17g, u = %.17g", t,
+                    s->samples - 1.0, in->v[IX_x], s->u_hold);
+        else
+            fmu_log(in, FMU_OK, LOG_EVENTS, "sample %.0f at t = %.17g s: x = %.17g, u = %.17g", s->samples - 1.0, t,
+                    in->v[IX_x], s->u_hold);
+    }
     publish(in);
 }
 
@@ -75,7 +98,7 @@ FmuStatus model_exit_init(Instance *in) {
         return FMU_ERROR;
     }
     in->s.t0 = in->time;
-    in->s.j_next = 0.0;
+    set_next(&in->s, 0.0);
     in->s.u_hold = in->s.u_pending = 0.0;
     in->s.samples = 0.0;
     in->s.warned = 0;
@@ -85,7 +108,7 @@ FmuStatus model_exit_init(Instance *in) {
 }
 
 FmuStatus model_eval_outputs(Instance *in) {
-    maybe_sample(in, 1);
+    if (!nothing_due(in, 1)) maybe_sample(in, 1);
     return FMU_OK;
 }
 
@@ -98,7 +121,7 @@ FmuStatus model_do_step(Instance *in, double t, double h) {
                 h, in->s.p.tau);
         in->s.warned = 1;
     }
-    maybe_sample(in, 0); /* the sample due now, if no get has taken it yet */
+    if (!nothing_due(in, 0)) maybe_sample(in, 0); /* the sample due now, if no get has taken it yet */
     return FMU_OK;
 }
 

@@ -6,6 +6,7 @@ typedef struct {
     SampledPParams p;
     double t0;          /* [s] time of sample 0 */
     double j_next;      /* index of the next sampling instant (an integer, kept as double for state copy) */
+    double t_due;       /* [s] t0 + j_next tau - 1e-9 tau: a time before it takes no sample (kept with j_next) */
     double u_hold;      /* output being held [N] */
     double u_pending;   /* value computed at the last sample, applied at the next one when delay = 1 [N] */
     double x_sampled;   /* [m] */

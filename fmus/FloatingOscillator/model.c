@@ -8,7 +8,9 @@ static void on_event(void *ctx, double t, int old_mode, int new_mode) {
             fr_mode_name(new_mode));
 }
 
-static void publish(Instance *in) {
+/* The outputs the core's common step changes (FloatingOscillatorState.kinematics_only): all but mode, events
+ * and t_event. */
+static void publish_motion(Instance *in) {
     const FloatingOscillatorState *st = &in->s.st;
     const FloatingOscillatorParams *p = &in->s.p;
     in->v[IX_x1] = st->x1;
@@ -22,6 +24,11 @@ static void publish(Instance *in) {
     in->v[IX_q] = st->q;
     in->v[IX_dq] = st->dq;
     in->v[IX_spring_force] = p->k * (st->x2 - st->x1) + p->c * (st->v2 - st->v1);
+}
+
+static void publish(Instance *in) {
+    const FloatingOscillatorState *st = &in->s.st;
+    publish_motion(in);
     in->v[IX_mode] = (double)st->mode;
     in->v[IX_events] = (double)st->events;
     in->v[IX_t_event] = st->events > 0 ? st->t_last_event : -1.0;
@@ -48,13 +55,17 @@ FmuStatus model_exit_init(Instance *in) {
 }
 
 FmuStatus model_do_step(Instance *in, double t, double h) {
-    const int st = fosc_step(&in->s.st, &in->s.p, t, h, in->v[IX_u], in->v[IX_du]);
+    /* the parameters are fixed after initialization: the core's own copy (in->s.p as fosc_init took it) */
+    const int st = fosc_step(&in->s.st, &in->s.st.consts.par, t, h, in->v[IX_u], in->v[IX_du]);
     if (st != 0) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR, "doStep at t = %g s, h = %g s (u = %g N, du = %g N/s): %s", t, h,
                 in->v[IX_u], in->v[IX_du], fr_status_text(st));
         return FMU_ERROR;
     }
-    publish(in);
+    if (in->s.st.kinematics_only)
+        publish_motion(in);
+    else
+        publish(in);
     return FMU_OK;
 }
 

@@ -286,20 +286,22 @@ FmuStatus fmu_exit_init(Instance *in) {
     return st;
 }
 
-FmuStatus fmu_do_step(Instance *in, double t, double h) {
-    if (!fmu_allowed(in, "doStep", ST(LS_STEP_MODE))) return FMU_ERROR;
+/* Whether a doStep from t of size h may be taken now: in Step Mode, both finite, h > 0, a finite end, and t the
+ * FMU's time (steps are contiguous, to a tolerance); if not, say why. */
+static FMU_NOINLINE int step_call_ok(Instance *in, double t, double h) {
+    if (!fmu_allowed(in, "doStep", ST(LS_STEP_MODE))) return 0;
     if (!isfinite(t) || !isfinite(h) || !(h > 0.0)) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
                 "doStep: currentCommunicationPoint = %g, communicationStepSize = %g: both must be finite and the "
                 "step size > 0",
                 t, h);
-        return FMU_ERROR;
+        return 0;
     }
     if (!isfinite(in->time + h)) {
         fmu_log(in, FMU_ERROR, LOG_STATUS_ERROR,
                 "doStep: communicationStepSize = %g from t = %g: the end of the step is not a finite time", h,
                 in->time);
-        return FMU_ERROR;
+        return 0;
     }
     double tol = 1e-9 * (fabs(in->time) > 1.0 ? fabs(in->time) : 1.0);
     if (fabs(t - in->time) > tol) {
@@ -307,8 +309,16 @@ FmuStatus fmu_do_step(Instance *in, double t, double h) {
                 "doStep: currentCommunicationPoint = %.17g does not match the FMU's time %.17g (steps must be "
                 "contiguous)",
                 t, in->time);
-        return FMU_ERROR;
+        return 0;
     }
+    return 1;
+}
+
+FmuStatus fmu_do_step(Instance *in, double t, double h) {
+    /* the common call, in Step Mode from exactly the FMU's time with h > 0 and a finite end (so t and h are
+     * finite too), passes every test of step_call_ok without it */
+    const int common = in->state == LS_STEP_MODE && t == in->time && h > 0.0 && isfinite(t + h);
+    if (!common && !step_call_ok(in, t, h)) return FMU_ERROR;
     SavedOutputs saved;
     outputs_save(in, &saved);
     if (in->dirty) {
@@ -325,7 +335,7 @@ FmuStatus fmu_do_step(Instance *in, double t, double h) {
         in->n_steps = 1;
         in->h_last = h;
     }
-    in->time = in->t_base + (double)in->n_steps * in->h_last;
+    in->time = in->t_base + (double)(int64_t)in->n_steps * in->h_last; /* (signed: one conversion instruction) */
     in->dirty = 0;
     return st;
 }

@@ -56,19 +56,14 @@ static void slip_matrix(const FloatingOscillatorParams *p, double *A) {
  * derived again only when a parameter they depend on changed (then the cached coefficients go too).
  * Returns 1 if they were derived. */
 static int same_params(const FoscConstants *d, const FloatingOscillatorParams *p) {
-    return (d->m1 == p->m1) & (d->m2 == p->m2) & (d->k == p->k) & (d->c == p->c) & (d->fc == p->fc) &
-           (d->fs == p->fs) & (d->b1 == p->b1);
+    const FloatingOscillatorParams *q = &d->par;
+    return (q->m1 == p->m1) & (q->m2 == p->m2) & (q->k == p->k) & (q->c == p->c) & (q->fc == p->fc) &
+           (q->fs == p->fs) & (q->b1 == p->b1);
 }
 
 static int derive_constants(FoscConstants *d, const FloatingOscillatorParams *p) {
     if (same_params(d, p)) return 0;
-    d->m1 = p->m1;
-    d->m2 = p->m2;
-    d->k = p->k;
-    d->c = p->c;
-    d->fc = p->fc;
-    d->fs = p->fs;
-    d->b1 = p->b1;
+    d->par = *p;
     const double M = p->m1 + p->m2;
     d->inv_M = 1.0 / M;
     d->inv_m1 = 1.0 / p->m1;
@@ -108,7 +103,7 @@ static ALWAYS_INLINE void cache_step_phi(FloatingOscillatorState *s, double h) {
     FoscConstants *d = &s->consts;
     if (s->mode == FR_STUCK) {
         if (d->phi_s.t != h) fr_modal_phi(d->alpha_s, d->kappa_s, h, &d->phi_s);
-    } else if (d->b1 > 0.0) {
+    } else if (d->par.b1 > 0.0) {
         if (d->E_t != h) d->E_t = fr_expm(FOSC_NW, d->A_w, h, d->E_w) == 0 ? h : NAN;
     } else {
         if (d->phi_q.t != h) fr_modal_phi(d->alpha_q, d->kappa_q, h, &d->phi_q);
@@ -236,7 +231,7 @@ static void slip_viscous(const Osc *c, double tau, Point *o) {
 
 /* Slip phase from the segment origin (Kim & Singh 2005, Eq. 7-8), see slip_point; with b1 > 0, slip_viscous. */
 static void slip(const Osc *c, double tau, Point *o) {
-    if (c->d->b1 > 0.0) {
+    if (c->d->par.b1 > 0.0) {
         slip_viscous(c, tau, o);
         return;
     }
@@ -413,7 +408,7 @@ static void evaluate(FloatingOscillatorState *s, const Osc *c, double t, double 
 static ALWAYS_INLINE int propagate(FloatingOscillatorState *s, const Osc *c, double t_start, double h) {
     const FoscConstants *d = c->d;
     const int stuck_phase = s->mode == FR_STUCK;
-    if (!stuck_phase && d->b1 > 0.0) return 0; /* the viscous slip phase is evaluated from its origin */
+    if (!stuck_phase && d->par.b1 > 0.0) return 0; /* the viscous slip phase is evaluated from its origin */
     if (s->n_prop >= FR_MODAL_REANCHOR || !(fabs(t_start - s->t) <= 4.0 * DBL_EPSILON * fabs(t_start)) ||
         (!c->frictionless && !(h <= (stuck_phase ? d->dt_s : d->dt_q))))
         return 0;
@@ -501,7 +496,8 @@ void fosc_init(FloatingOscillatorState *s, const FloatingOscillatorParams *p, do
         s->mode = FR_STUCK;
         set_mode(s, t0, at_rest(p, u0, 0.0, x1, x2, v2));
     }
-    s->consts.m1 = NAN;
+    s->consts.par.m1 = NAN;
+    s->kinematics_only = 0;
     derive_constants(&s->consts, p);
     Osc c;
     osc_bind(&c, s, p);
@@ -514,6 +510,7 @@ void fosc_init(FloatingOscillatorState *s, const FloatingOscillatorParams *p, do
 static NOINLINE int step_any(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t_start, double h,
                              double u0, double du) {
     if (!isfinite(t_start) || !isfinite(h) || !(h > 0.0) || !isfinite(u0) || !isfinite(du)) return FR_ERR_INPUT;
+    s->kinematics_only = 0;
     const int new_params = derive_constants(&s->consts, p); /* (not in FMI) they take effect from t_start */
     if (new_params) s->n_prop = 0;                            /* the state as it is: the new segment's origin */
     const double t_end = t_start + h;
@@ -577,12 +574,16 @@ static NOINLINE int step_any(FloatingOscillatorState *s, const FloatingOscillato
 int fosc_step(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t_start, double h, double u0,
               double du) {
     const int finite = fabs(t_start) <= DBL_MAX && h > 0.0 && h <= DBL_MAX && fabs(u0) <= DBL_MAX;
-    if (finite && du == 0.0 && s->seg_du == 0.0 && u0 == s->seg_u && same_params(&s->consts, p)) {
+    if (finite && du == 0.0 && s->seg_du == 0.0 && u0 == s->seg_u &&
+        (p == &s->consts.par || same_params(&s->consts, p))) {
         Osc c;
         osc_bind(&c, s, p);
         if (!c.frictionless && !(h <= s->consts.h_max)) return FR_ERR_STEP_TOO_LONG;
         cache_step_phi(s, h);
-        if (propagate(s, &c, t_start, h)) return FR_OK;
+        if (propagate(s, &c, t_start, h)) {
+            s->kinematics_only = 1;
+            return FR_OK;
+        }
     }
     return step_any(s, p, t_start, h, u0, du);
 }

@@ -40,7 +40,7 @@
 
 /* Constants derived from the parameters (internal; derived again only when a parameter changes). */
 typedef struct {
-    double m1, m2, k, c, fc, fs, b1;   /* the parameters they were derived from */
+    FloatingOscillatorParams par;      /* the parameters they were derived from */
     double inv_M, inv_m1, inv_m2, rho; /* 1/(m1 + m2), 1/m1, 1/m2, m2/m1 */
     double alpha_q, kappa_q;           /* flexible mode of the slip phase: c/mu, k/mu, mu = m1 m2/M (Eq. 8) */
     double alpha_s, kappa_s;           /* mass 2 about the stuck mass 1: c/m2, k/m2 (Eq. 55) */
@@ -85,6 +85,8 @@ typedef struct {
      * y - y0, y' - y'0, y' - y'0 - tau y''0, y'' - y''0, and y'' */
     double seg_dy, seg_dv, seg_rv, seg_da, seg_a;
     int n_prop;           /* steps propagated from the step's start since the last evaluation from the origin */
+    int kinematics_only;  /* the last fosc_step was the common one (same segment, no event): mode, events and
+                           * t_last_event are what they were before it */
     FoscConstants consts; /* step cache (internal) */
 } FloatingOscillatorState;
 
@@ -100,8 +102,9 @@ void fosc_init(FloatingOscillatorState *s, const FloatingOscillatorParams *p, do
 
 /* Advances from t_start (authoritative; == s->t up to round-off) by h > 0 under u(t) = u0 + du (t - t_start),
  * exactly, through any number of stick/slip events. The parameters are those given to fosc_init; changed
- * ones take effect from t_start, as a new segment. Returns FR_OK, or FR_ERR_INPUT (non-finite argument,
- * h <= 0; state untouched), FR_ERR_TOO_MANY_EVENTS, FR_ERR_NONFINITE. */
+ * ones take effect from t_start, as a new segment (p = &s->consts.par: the parameters the state has, not
+ * compared). Returns FR_OK, or FR_ERR_INPUT (non-finite argument, h <= 0; state untouched),
+ * FR_ERR_TOO_MANY_EVENTS, FR_ERR_NONFINITE. */
 int fosc_step(FloatingOscillatorState *s, const FloatingOscillatorParams *p, double t_start, double h, double u0,
               double du);
 

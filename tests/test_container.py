@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from bk_loop import loop_scenario, write_loop
 from conftest import ROOT, fmu_file
 from frictionfmu import cli
 from frictionfmu import container as container_mod
@@ -72,3 +73,17 @@ def test_a_scenario_with_signals_is_refused_naming_the_key(capsys: pytest.Captur
     assert cli.main(["export-fmu", str(chirp), "--out", str(tmp_path / "loop.fmu")]) == 2
     err = capsys.readouterr().err
     assert "signals" in err and str(chirp.name) in err and not (tmp_path / "loop.fmu").exists(), err
+
+
+def test_the_export_prints_its_result_and_no_toolbox_or_container_chatter(capfd: pytest.CaptureFixture[str],
+                                                                         tmp_path: Path) -> None:
+    """fmu-manipulation-toolbox logs every unconnected input (a plant's du) as an error, and the container logs
+    "[ERROR] Solver configure...." when fmpy runs it: neither is a problem, so neither reaches the user."""
+    f = write_loop(tmp_path / "loop.toml", loop_scenario('name = "quiet"\nstop = 0.02\nstep = 4e-4',
+                                                         '[record]\nvariables = ["plant.x", "ctrl.u"]'))
+    capfd.readouterr()
+    assert cli.main(["export-fmu", str(f), "--out", str(tmp_path / "loop.fmu")]) == 0
+    out, err = capfd.readouterr()
+    assert err == "" and out.splitlines()[0].startswith(f"{tmp_path / 'loop.fmu'}: 2 FMUs stepped in the order ctrl"), (
+        out, err)
+    assert len(out.splitlines()) == 2 and "max relative difference of the plants' outputs" in out, out

@@ -108,21 +108,34 @@ def _build(sc: Scenario, order: list[str], outputs: list[str], starts: dict[str,
         node.add_output(emb(inst), var, ref)
     quiet = logging.getLogger("fmu_manipulation_toolbox")
     level = quiet.level
-    quiet.setLevel(logging.ERROR)  # it warns about every unconnected port and input
+    quiet.setLevel(logging.ERROR)  # it warns about every unconnected port
+    quiet.addFilter(_unconnected)  # and logs each unconnected input as an error: it keeps its start, as in our master
     try:
         node.make_fmu(work, fmi_version=2)
     finally:
+        quiet.removeFilter(_unconnected)
         quiet.setLevel(level)
     out.parent.mkdir(parents=True, exist_ok=True)
     shutil.move(str(work / out.name), out)
+
+
+def _unconnected(record: logging.LogRecord) -> bool:
+    """A log filter: drop fmu-manipulation-toolbox's "... is not connected" (an input no connection drives, such as
+    a plant's ``du``, keeps its start value in the container as it does in our master)."""
+    return "is not connected" not in record.getMessage()
 
 
 def _compare(path: Path, sc: Scenario, outputs: list[str], ref: np.ndarray, fmi_version: int) -> float:
     """Largest relative difference from our master of the plants' outputs (FMUs without direct feedthrough:
     their values at a communication point do not depend on when they are read; a sampled controller's output
     read after its step in the container is, at a sampling instant, the value it held over the step before)."""
-    res = simulate_fmu(str(path), start_time=sc.start, stop_time=sc.stop, step_size=sc.step,
-                       output_interval=sc.step, output=outputs)
+    log: list[str] = []  # the container's chatter ("[ERROR] Solver configure....") is not printed; kept for a failure
+    try:
+        res = simulate_fmu(str(path), start_time=sc.start, stop_time=sc.stop, step_size=sc.step,
+                           output_interval=sc.step, output=outputs,
+                           logger=lambda _env, _name, _status, _cat, msg: log.append(msg.decode(errors="replace")))
+    except Exception as exc:
+        raise RuntimeError(f"the container {path} failed in fmpy: {exc}; it logged: {'; '.join(log[-5:])}") from exc
     n = min(len(res), len(ref))
     plants = [o for o in outputs if not _feeds(sc, o.split(".")[0], fmi_version)]
     worst = 0.0

@@ -3,10 +3,14 @@ value and the allowed range, exit code 2, no traceback, and no work done before 
 
 from __future__ import annotations
 
+import re
+import zipfile
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 from bk_loop import loop_scenario, write_loop
+from conftest import fmu_file
 from frictionfmu import cli
 
 LOOP = loop_scenario('name = "cli_errors"\nstop = 0.02\nstep = 1e-3', """
@@ -114,3 +118,36 @@ def test_sweep_counts_out_of_range_are_refused_by_the_parser(tmp_path: Path, cap
         cli.main(["sweep", str(tmp_path / "loop.toml"), option, value])
     err = capsys.readouterr().err
     assert ei.value.code == cli.EXIT_INVALID and f"argument {option}: {words}" in err, err
+
+
+def _fmu_copy(tmp_path: Path, name: str, edit: Callable[[str], str]) -> Path:
+    """FrictionMass (FMI 2) under ``name`` with its modelDescription.xml passed through ``edit``."""
+    out = tmp_path / name
+    with zipfile.ZipFile(fmu_file("FrictionMass", 2)) as src, zipfile.ZipFile(out, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            dst.writestr(item, edit(data.decode()).encode() if item.filename == "modelDescription.xml" else data)
+    return out
+
+
+def _not_a_zip(tmp_path: Path) -> Path:
+    out = tmp_path / "Fake.fmu"
+    out.write_text("not a zip")
+    return out
+
+
+def _model_exchange_only(tmp_path: Path) -> Path:
+    return _fmu_copy(tmp_path, "ME.fmu", lambda xml: re.sub(r"<CoSimulation.*?</CoSimulation>",
+                                                            '<ModelExchange modelIdentifier="FrictionMass"/>', xml,
+                                                            flags=re.S))
+
+
+@pytest.mark.parametrize(("make", "words"), [
+    (_not_a_zip, "cannot be read as an FMU (BadZipFile: File is not a zip file)"),
+    (_model_exchange_only, "is not a co-simulation FMU")], ids=["not a zip", "model exchange only"])
+def test_a_file_that_is_no_co_simulation_fmu_names_the_fmu_key(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                               make: Callable[[Path], Path], words: str) -> None:
+    fmu = make(tmp_path)
+    f = write_loop(tmp_path / "loop.toml", loop_scenario('name = "not_fmu"\nstop = 0.02\nstep = 1e-3',
+                                                         plant_fmu=fmu.name))
+    _invalid(capsys, ["run", str(f), "--out", str(tmp_path / "r")], f"{f}: fmus.plant.fmu: {fmu}", words)

@@ -349,7 +349,13 @@ def scenario_models(sc: Scenario, fmi_version: int) -> dict[str, ModelInfo]:
         path = fmu_path(spec.fmu, fmi_version)
         if not path.exists():
             raise FmuNotBuiltError(path, sc.file, f"fmus.{inst}.fmu")
-        models[inst] = model_info(path)
+        try:
+            models[inst] = model_info(path)
+        except Exception as exc:  # not a ZIP, no or a broken modelDescription.xml: fmpy's (or zipfile's) reason
+            raise ScenarioError(sc.file, f"fmus.{inst}.fmu",
+                                f"{path} cannot be read as an FMU ({type(exc).__name__}: {exc})") from None
+        if models[inst].md.coSimulation is None:
+            raise ScenarioError(sc.file, f"fmus.{inst}.fmu", f"{path} is not a co-simulation FMU (no <CoSimulation>)")
     return models
 
 

@@ -37,12 +37,15 @@ def _git(*args: str) -> subprocess.CompletedProcess[bytes]:
 
 
 def _resolve(commit: str) -> str:
+    top = _git("rev-parse", "--show-toplevel")
+    if top.returncode != 0 or Path(top.stdout.decode().strip()).resolve() != ROOT.resolve():
+        raise BeforeUnavailableError(f"commit {commit} is unavailable: {ROOT} is not a git checkout (an sdist or an "
+                                     "export)")
     res = _git("rev-parse", "--verify", "--quiet", f"{commit}^{{commit}}")
     if res.returncode != 0:
         shallow = _git("rev-parse", "--is-shallow-repository").stdout.strip() == b"true"
-        why = ("this is a shallow clone (git fetch --unshallow gets the history)" if shallow else
-               "not in this checkout's git history" if _git("rev-parse", "--git-dir").returncode == 0 else
-               f"{ROOT} is not a git checkout (an sdist or an export)")
+        why = "this is a shallow clone (git fetch --unshallow gets the history)" if shallow else \
+            "not in this checkout's git history"
         raise BeforeUnavailableError(f"commit {commit} is unavailable: {why}")
     return res.stdout.decode().strip()
 

@@ -126,6 +126,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[{res[key]['name']}: {dt:.1f} s] {res[key].get('detail', '')}", flush=True)
     meta = {"loadavg_before": load0, "python": sys.version.split()[0], "machine": platform.machine(),
             "platform": platform.platform(), "fmi_version": args.fmi_version, "quick": args.quick,
+            "before": str(args.before) if args.before else None, "before_missing": before_missing,
             "total_s": time.perf_counter() - t0}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.json").write_text(json.dumps({"meta": meta, "results": res}, indent=2) + "\n")

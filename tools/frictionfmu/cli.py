@@ -81,8 +81,9 @@ def resolve_scenario(arg: str) -> Path:
         except ScenarioError:
             continue
     names = sorted(f.stem for f in discover(SCENARIOS))
-    raise ScenarioError(arg, "(file)", f"no such file, and no scenario of that name under {SCENARIOS} "
-                                       f"(a .toml or .ssp path, or the name of a file there: {', '.join(names)})")
+    raise ScenarioError(arg, "(file)", f"no such file, and no scenario of that name under {SCENARIOS} (a .toml "
+                                       f"or .ssp path, or a scenario.name or the name of a file there: "
+                                       f"{', '.join(names)})")
 
 
 def _load(arg: str) -> Scenario:

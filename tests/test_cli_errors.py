@@ -151,3 +151,19 @@ def test_a_file_that_is_no_co_simulation_fmu_names_the_fmu_key(tmp_path: Path, c
     f = write_loop(tmp_path / "loop.toml", loop_scenario('name = "not_fmu"\nstop = 0.02\nstep = 1e-3',
                                                          plant_fmu=fmu.name))
     _invalid(capsys, ["run", str(f), "--out", str(tmp_path / "r")], f"{f}: fmus.plant.fmu: {fmu}", words)
+
+
+@pytest.mark.parametrize(("command", "old", "new", "key"), [
+    ("run", 'kind = "final"\nvariable = "ctrl.samples"\nexpected = 21',
+     'kind = "at_time"\nvariable = "ctrl.samples"\ntime = 0.5\nexpected = 21', "checks[0].time"),
+    ("run", 'kind = "final"\nvariable = "ctrl.samples"\nexpected = 21\ntol = 0',
+     'kind = "max"\nvariable = "ctrl.samples"\nt0 = -1.0\nbound = 21', "checks[0].t0"),
+    ("sweep", 'metrics = ["final(plant.x)"]', 'metrics = ["at(plant.x, 0.5)"]', "sweep.metrics[0]")],
+    ids=["check time", "check t0", "metric at"])
+def test_a_time_outside_the_run_is_refused_not_read_at_its_end(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                               command: str, old: str, new: str, key: str) -> None:
+    f = _scenario(tmp_path, old, new)  # the run is [0, 0.02] s: 0.5 s would read the last row, -1 s the first
+    t = "-1.0" if "t0" in key else "0.5"
+    _invalid(capsys, [command, str(f), "--out", str(tmp_path / "r")],
+             f"{f}: {key}: time {t} is out of range: must satisfy start = 0.0 <= time <= stop = 0.02")
+    assert not (tmp_path / "r").exists()

@@ -77,7 +77,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .scenario_reader import ScenarioError, TableReader, fail, instance_ref
+from .scenario_reader import ScenarioError, TableReader, fail, instance_ref, within_run
 from .signals import INTERPOLATIONS, Signal, parse_signal, read_signal_csv
 from .sweep_spec import (
     DISTRIBUTIONS,
@@ -261,6 +261,8 @@ def parse(data: dict[str, Any], file: Path) -> Scenario:
                 v = r.get(k, (float, str))
                 if isinstance(v, str):
                     instance_ref(file, r.key(k), v, instances)
+                elif k in ("time", "t0", "t1"):
+                    within_run(file, r.key(k), v, start, stop)
                 opts[k] = v
         for k in ("tol", "bound"):
             if k in opts and isinstance(opts[k], float) and opts[k] < 0 and k == "tol":
@@ -272,6 +274,9 @@ def parse(data: dict[str, Any], file: Path) -> Scenario:
         TableReader(file, analysis, "analysis").get("kind", str)
     sweep = top.get("sweep", dict, {})
     sweep_spec = parse_sweep(file, sweep, instances) if sweep else None
+    for i, m in enumerate(sweep_spec.metrics if sweep_spec else ()):
+        if m.kind == "at":
+            within_run(file, f"sweep.metrics[{i}]", m.time, start, stop)
     return Scenario(file=file, name=name, description=sc.get("description", str, ""),
                     paper=sc.get("paper", str, ""), start=start, stop=stop, step=step,
                     fmi_version=fmi_version,

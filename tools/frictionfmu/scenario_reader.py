@@ -91,6 +91,15 @@ def instance_ref(file: Path, key: str, s: str, instances: set[str]) -> str:
     return s
 
 
+def within_run(file: Path, key: str, t: float, start: float, stop: float) -> float:
+    """A time a scenario names (a check's ``time``, ``t0``, ``t1``, a metric's ``at``): inside its run
+    ``[start, stop]``, else a :class:`ScenarioError` (outside, a value would be read at the nearest end)."""
+    if not start <= t <= stop:
+        raise ScenarioError(file, key, f"time {t} is out of range: must satisfy start = {start} <= time <= "
+                                       f"stop = {stop}")
+    return t
+
+
 def fail(file: Path, key: str, problem: str) -> str:
     """Raise the :class:`ScenarioError` (usable inside an expression)."""
     raise ScenarioError(file, key, problem)

@@ -5,6 +5,7 @@ extraction it made and never the one it was given."""
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 import subprocess
@@ -81,6 +82,14 @@ def test_a_freed_slave_removes_the_extraction_it_made(private_tmp: Path) -> None
     assert made.parent == private_tmp and made.name.startswith("frictionfmu-fmu-")
     assert (made / "modelDescription.xml").is_file()
     s.free()
+    assert os.listdir(private_tmp) == []
+
+
+def test_a_slave_never_freed_removes_its_extraction_when_collected(private_tmp: Path) -> None:
+    s = Slave(fmu_file("SampledPController", 3), "ctrl")
+    assert len(os.listdir(private_tmp)) == 1
+    del s
+    gc.collect()
     assert os.listdir(private_tmp) == []
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -152,7 +153,7 @@ class Slave:
     instance_name : name given to the instance (appears in its log messages)
     unzipdir : an already unpacked copy to reuse (workers extract once; its owner removes it), or None: the
         slave then extracts the archive into a :mod:`frictionfmu.scratch` directory (``frictionfmu-fmu-*``) that
-        it owns and :meth:`free` removes
+        it owns and :meth:`free` removes (or the garbage collector, for a slave never freed)
     logging_on : pass loggingOn = true to the FMU (debug categories)
     event_mode : instantiate with eventModeUsed (FMI 3.0 only; default :func:`uses_event_mode`). Such a
         slave leaves :meth:`exit_init` in Step Mode all the same, having settled its discrete states
@@ -172,17 +173,18 @@ class Slave:
         self.name = instance_name
         self.vars: dict[str, VarRef] = self.info.vars
         self.log: list[tuple[str, str, str]] = []  # (status, category, message)
-        self._owned_dir = ""  # the extraction this slave made and removes in free()
+        owned = ""  # the extraction this slave makes: removed in free(), or when the slave is garbage (never freed)
         if unzipdir:
             self.unzipdir = unzipdir
         elif self.path.is_dir():
             self.unzipdir = str(self.path)
         else:
-            self.unzipdir = self._owned_dir = str(scratch.unzip(self.path, "fmu"))
+            self.unzipdir = owned = str(scratch.unzip(self.path, "fmu"))
+        self._remove_own = weakref.finalize(self, scratch.remove, owned)
         try:
             self._instantiate(logging_on, event_mode)
         except BaseException:
-            scratch.remove(self._owned_dir)
+            self._remove_own()
             raise
         self.next_event = math.inf
         self._h_ok = True
@@ -343,8 +345,7 @@ class Slave:
         try:
             self._fmu.freeInstance()
         finally:
-            scratch.remove(self._owned_dir)
-            self._owned_dir = ""
+            self._remove_own()
 
     @property
     def raw(self) -> Any:

@@ -5,6 +5,8 @@ simulation of analytic/budai_kovacs, independent of the FMUs, gives the stuck po
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -87,3 +89,29 @@ def test_the_export_prints_its_result_and_no_toolbox_or_container_chatter(capfd:
     assert err == "" and out.splitlines()[0].startswith(f"{tmp_path / 'loop.fmu'}: 2 FMUs stepped in the order ctrl"), (
         out, err)
     assert len(out.splitlines()) == 2 and "max relative difference of the plants' outputs" in out, out
+
+
+def test_after_an_export_an_fmu_logging_through_fmpys_defaults_does_not_crash_the_process(tmp_path: Path) -> None:
+    """fmpy keeps one process-wide logger proxy: had the export passed its own logger to simulate_fmu, the proxy
+    would point at a freed callback afterwards and the next FMU logging through fmpy's defaults (here: a wrong
+    GUID at instantiate) would take the process down (SIGSEGV). In a child process, so a crash is seen as one."""
+    f = write_loop(tmp_path / "loop.toml", loop_scenario('name = "proxy"\nstop = 0.02\nstep = 4e-4',
+                                                         '[record]\nvariables = ["plant.x", "ctrl.u"]'))
+    script = f"""
+import sys
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+from frictionfmu import cli, scratch
+assert cli.main(["export-fmu", {str(f)!r}, "--out", {str(tmp_path / "loop.fmu")!r}]) == 0
+path = {str(fmu_file("FrictionMass", 2))!r}
+md = read_model_description(path)
+raw = FMU2Slave(guid="{{00000000-0000-0000-0000-000000000000}}", unzipDirectory=str(scratch.unzip(path, "fmu")),
+                modelIdentifier=md.coSimulation.modelIdentifier, instanceName="raw")
+try:
+    raw.instantiate()
+except Exception as exc:
+    print("refused:", exc)
+"""
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and "refused: Failed to instantiate model" in r.stdout, (r.returncode, r.stdout,
+                                                                                      r.stderr[-2000:])

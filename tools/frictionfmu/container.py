@@ -25,6 +25,8 @@ master gives it at the start time, so each is initialised as in our master.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 import shutil
 import tempfile
@@ -129,13 +131,17 @@ def _compare(path: Path, sc: Scenario, outputs: list[str], ref: np.ndarray, fmi_
     """Largest relative difference from our master of the plants' outputs (FMUs without direct feedthrough:
     their values at a communication point do not depend on when they are read; a sampled controller's output
     read after its step in the container is, at a sampling instant, the value it held over the step before)."""
-    log: list[str] = []  # the container's chatter ("[ERROR] Solver configure....") is not printed; kept for a failure
+    # fmpy prints what the container logs ("[ERROR] Solver configure...." on every run): kept for a failure's
+    # message, not shown. Not simulate_fmu(logger=...): fmpy then points its one process-wide logger proxy at a
+    # callback freed after the call, and the next FMU that logs through fmpy's defaults crashes the process.
+    log = io.StringIO()
     try:
-        res = simulate_fmu(str(path), start_time=sc.start, stop_time=sc.stop, step_size=sc.step,
-                           output_interval=sc.step, output=outputs,
-                           logger=lambda _env, _name, _status, _cat, msg: log.append(msg.decode(errors="replace")))
+        with contextlib.redirect_stdout(log):
+            res = simulate_fmu(str(path), start_time=sc.start, stop_time=sc.stop, step_size=sc.step,
+                               output_interval=sc.step, output=outputs)
     except Exception as exc:
-        raise RuntimeError(f"the container {path} failed in fmpy: {exc}; it logged: {'; '.join(log[-5:])}") from exc
+        said = "; ".join(log.getvalue().splitlines()[-5:])
+        raise RuntimeError(f"the container {path} failed in fmpy: {exc}; it logged: {said}") from exc
     n = min(len(res), len(ref))
     plants = [o for o in outputs if not _feeds(sc, o.split(".")[0], fmi_version)]
     worst = 0.0

@@ -585,3 +585,69 @@ def test_real_only_loop_stops_where_the_header_says(version: int, coupling: str)
     assert run(record=4) == -1
     assert (err.kind, err.status, err.where, err.index, err.n) == (lib.FMX_FMI_STATUS, 3, lib.FMX_AT_RECORD, 0, 4)
     assert calls[-1] == ("get", 3)
+
+
+class _Unsettled:
+    """A stand-in event-mode slave whose discrete states always need another update."""
+
+    label = "stub (Never)"
+
+    def __init__(self) -> None:
+        self.updates = self.step_modes = 0
+        self.next_event = math.inf
+
+    def update_discrete_states(self) -> tuple[bool, float]:
+        self.updates += 1
+        return True, math.inf
+
+    def enter_step_mode(self) -> None:
+        self.step_modes += 1
+
+
+def test_settling_gives_up_after_100_rounds_in_both_engines() -> None:
+    """Discrete states that never settle: 100 updateDiscreteStates rounds (FMI 3 gives no bound; ours is 100),
+    the links set again between rounds (99 times), no Step Mode, and one message, in Python (fmu.settle) and
+    in C (fmx_initialise's settle on a stand-in FMU, where EVENT, value 4)."""
+    from frictionfmu.fmu import settle, unsettled
+
+    a, b = _Unsettled(), _Unsettled()
+    relinks: list[int] = []
+    with pytest.raises(FmuError) as e:
+        settle([a, b], 0.25, lambda: relinks.append(1), relink_after=True)  # type: ignore[list-item]
+    assert (a.updates, b.updates, len(relinks), a.step_modes) == (100, 100, 99, 0)
+    assert str(e.value) == "event mode: discrete states still need an update after 100 rounds at t = 0.25 s"
+    assert unsettled("stub (Never)", 0.0).startswith("stub (Never): discrete states still need an update")
+
+    nat = native.native_library()
+    ffi, lib = nat.ffi, nat.lib
+    count = {"update": 0, "step": 0}
+
+    def ok(c: Any, *rest: Any) -> int:
+        return 0
+
+    def update(c: Any, need: Any, term: Any, nom: Any, val: Any, defined: Any, te: Any) -> int:
+        count["update"] += 1
+        need[0], term[0], defined[0] = True, False, False
+        return 0
+
+    def step_mode(c: Any) -> int:
+        count["step"] += 1
+        return 0
+
+    s = ffi.new("fmx_slave *")
+    s.fmi_version, s.component, s.event_mode = 3, ffi.cast("void *", 1), 1
+    keep = [ffi.callback("fmx3_enter_init_fn", ok), ffi.callback("fmx_instance_fn", ok),
+            ffi.callback("fmx3_update_fn", update), ffi.callback("fmx_instance_fn", step_mode)]
+    s.enter_init3, s.exit_init, s.update3, s.enter_step3 = keep
+    times = np.zeros(1)
+    p = ffi.new("fmx_plan *")
+    next_event = ffi.new("double[]", 1)
+    t_buf = ffi.from_buffer("double[]", times)
+    p.n_slaves, p.slaves, p.times, p.next_event = 1, s, t_buf, next_event
+    ip = ffi.new("fmx_init_plan *")
+    order, first = ffi.new("int[]", [0]), ffi.new("int[]", [0, 0])
+    ip.n_order, ip.order, ip.start_first, ip.link_first = 1, order, first, first
+    err = ffi.new("fmx_error *")
+    assert lib.fmx_initialise(p, ip, err) == -1
+    assert (count["update"], count["step"]) == (100, 0)
+    assert (err.kind, err.where, err.index, err.value) == (lib.FMX_BAD_PLAN, lib.FMX_AT_EVENT, 0, 4.0)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import ctypes
 import math
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -300,18 +301,16 @@ class Slave:
             self._call(lambda: self._fmu.enterInitializationMode(startTime=start, stopTime=stop),
                        "enterInitializationMode")
 
+    @property
+    def label(self) -> str:
+        """``instance (model)``, as the errors name a slave."""
+        return f"{self.name} ({self.md.modelName})"
+
     def exit_init(self) -> None:
         """Exit Initialization Mode; in event mode also settle the discrete states and enter Step Mode."""
         self._call(self._fmu.exitInitializationMode, "exitInitializationMode")
         if self.event_mode:
-            for _ in range(MAX_EVENT_ITERATIONS):
-                need, self.next_event = self.update_discrete_states()
-                if not need:
-                    break
-            else:
-                raise FmuError(f"{self.name} ({self.md.modelName}): discrete states still need an update after "
-                               f"{MAX_EVENT_ITERATIONS} calls at the start")
-            self.enter_step_mode()
+            settle([self], self.time)
 
     # --- event mode (FMI 3.0, eventModeUsed) ---
     def enter_event_mode(self) -> None:
@@ -355,6 +354,38 @@ class Slave:
     def outputs_with_feedthrough(self) -> dict[str, set[str]]:
         """For each output, the inputs it depends on directly (no dependency list = all inputs)."""
         return outputs_with_feedthrough(self.md)
+
+
+def settle(slaves: list[Slave], t: float, relink: Callable[[], None] | None = None,
+           relink_after: bool = False) -> float:
+    """Settle the discrete states of event-mode slaves at time ``t`` [s] and enter Step Mode; returns the least
+    of their next time events [s] (``inf`` if none).
+
+    Rounds of updateDiscreteStates, slave by slave in order, until none needs another; between rounds
+    ``relink()`` sets the links again; a round that still needs one after :data:`MAX_EVENT_ITERATIONS` rounds
+    raises :class:`FmuError`. Then ``relink()`` once more if ``relink_after`` (Gauss-Seidel), and every slave
+    enters Step Mode. The rule of :meth:`Slave.exit_init` (one slave) and of the master's event points, and
+    that of the C loop's ``settle`` (``native_loop.c``), which reports the same failure.
+    """
+    for round_ in range(1, MAX_EVENT_ITERATIONS + 1):
+        if not any([s.update_discrete_states()[0] for s in slaves]):  # a list: every slave updates each round
+            break
+        if round_ == MAX_EVENT_ITERATIONS:
+            raise FmuError(unsettled(slaves[0].label if len(slaves) == 1 else None, t))
+        if relink is not None:
+            relink()
+    if relink is not None and relink_after:
+        relink()
+    for s in slaves:
+        s.enter_step_mode()
+    return min((s.next_event for s in slaves), default=math.inf)
+
+
+def unsettled(label: str | None, t: float) -> str:
+    """The message of a failed :func:`settle` (both engines); ``label``: the slave's (:attr:`Slave.label`) when
+    one slave was settled."""
+    who = f"{label}: " if label is not None else "event mode: "
+    return f"{who}discrete states still need an update after {MAX_EVENT_ITERATIONS} rounds at t = {t:.17g} s"
 
 
 def outputs_with_feedthrough(md: Any) -> dict[str, set[str]]:

@@ -8,11 +8,12 @@ The master is generic: it knows nothing of friction or of the papers; any FMI 2.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 
-from .fmu import MAX_EVENT_ITERATIONS, FmuError, Slave
+from .fmu import FmuError, Slave, settle
 from .plan import AlgebraicLoopError, Plan, build_plan, dependency_order, event_tol
 from .scenario import Scenario
 
@@ -138,19 +139,7 @@ class Master:
                     s.enter_event_mode()
             self._links(p, n, t, jacobi)
             if at_event:
-                for _ in range(MAX_EVENT_ITERATIONS):
-                    need = [s.update_discrete_states()[0] for s in ev]
-                    if not any(need):
-                        break
-                    self._links(p, n, t, jacobi)
-                else:
-                    raise FmuError(f"discrete states still need an update after {MAX_EVENT_ITERATIONS} "
-                                   f"iterations at t = {t:.17g} s")
-                if not jacobi:
-                    self._links(p, n, t, jacobi)
-                for s in ev:
-                    s.enter_step_mode()
-                te = min(s.next_event for s in ev)
+                te = settle(ev, t, functools.partial(self._links, p, n, t, jacobi), relink_after=not jacobi)
             if on_grid and n == next_row:
                 row = out[row_i]
                 row["time"] = t

@@ -46,7 +46,7 @@ from typing import Any
 import cffi
 import numpy as np
 
-from .fmu import FmuError, Slave, refusal, refused
+from .fmu import FmuError, Slave, refusal, refused, unsettled
 from .master import Master
 from .plan import EVENT_TOL, Link, Plan, Start, Var
 from .resources import layout
@@ -324,8 +324,10 @@ class NativeMaster(Master):
         value: Any = float(err.value)
         insts = self.plan.instances
         if where == lib.FMX_AT_EVENT and kind == lib.FMX_BAD_PLAN:
-            why = {4.0: f"discrete states still need an update after {lib.FMX_MAX_EVENT_ITERATIONS} iterations",
-                   5.0: f"{insts[idx] if 0 <= idx < len(insts) else '?'} asked to terminate"}
+            if value == 4.0:  # settle() gave up: the message of fmu.settle, the fmpy master's
+                return FmuError(unsettled(self.slaves[insts[idx]].label if 0 <= idx < len(insts) else None,
+                                          float(err.t)))
+            why = {5.0: f"{insts[idx] if 0 <= idx < len(insts) else '?'} asked to terminate"}
             return FmuError(f"event mode at t = {float(err.t):.17g} s: "
                             + why.get(value, "inconsistent plan or a missing FMI 3 event-mode entry point"))
         if kind == lib.FMX_BAD_PLAN:

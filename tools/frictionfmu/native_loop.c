@@ -216,7 +216,8 @@ static int propagate(const fmx_plan *p, int64_t n, double t, fmx_error *err) {
  * of updateDiscreteStates, slave by slave in order, until none needs another, the links set again between
  * rounds if relink; a round that still needs one after FMX_MAX_EVENT_ITERATIONS rounds fails. Then every one of
  * them enters Step Mode, and *te (if not NULL) becomes the least of their next time events. One rule for the
- * initialisation (one slave at a time, as Slave.exit_init) and for the loop's event points (plan.py). */
+ * initialisation (one slave at a time, as Slave.exit_init) and for the loop's event points (plan.py), the
+ * rule of frictionfmu.fmu.settle, which the fmpy master uses for both (and whose message a failure gets). */
 static int settle(const fmx_plan *p, const int *ev, int n_ev, int relink, int64_t n, double t, double *te,
                   fmx_error *err) {
     for (int round = 1;; ++round) {

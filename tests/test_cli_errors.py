@@ -142,9 +142,16 @@ def _model_exchange_only(tmp_path: Path) -> Path:
                                                             flags=re.S))
 
 
+def _a_folder(tmp_path: Path) -> Path:
+    out = tmp_path / "Folder.fmu"
+    out.mkdir()
+    return out
+
+
 @pytest.mark.parametrize(("make", "words"), [
+    (_a_folder, "is a folder, not an FMU file ('Folder.fmu' is relative to the scenario file's folder)"),
     (_not_a_zip, "cannot be read as an FMU (BadZipFile: File is not a zip file)"),
-    (_model_exchange_only, "is not a co-simulation FMU")], ids=["not a zip", "model exchange only"])
+    (_model_exchange_only, "is not a co-simulation FMU")], ids=["a folder", "not a zip", "model exchange only"])
 def test_a_file_that_is_no_co_simulation_fmu_names_the_fmu_key(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                                                make: Callable[[Path], Path], words: str) -> None:
     fmu = make(tmp_path)

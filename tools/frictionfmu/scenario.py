@@ -179,7 +179,8 @@ def _fmu_ref(file: Path, key: str, ref: str) -> str:
         p = (Path(file).resolve().parent / p).resolve()
     if not p.is_file():
         how = "" if Path(ref).is_absolute() else f" ({ref!r} is relative to the scenario file's folder)"
-        raise ScenarioError(file, key, f"{p} does not exist{how}")
+        what = "is a folder, not an FMU file" if p.is_dir() else "does not exist"
+        raise ScenarioError(file, key, f"{p} {what}{how}")
     return str(p)
 
 

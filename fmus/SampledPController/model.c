@@ -107,8 +107,11 @@ FmuStatus model_exit_init(Instance *in) {
     return FMU_OK;
 }
 
+/* New inputs at the current communication point change the outputs only through a sample due or retaken. */
+int model_outputs_current(const Instance *in) { return nothing_due(in, 1); }
+
 FmuStatus model_eval_outputs(Instance *in) {
-    if (!nothing_due(in, 1)) maybe_sample(in, 1);
+    if (!model_outputs_current(in)) maybe_sample(in, 1);
     return FMU_OK;
 }
 

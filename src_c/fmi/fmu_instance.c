@@ -478,8 +478,12 @@ static FMU_NOINLINE FmuStatus get_refreshed(Instance *in, const char *fn, VarTyp
  * other case takes get_checked from the start (nothing has changed but out[]). */
 FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[], size_t n, double out[]) {
     if (!(GET_STATES & ST(in->state)) || vr == NULL || out == NULL) return get_checked(in, fn, type, vr, n, out);
-    if (in->dirty && (in->state == LS_STEP_MODE || in->state == LS_EVENT_MODE))
-        return get_refreshed(in, fn, type, vr, n, out);
+    if (in->dirty && (in->state == LS_STEP_MODE || in->state == LS_EVENT_MODE)) {
+        /* the evaluation would change nothing (the outputs are those of the last good call, so finite): as
+         * get_refreshed with it, without the call and its checks */
+        if (!model_outputs_current(in)) return get_refreshed(in, fn, type, vr, n, out);
+        in->dirty = 0;
+    }
     if (in->dirty && in->state == LS_INITIALIZATION_MODE) /* the initial outputs, computed when asked for */
         return get_checked(in, fn, type, vr, n, out);
     for (size_t i = 0; i < n; ++i) {

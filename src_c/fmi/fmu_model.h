@@ -19,6 +19,18 @@ FmuStatus model_do_step(Instance *in, double t, double h);
  * Step Mode it is called only after a set of a parameter or of an input some output depends on (model.toml
  * depends_on), before the next get or doStep. */
 FmuStatus model_eval_outputs(Instance *in);
+/* Whether model_eval_outputs would change nothing now (a sufficient test; 0 is always right): a get after a
+ * set then skips the evaluation and its output checks (the outputs are those of the last good call). A model
+ * that has such a test defines MODEL_OUTPUTS_CURRENT in its model_state.h and implements it in model.c (with
+ * its model_eval_outputs deciding by it); for the others it is 0. */
+#ifdef MODEL_OUTPUTS_CURRENT
+int model_outputs_current(const Instance *in);
+#else
+static inline int model_outputs_current(const Instance *in) {
+    (void)in;
+    return 0;
+}
+#endif
 /* The model's next time event: the earliest instant later than t [s] (beyond the model's own tolerance for
  * "now") at which it acts by itself -- a sample, a switch of its output -- or HUGE_VAL if it has none. An
  * importer that lands on these instants (FMI 3.0 event mode: nextEventTime, early return) sees every

@@ -8,7 +8,7 @@
 
 #include "fmu_model.h"
 
-/* The states in which get and set may be called at all (which variable may be set is VarFast.set_states). */
+/* The states in which get and set may be called at all (which variable may be set is VarFast.set_key). */
 #define GET_STATES \
     (ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE) | ST(LS_TERMINATED) | ST(LS_ERROR))
 #define SET_CALL_STATES (ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE))
@@ -494,10 +494,10 @@ FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[
     return FMU_OK;
 }
 
-/* Whether variable `ix` may be set now (the generated VarFast.set_states); if not, say why. */
+/* Whether variable `ix` may be set now (the generated VarFast.set_key); if not, say why. */
 static int settable(Instance *in, const char *fn, int ix) {
     const VarInfo *vi = &VAR_TABLE[ix];
-    const int ok = (VAR_FAST[ix].set_states & ST(in->state)) != 0;
+    const int ok = (VAR_FAST[ix].set_key & SET_KEY_OF(VAR_FAST[ix].type, ST(in->state))) != 0;
     if (!ok) {
         const char *why = vi->causality == CA_INPUT ? "an input may be set before termination only"
                           : vi->causality != CA_PARAMETER ? "only parameters and inputs can be set"
@@ -538,12 +538,14 @@ static inline int set_makes_stale(LifeState state, unsigned ix) {
 }
 
 /* Whether a set may store x in the variable of reference vr = ix + 1 now without further checks (the generated
- * VarFast facts): it exists, has the type, is settable in state `now` (an ST bit) and x is an allowed value. A
- * refusal takes set_checked, which names the reason. */
+ * VarFast facts): it exists, has the type and is settable in state `now` (an ST bit; one AND with its set key),
+ * and x is an allowed value (in range; integral if the type is Integer). A refusal takes set_checked, which names
+ * the reason. */
 static inline int set_fast_ok(unsigned ix, VarType type, unsigned now, double x) {
     if (ix >= (unsigned)N_VARS) return 0;
     const VarFast *f = &VAR_FAST[ix];
-    return f->type == type && (f->set_states & now) && x >= f->lo && x <= f->hi && !(f->integral && x != floor(x));
+    return (f->set_key & SET_KEY_OF(type, now)) && x >= f->lo && x <= f->hi &&
+           !(type == VT_INTEGER && x != floor(x));
 }
 
 /* The set with every check and message. */
@@ -560,7 +562,7 @@ static FMU_NOINLINE FmuStatus set_checked(Instance *in, const char *fn, VarType 
     for (size_t i = 0; i < n; ++i) {
         const unsigned ix = vr[i] - 1u;
         const VarInfo *vi = &VAR_TABLE[ix < (unsigned)N_VARS ? ix : 0];
-        if (ix < (unsigned)N_VARS && vi->type == type && (VAR_FAST[ix].set_states & now) && value_ok(vi, val[i])) {
+        if (ix < (unsigned)N_VARS && (VAR_FAST[ix].set_key & SET_KEY_OF(type, now)) && value_ok(vi, val[i])) {
             dirties |= set_makes_stale(in->state, ix);
             continue;
         }

@@ -24,11 +24,16 @@ typedef enum {
 
 /* The states in which a variable of causality `ca` and variability `va` may be set: inputs and tunable
  * parameters before termination, fixed parameters only before exitInitializationMode, nothing else ever.
- * The generated table holds it per variable (VarFast.set_states, a constant expression); fmu_set decides with it. */
+ * The generated table holds it per variable (in VarFast.set_key, a constant expression); fmu_set decides with it. */
 #define SET_STATES(ca, va)                                                                              \
     ((ca) == CA_INPUT || ((ca) == CA_PARAMETER && (va) == VA_TUNABLE)                                   \
          ? (ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE) | ST(LS_EVENT_MODE) | ST(LS_STEP_MODE))    \
          : (ca) == CA_PARAMETER ? (ST(LS_INSTANTIATED) | ST(LS_INITIALIZATION_MODE)) : 0u)
+/* VarFast.set_key of a variable of type `t`: its SET_STATES in the type's byte (the states fit in 8 bits), so that
+ * one AND with SET_KEY_OF(type, ST(state)) tests both that a set of `type` names a variable of that type and
+ * that the variable may be set in `state`. */
+#define SET_KEY(t, ca, va) (SET_STATES(ca, va) << (8u * (unsigned)(t)))
+#define SET_KEY_OF(type, now) ((unsigned)(now) << (8u * (unsigned)(type)))
 
 /* One row of an FMU's variable table (generated from fmus/<Name>/model.toml). */
 typedef struct {
@@ -49,9 +54,8 @@ typedef struct {
  * (VAR_FAST[i] beside VAR_TABLE[i]); a value or call they refuse takes the path that checks and explains. */
 typedef struct {
     double lo, hi;           /* x is finite and in range (min/max, exclusive ends) iff lo <= x <= hi */
-    unsigned set_states;     /* SET_STATES(causality, variability): bit ST(s) set if it may be set in state s */
-    VarType type;
-    int integral;            /* an Integer: x must also be integral */
+    unsigned set_key;        /* SET_KEY(type, causality, variability): the states it may be set in, by type */
+    VarType type;            /* (an Integer's values must also be integral) */
     int stale_in_step;       /* a set in Step Mode makes the outputs stale: a parameter, or an input some output
                               * depends on (model.toml depends_on) */
 } VarFast;

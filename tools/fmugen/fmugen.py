@@ -389,7 +389,7 @@ def vars_header(model: Model) -> str:
             f'{_c_double(v.min, "-HUGE_VAL")}, {_c_double(v.max, "HUGE_VAL")}, {int(v.min_exclusive)}, '
             f'{int(v.max_exclusive)}, "{v.unit}", {rate}, {rate_input}}},')
         lo, hi = _fast_range(v)
-        fast.append(f"    {{{lo!r}, {hi!r}, SET_STATES({ca}, {va}), {TYPES[v.type][2]}, {int(v.type == 'Integer')}, "
+        fast.append(f"    {{{lo!r}, {hi!r}, SET_KEY({TYPES[v.type][2]}, {ca}, {va}), {TYPES[v.type][2]}, "
                     f"{int(v.causality != 'input' or v.name in feeds)}}}, /* {v.name} */")
     outputs = [i for i, v in enumerate(model.variables) if v.causality == "output"]
     contiguous = bool(outputs) and outputs == list(range(outputs[0], outputs[0] + len(outputs)))

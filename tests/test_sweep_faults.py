@@ -12,6 +12,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import dask.config
 import pytest
 from bk_loop import loop_scenario, write_loop
 from frictionfmu import cli, parallel, sinks, streaming, sweep
@@ -156,10 +157,12 @@ def test_ctrl_c_leaves_a_consistent_partial_result_and_resume_runs_only_the_miss
     assert [int(r["point"]) for r in full] == list(range(N))  # in order once complete
 
 
-def test_a_cluster_left_without_workers_ends_the_sweep_instead_of_hanging() -> None:
+def test_a_cluster_left_without_workers_ends_the_sweep_instead_of_hanging(tmp_path: Path) -> None:
     from distributed import LocalCluster
 
-    with LocalCluster(n_workers=0, dashboard_address=":0", silence_logs=40) as empty:
+    with dask.config.set({"temporary-directory": str(tmp_path)}):  # its scheduler's files: not in TMPDIR
+        empty = LocalCluster(n_workers=0, dashboard_address=":0", silence_logs=40)
+    with empty:
         rows: list[tuple[int, dict[str, Any]]] = []
         t0 = time.perf_counter()
         with pytest.raises(streaming.NoWorkersError, match="no worker in the cluster"):

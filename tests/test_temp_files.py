@@ -67,6 +67,34 @@ def test_a_serial_sweep_and_a_local_dask_sweep_leave_tmpdir_empty(loop_file: Pat
         assert (tmp_path / run / "leak_loop" / "sweep.csv").read_text().count("\n") == 3  # header + 2 points
 
 
+def test_what_a_killed_local_worker_made_goes_with_its_client(tmp_path: Path) -> None:
+    """A worker ended without its exit handlers (os._exit, as a SIGKILL) cannot remove its directories: a local
+    cluster's workers make them inside the client's own scratch directory, which the client removes."""
+    tmp = tmp_path / "tmpdir"
+    tmp.mkdir()
+    script = """
+import os
+from distributed import Client
+from frictionfmu import parallel, scratch
+cluster = parallel.local_cluster(1)
+with Client(cluster) as c:
+    made = c.submit(lambda: str(scratch.make("fmu")), pure=False).result()
+    assert os.path.isdir(made), made
+    try:
+        c.run(os._exit, 1)
+    except Exception:
+        pass
+cluster.close()
+print("made", made)
+"""
+    r = subprocess.run([sys.executable, "-c", script], env={**os.environ, "TMPDIR": str(tmp)}, capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0 and "made " in r.stdout, r.stdout + r.stderr[-3000:]
+    made = Path(r.stdout.split("made ", 1)[1].strip())
+    assert made.name.startswith("frictionfmu-fmu-") and made.parent.name.startswith("frictionfmu-dask-")
+    assert os.listdir(tmp) == []
+
+
 @pytest.fixture()
 def private_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     """This process's temporary directory pointed at an empty folder for the test."""

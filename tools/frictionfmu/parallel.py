@@ -70,8 +70,9 @@ def local_cluster(workers: int | None = None, fail_fast: bool = False) -> Any:
     One thread per worker because FMU instances in a worker's cache are not thread-safe; the dashboard
     (if any) listens on a free port, so several clusters on one machine do not collide; its periodic
     bookkeeping is slowed (:data:`QUIET`: it would cost more than a tenth of a short-run sweep); Dask's own
-    files go to a ``frictionfmu-dask-*`` scratch directory of this process (:mod:`frictionfmu.scratch`: removed
-    at its exit, where Dask would leave a ``dask-scratch-space`` folder behind). ``fail_fast``: for
+    files and the workers' scratch directories go to a ``frictionfmu-dask-*`` directory of this process
+    (:mod:`frictionfmu.scratch`: removed at its exit, also what a killed worker left; Dask would leave a
+    ``dask-scratch-space`` folder behind). ``fail_fast``: for
     :func:`frictionfmu.streaming.stream_map`, which handles worker deaths itself (see below); otherwise
     Dask's defaults (a task whose worker died is re-run, up to 3 deaths).
     """
@@ -84,10 +85,12 @@ def local_cluster(workers: int | None = None, fail_fast: bool = False) -> Any:
     # client decides (split a batch, retry a point on its own); one task per worker thread at a time, so a
     # dying worker takes down only the task it was running, never a queued neighbour.
     faults = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
-    files = str(scratch.make("dask"))  # the scheduler's (temporary-directory) and the workers' (local_directory)
+    # Dask's files (the scheduler's temporary-directory, the workers' local_directory) and the workers' own scratch
+    # directories (scratch.ROOT_ENV) in one directory of this process: removed with it, even a killed worker's
+    files = str(scratch.make("dask"))
     with dask.config.set({**QUIET, **(faults if fail_fast else {}), "temporary-directory": files}):
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                            silence_logs=40, local_directory=files)
+                            silence_logs=40, local_directory=files, env={scratch.ROOT_ENV: files})
 
 
 @functools.cache

@@ -4,8 +4,9 @@ directory (``TMPDIR``), removed by their owner when done with them, and every on
 
 The one rule for where our temporary files go and who removes them: whoever calls :func:`make` owns the
 directory. A process only ever removes the directories it created itself (a forked child inherits the
-registry but not the ownership). Only a process killed outright (SIGKILL) leaves its directories behind; the
-prefix says whose they are.
+registry but not the ownership). A process killed outright (SIGKILL) leaves its directories behind: a local
+Dask cluster's workers therefore make theirs inside the client's ``frictionfmu-dask-*`` directory
+(:data:`ROOT_ENV`), which the client removes; elsewhere the prefix says whose they are.
 """
 
 from __future__ import annotations
@@ -18,13 +19,15 @@ import zipfile
 from pathlib import Path, PurePosixPath
 
 PREFIX = "frictionfmu-"
+ROOT_ENV = "FRICTIONFMU_SCRATCH"  # where to make them instead of the temporary directory (set for a cluster's workers)
 
 _OWNED: dict[str, int] = {}  # directory -> pid of the process that created it
 
 
 def make(kind: str) -> Path:
-    """A new empty directory ``<tmp>/frictionfmu-<kind>-XXXXXXXX`` owned by this process."""
-    d = tempfile.mkdtemp(prefix=f"{PREFIX}{kind}-")
+    """A new empty directory ``<tmp>/frictionfmu-<kind>-XXXXXXXX`` owned by this process (``<tmp>``: the folder
+    :data:`ROOT_ENV` names if set, else the temporary directory)."""
+    d = tempfile.mkdtemp(prefix=f"{PREFIX}{kind}-", dir=os.environ.get(ROOT_ENV) or None)
     _OWNED[d] = os.getpid()
     return Path(d)
 

@@ -115,9 +115,15 @@ FmuStatus model_eval_outputs(Instance *in) {
     return FMU_OK;
 }
 
+/* A step longer than tau is warned of once. */
+static int step_warns(const Instance *in, double h) { return h > in->s.p.tau * (1.0 + 1e-9) && !in->s.warned; }
+
+/* No warning due and no sample due (between samples): the step changes nothing. */
+int model_step_quiet(const Instance *in, double h) { return !step_warns(in, h) && nothing_due(in, 0); }
+
 FmuStatus model_do_step(Instance *in, double t, double h) {
     (void)t;
-    if (h > in->s.p.tau * (1.0 + 1e-9) && !in->s.warned) {
+    if (step_warns(in, h)) {
         fmu_log(in, FMU_WARNING, LOG_STATUS_WARNING,
                 "communication step %g s is longer than the sampling period tau = %g s: samples in between are "
                 "skipped (warned once)",

@@ -2,8 +2,9 @@
 #ifndef MODEL_STATE_H
 #define MODEL_STATE_H
 #include "sampled_p.h"
-/* model.c implements model_outputs_current (fmu_model.h) */
+/* model.c implements model_outputs_current and model_step_quiet (fmu_model.h) */
 #define MODEL_OUTPUTS_CURRENT 1
+#define MODEL_STEP_QUIET 1
 typedef struct {
     SampledPParams p;
     double t0;          /* [s] time of sample 0 */

@@ -314,20 +314,9 @@ static FMU_NOINLINE int step_call_ok(Instance *in, double t, double h) {
     return 1;
 }
 
-FmuStatus fmu_do_step(Instance *in, double t, double h) {
-    /* the common call, in Step Mode from exactly the FMU's time with h > 0 and a finite end (so t and h are
-     * finite too), passes every test of step_call_ok without it */
-    const int common = in->state == LS_STEP_MODE && t == in->time && h > 0.0 && isfinite(t + h);
-    if (!common && !step_call_ok(in, t, h)) return FMU_ERROR;
-    SavedOutputs saved;
-    outputs_save(in, &saved);
-    if (in->dirty) {
-        FmuStatus st = outputs_checked(in, model_eval_outputs(in), &saved, "doStep");
-        if (st >= FMU_ERROR) return st;
-    }
-    FmuStatus st = outputs_checked(in, model_do_step(in, in->time, h), &saved, "doStep");
-    if (st >= FMU_ERROR) return st;
-    /* keep time exact: start + n h while the step size is constant */
+/* The end of a step taken: the FMU's time advanced by h, kept exact (start + n h while the step size is
+ * constant); the outputs are current. */
+static inline void advance_time(Instance *in, double h) {
     if (h == in->h_last) {
         in->n_steps += 1;
     } else {
@@ -337,6 +326,26 @@ FmuStatus fmu_do_step(Instance *in, double t, double h) {
     }
     in->time = in->t_base + (double)(int64_t)in->n_steps * in->h_last; /* (signed: one conversion instruction) */
     in->dirty = 0;
+}
+
+FmuStatus fmu_do_step(Instance *in, double t, double h) {
+    /* the common call, in Step Mode from exactly the FMU's time with h > 0 and a finite end (so t and h are
+     * finite too), passes every test of step_call_ok without it */
+    const int common = in->state == LS_STEP_MODE && t == in->time && h > 0.0 && isfinite(t + h);
+    if (!common && !step_call_ok(in, t, h)) return FMU_ERROR;
+    if (!in->dirty && model_step_quiet(in, h)) { /* nothing but the time changes: outputs as they were */
+        advance_time(in, h);
+        return FMU_OK;
+    }
+    SavedOutputs saved;
+    outputs_save(in, &saved);
+    if (in->dirty) {
+        FmuStatus st = outputs_checked(in, model_eval_outputs(in), &saved, "doStep");
+        if (st >= FMU_ERROR) return st;
+    }
+    FmuStatus st = outputs_checked(in, model_do_step(in, in->time, h), &saved, "doStep");
+    if (st >= FMU_ERROR) return st;
+    advance_time(in, h);
     return st;
 }
 

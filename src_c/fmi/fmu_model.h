@@ -15,6 +15,19 @@
 FmuStatus model_exit_init(Instance *in);
 /* Advance from communication point t by h > 0 with the inputs now in in->v; update outputs. */
 FmuStatus model_do_step(Instance *in, double t, double h);
+/* Whether model_do_step(in, in->time, h) would change nothing now, neither in->s nor an output nor the log (a
+ * sufficient test; 0 is always right): doStep then only advances the time, without the call and its output
+ * checks. A model that has such a test defines MODEL_STEP_QUIET in its model_state.h and implements it in
+ * model.c (with its model_do_step deciding by it); for the others it is 0. */
+#ifdef MODEL_STEP_QUIET
+int model_step_quiet(const Instance *in, double h);
+#else
+static inline int model_step_quiet(const Instance *in, double h) {
+    (void)in;
+    (void)h;
+    return 0;
+}
+#endif
 /* Inputs changed at the current communication point: update direct-feedthrough outputs (may do nothing). In
  * Step Mode it is called only after a set of a parameter or of an input some output depends on (model.toml
  * depends_on), before the next get or doStep. */

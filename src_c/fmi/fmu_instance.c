@@ -495,6 +495,12 @@ FmuStatus fmu_get(Instance *in, const char *fn, VarType type, const unsigned vr[
     }
     if (in->dirty && in->state == LS_INITIALIZATION_MODE) /* the initial outputs, computed when asked for */
         return get_checked(in, fn, type, vr, n, out);
+    if (n == 1) { /* the scalar get of a master's connection: the loop's one pass, without the loop */
+        const unsigned ix = vr[0] - 1u;
+        if (ix >= (unsigned)N_VARS || VAR_FAST[ix].type != type) return get_checked(in, fn, type, vr, n, out);
+        out[0] = in->v[ix];
+        return FMU_OK;
+    }
     for (size_t i = 0; i < n; ++i) {
         const unsigned ix = vr[i] - 1u; /* vr 0 (time) wraps to UINT_MAX */
         if (ix >= (unsigned)N_VARS || VAR_FAST[ix].type != type) return get_checked(in, fn, type, vr, n, out);

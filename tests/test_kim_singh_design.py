@@ -233,6 +233,9 @@ def test_fig6_displacement_bounds_reproduce_paper(core):
     high = c_design(core, ks.TABLE1, 1.01 * bounds.d_max, ks.FIG6_TIMES)
     assert low.status == "PD_VELOCITY_NOT_POSITIVE" and "Eq. 28-41" in low.message
     assert high.status == "PD_AMPLITUDE_ABOVE_MAX" and "Eq. 27" in high.message and "u_max" in high.message
+    # the reasons are joined by "; ", with no separator left after the last one
+    assert not any(c.message.endswith(";") or c.message.endswith("; ") for c in (low, high)), (low.message,
+                                                                                           high.message)
 
 
 # ------------------------------------------------------------------------------------------------

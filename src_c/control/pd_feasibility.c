@@ -148,6 +148,7 @@ PulseStatus pd_bounds(const PulsePlant *p, const PdSec4 *sc, PulseDesign *out)
                           "Eq. 28-41: mass-1 velocity v1 = %.4g m/s <= 0 at t = %.6g s (A0 + k (x2 - x1)(0) = "
                           "%.6g N, fc = %.6g N); ", out->v1_min, out->t_v1_min, A[0] + f0, p->osc.fc);
     }
+    pd_msg_end(out->message);
     if (out->status == PD_OK)
         pd_msg_append(out->message, sizeof out->message, "ok: %d iterations, Tf = %.9g s, v1_min = %.4g m/s",
                    out->iterations, out->Tf, out->v1_min);

@@ -44,6 +44,8 @@ typedef struct {
 
 /* messages (pd_messages.c) */
 void pd_msg_append(char *buf, size_t cap, const char *fmt, ...);
+/* Drops the "; " that separates appended reasons from the last one. */
+void pd_msg_end(char *buf);
 PulseStatus pd_fail(PulseDesign *out, PulseStatus st, const char *fmt, ...);
 
 /* 1 - cos x without cancellation for small x. */

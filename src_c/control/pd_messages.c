@@ -18,6 +18,12 @@ void pd_msg_append(char *buf, size_t cap, const char *fmt, ...)
     va_end(ap);
 }
 
+void pd_msg_end(char *buf)
+{
+    size_t len = strlen(buf);
+    if (len >= 2 && buf[len - 2] == ';' && buf[len - 1] == ' ') buf[len - 2] = '\0';
+}
+
 PulseStatus pd_fail(PulseDesign *out, PulseStatus st, const char *fmt, ...)
 {
     va_list ap;

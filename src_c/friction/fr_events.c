@@ -1,5 +1,6 @@
 /* Event location by sampling and bracketing (see fr_events.h). */
 #include "fr_events.h"
+#include "fr_events_inline.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -34,8 +35,7 @@ static int fall_in(const Pick *pk, double p, double gp, double dgp, double q, do
      * small to take even a millionth of g(p) away over the sub-interval (a plateau whose dg is round-off,
      * e.g. a terminal velocity or a settled spring), where a real dip would need dg to swing far from both
      * end values within 1/8 of a period. */
-    const double slope = fabs(dgp) > fabs(dgq) ? fabs(dgp) : fabs(dgq);
-    if (dgp < 0.0 && dgq > 0.0 && (q - p) * slope > 1e-6 * gp) {
+    if (fr_may_dip(p, gp, dgp, q, dgq)) {
         Pick d = *pk;
         d.deriv = 1;
         double lo = q, hi = p; /* dg >= 0 at lo, dg < 0 at hi */

@@ -8,6 +8,7 @@
 
 #include "fr_compiler.h"
 #include "fr_events.h"
+#include "fr_events_inline.h"
 #include "fr_modal.h"
 #include "fr_params.h"
 
@@ -217,8 +218,7 @@ static NOINLINE int slide_without_event(FrictionMassState *s, const FrictionMass
     }
     if (ga < 0.0) return -1;
     slide_indicator(&c, tb, &gb, &dgb);
-    const double slope = fabs(dga) > fabs(dgb) ? fabs(dga) : fabs(dgb);
-    if (gb < 0.0 || (dga < 0.0 && dgb > 0.0 && (tb - ta) * slope > 1e-6 * ga)) return -1;
+    if (gb < 0.0 || fr_may_dip(ta, ga, dga, tb, dgb)) return -1;
     s->kinematics_only = 0;
     evaluate(s, p, &c, t_end, tb);
     return isfinite(s->x) && isfinite(s->v) ? FR_OK : FR_ERR_NONFINITE;

@@ -576,8 +576,7 @@ static FMU_NOINLINE FmuStatus set_checked(Instance *in, const char *fn, VarType 
     int dirties = 0;
     for (size_t i = 0; i < n; ++i) {
         const unsigned ix = vr[i] - 1u;
-        const VarInfo *vi = &VAR_TABLE[ix < (unsigned)N_VARS ? ix : 0];
-        if (ix < (unsigned)N_VARS && (VAR_FAST[ix].set_key & SET_KEY_OF(type, now)) && value_ok(vi, val[i])) {
+        if (set_fast_ok(ix, type, now, val[i])) {
             dirties |= set_makes_stale(in->state, ix);
             continue;
         }
